@@ -1,0 +1,1 @@
+parke_folder(decoder LIBS parke_protocol parke_common PkgConfig::AV PkgConfig::PNG)

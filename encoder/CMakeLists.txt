@@ -1,0 +1,6 @@
+set(enc_libs parke_decoder parke_protocol parke_common PkgConfig::AV PkgConfig::PNG PkgConfig::XML2 m)
+if(V4L2_FOUND)
+  list(APPEND enc_libs PkgConfig::V4L2)
+  add_compile_definitions(PARKE_HAVE_V4L2=1)
+endif()
+parke_folder(encoder LIBS ${enc_libs})

@@ -1,0 +1,1 @@
+parke_folder(protocol LIBS parke_common)

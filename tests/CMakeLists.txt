@@ -1,0 +1,38 @@
+# Every tests/unit/test_NAME.c is one cmocka program and one ctest test "NAME",
+# linked against the whole library.  Tests that need ../shared/data read the
+# environment variable PARKE_SHARED_DATA and skip with a message without it.
+# Benchmarks: tests/bench/bench-NAME.c, one program each in build/bin (run by
+# `make bench` through tests/bench/run.sh, never by ctest).
+file(GLOB bench_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench-*.c)
+foreach(src ${bench_src})
+  get_filename_component(prog ${src} NAME_WE)
+  add_executable(${prog} ${src})
+  target_link_libraries(${prog} PRIVATE parke_encoder)
+  target_compile_definitions(${prog} PRIVATE PARKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()
+
+if(NOT CMOCKA_FOUND)
+  message(WARNING "cmocka not found: unit tests are not built (apt-get install libcmocka-dev)")
+  return()
+endif()
+file(GLOB unit_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.c)
+foreach(src ${unit_src})
+  get_filename_component(name ${src} NAME_WE)
+  string(REGEX REPLACE "^test_" "" short ${name})
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE parke_encoder PkgConfig::CMOCKA)
+  target_compile_definitions(${name} PRIVATE
+      PARKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PARKE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME ${short} COMMAND ${name})
+  set_tests_properties(${short} PROPERTIES LABELS unit TIMEOUT 300
+      ENVIRONMENT "PARKE_SHARED_DATA=${PARKE_SHARED_DATA};CMOCKA_MESSAGE_OUTPUT=stdout")
+endforeach()
+# Shell-driven tests (CLI behaviour, end to end): tests/cli/NAME.sh
+file(GLOB cli_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(src ${cli_src})
+  get_filename_component(name ${src} NAME_WE)
+  add_test(NAME cli_${name} COMMAND bash ${src} ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(cli_${name} PROPERTIES LABELS cli TIMEOUT 600
+      ENVIRONMENT "PARKE_SHARED_DATA=${PARKE_SHARED_DATA};PARKE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
