@@ -10,10 +10,18 @@ function(parke_folder name)
   if(prog_src)
     list(REMOVE_ITEM lib_src ${prog_src})
   endif()
-  add_library(parke_${name} STATIC ${lib_src} ${PARKE_EXTRA_SRC_${name}})
-  target_include_directories(parke_${name} PUBLIC
-      ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(parke_${name} PUBLIC ${P_LIBS})
+  if(NOT lib_src AND NOT PARKE_EXTRA_SRC_${name})
+    # a folder with no library code yet still carries its dependencies
+    add_library(parke_${name} INTERFACE)
+    target_include_directories(parke_${name} INTERFACE
+        ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(parke_${name} INTERFACE ${P_LIBS})
+  else()
+    add_library(parke_${name} STATIC ${lib_src} ${PARKE_EXTRA_SRC_${name}})
+    target_include_directories(parke_${name} PUBLIC
+        ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(parke_${name} PUBLIC ${P_LIBS})
+  endif()
   foreach(src ${prog_src})
     get_filename_component(prog ${src} NAME_WE)
     add_executable(${prog} ${src})
