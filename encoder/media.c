@@ -9,6 +9,7 @@
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
 #include <libavutil/imgutils.h>
+#include <libavutil/parseutils.h>
 #include <libswscale/swscale.h>
 
 #include "media.h"
