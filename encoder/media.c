@@ -15,6 +15,7 @@
 #include "media.h"
 
 #define MAX_SIDE 16384
+#define MAX_PIXELS (64 << 20)
 
 struct ParkeMediaIn {
     AVFormatContext *fmt;
@@ -76,6 +77,15 @@ static int open_decoder(ParkeMediaIn *m, const char *path, char *err, size_t err
     m->stream = s;
     m->info.w = st->codecpar->width;
     m->info.h = st->codecpar->height;
+    /* refuse before decoding, so a huge picture costs no memory */
+    if (m->info.w > MAX_SIDE || m->info.h > MAX_SIDE ||
+        (int64_t)m->info.w * m->info.h > MAX_PIXELS) {
+        char what[96];
+        snprintf(what, sizeof(what), "picture size %dx%d is past the limit (%d per side, %d Mpixel)",
+                 m->info.w, m->info.h, MAX_SIDE, MAX_PIXELS >> 20);
+        set_err(err, errlen, path, what, 0);
+        return PARKE_ERR_LIMIT;
+    }
     AVRational r = st->avg_frame_rate.num > 0 ? st->avg_frame_rate : st->r_frame_rate;
     if (r.num > 0 && r.den > 0) {
         m->info.rate_num = r.num;
