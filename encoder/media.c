@@ -13,6 +13,7 @@
 #include <libswscale/swscale.h>
 
 #include "media.h"
+#include "texture.h"
 
 #define MAX_SIDE 16384
 #define MAX_PIXELS (64 << 20)
@@ -119,7 +120,7 @@ int parke_media_open(ParkeMediaIn **out, const char *path, const char *rate,
         ifmt = av_find_input_format("yuv4mpegpipe");
         url = "pipe:0";
     }
-    av_log_set_level(AV_LOG_QUIET);
+    parke_av_quiet();
     ret = avformat_open_input(&m->fmt, url, ifmt, &opts);
     av_dict_free(&opts);
     if (ret < 0) {

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "parke/common.h"
 #include "pts.h"
 
 static int next_line(FILE *f, char *line, size_t n, int *lineno)

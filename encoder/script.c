@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "parke/common.h"
 #include "script.h"
 
 static int parse_number(const char *s, double *v)
