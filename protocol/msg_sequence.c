@@ -1,0 +1,253 @@
+/* sequence_header() (docs/bitstream.md, 5.2) and the quantisation rules of
+ * the frame parameters (5.5). */
+#include <string.h>
+
+#include "parke/common.h"
+#include "fixed.h"
+#include "syntax.h"
+
+static int check_steps(const ParkeSequenceHeader *sh)
+{
+    for (int i = 0; i < PARKE_POSE_COMPONENTS; i++) {
+        uint32_t max = i <= PARKE_POSE_ROLL ? PARKE_MAX_ANGLE_STEP :
+                       i <= PARKE_POSE_TY ? PARKE_MAX_POS_STEP : PARKE_MAX_SCALE_STEP;
+        if (sh->pose_step[i] < 1 || sh->pose_step[i] > max)
+            return PARKE_ERR_LIMIT;
+    }
+    if (sh->au_step < 1 || sh->au_step > PARKE_MAX_AU_STEP)
+        return PARKE_ERR_LIMIT;
+    if (sh->vertex_step < 1 || sh->vertex_step > PARKE_MAX_VERTEX_STEP)
+        return PARKE_ERR_LIMIT;
+    return 0;
+}
+
+static int check_model_fields(const ParkeSequenceHeader *sh)
+{
+    size_t len = strnlen(sh->model_name, sizeof(sh->model_name));
+    if (len < 1 || len > PARKE_MODEL_NAME_MAX)
+        return PARKE_ERR_DATA;
+    for (size_t i = 0; i < len; i++)
+        if (sh->model_name[i] < 0x20 || sh->model_name[i] > 0x7E)
+            return PARKE_ERR_DATA;
+    if (sh->num_aus > PARKE_MAX_AUS)
+        return PARKE_ERR_LIMIT;
+    uint64_t seen = 0;
+    for (int i = 0; i < sh->num_aus; i++) {
+        if (sh->au_unit[i] >= PARKE_MAX_UNITS)
+            return PARKE_ERR_LIMIT;
+        if (seen >> sh->au_unit[i] & 1)
+            return PARKE_ERR_DATA;
+        seen |= (uint64_t)1 << sh->au_unit[i];
+    }
+    return 0;
+}
+
+int parke_sequence_header_check(const ParkeSequenceHeader *sh)
+{
+    if (!sh)
+        return PARKE_ERR(EINVAL);
+    if (sh->frame_width < PARKE_MIN_FRAME_SIZE || sh->frame_width > PARKE_MAX_FRAME_SIZE ||
+        sh->frame_height < PARKE_MIN_FRAME_SIZE || sh->frame_height > PARKE_MAX_FRAME_SIZE)
+        return PARKE_ERR_LIMIT;
+    /* 1 <= num / den <= 240 frames per second */
+    if (sh->frame_rate_den < 1 || sh->frame_rate_num < sh->frame_rate_den ||
+        sh->frame_rate_num > (uint32_t)PARKE_MAX_FRAME_RATE * sh->frame_rate_den)
+        return PARKE_ERR_LIMIT;
+    if (sh->focal_length > PARKE_MAX_FOCAL)
+        return PARKE_ERR_LIMIT;
+    int ret = check_model_fields(sh);
+    if (ret < 0)
+        return ret;
+    if ((ret = check_steps(sh)) < 0)
+        return ret;
+    if (sh->crop_w < PARKE_MIN_FRAME_SIZE || sh->crop_h < PARKE_MIN_FRAME_SIZE ||
+        (uint32_t)sh->crop_x + sh->crop_w > sh->frame_width ||
+        (uint32_t)sh->crop_y + sh->crop_h > sh->frame_height)
+        return PARKE_ERR_LIMIT;
+    if (sh->flags & ~PARKE_SEQ_FLAGS_KNOWN)
+        return PARKE_ERR_UNSUPPORTED;
+    return 0;
+}
+
+int parke_sequence_header_check_model(const ParkeSequenceHeader *sh, const ParkeModel *m)
+{
+    if (!sh || !m)
+        return PARKE_ERR(EINVAL);
+    if (strncmp(sh->model_name, m->name, sizeof(sh->model_name)) ||
+        sh->model_version != m->version)
+        return PARKE_ERR_UNSUPPORTED;
+    for (int i = 0; i < sh->num_aus; i++)
+        if (sh->au_unit[i] >= m->nunits || m->units[sh->au_unit[i]].kind != PARKE_UNIT_AU)
+            return PARKE_ERR_DATA;
+    return 0;
+}
+
+void parke_sequence_header_default(ParkeSequenceHeader *sh, int width, int height,
+                                   int32_t scale)
+{
+    memset(sh, 0, sizeof(*sh));
+    sh->frame_width = (uint16_t)width;
+    sh->frame_height = (uint16_t)height;
+    sh->frame_rate_num = 25;
+    sh->frame_rate_den = 1;
+    memcpy(sh->model_name, "parke-head", 11);
+    sh->model_version = 1;
+    /* 0.25 degree = 65536 / 1440 turns, rounded to 46 (0.2527 degree). */
+    for (int i = PARKE_POSE_YAW; i <= PARKE_POSE_ROLL; i++)
+        sh->pose_step[i] = 46;
+    sh->pose_step[PARKE_POSE_TX] = sh->pose_step[PARKE_POSE_TY] = 1 << 14; /* 0.25 px */
+    int64_t s = parke_round_div((int64_t)(scale > 0 ? scale : 65536) * 2, 1000);
+    sh->pose_step[PARKE_POSE_SCALE] = (uint32_t)parke_clamp((int32_t)s, 1, PARKE_MAX_SCALE_STEP);
+    sh->au_step = 4096 / 32;
+    sh->vertex_step = 1 << 14;     /* 0.25 mm */
+    sh->crop_w = (uint16_t)width;
+    sh->crop_h = (uint16_t)height;
+}
+
+int parke_msg_sequence_header_write(ParkeBitWriter *bw, const ParkeSequenceHeader *sh)
+{
+    if (!bw || !sh || parke_sequence_header_check(sh) < 0)
+        return PARKE_ERR(EINVAL);
+    size_t len = strlen(sh->model_name);
+    parke_bw_put_u(bw, 16, sh->frame_width);
+    parke_bw_put_u(bw, 16, sh->frame_height);
+    parke_bw_put_u(bw, 16, sh->frame_rate_num);
+    parke_bw_put_u(bw, 16, sh->frame_rate_den);
+    parke_bw_put_u(bw, 32, sh->focal_length);
+    parke_bw_put_u(bw, 8, (uint32_t)len);
+    for (size_t i = 0; i < len; i++)
+        parke_bw_put_u(bw, 8, (uint8_t)sh->model_name[i]);
+    parke_bw_put_u(bw, 32, sh->model_version);
+    parke_bw_put_u(bw, 8, sh->num_aus);
+    for (int i = 0; i < sh->num_aus; i++)
+        parke_bw_put_u(bw, 8, sh->au_unit[i]);
+    for (int i = 0; i < PARKE_POSE_COMPONENTS; i++)
+        parke_bw_put_u(bw, 24, sh->pose_step[i]);
+    parke_bw_put_u(bw, 16, sh->au_step);
+    parke_bw_put_u(bw, 24, sh->vertex_step);
+    parke_bw_put_u(bw, 16, sh->crop_x);
+    parke_bw_put_u(bw, 16, sh->crop_y);
+    parke_bw_put_u(bw, 16, sh->crop_w);
+    parke_bw_put_u(bw, 16, sh->crop_h);
+    parke_bw_put_u(bw, 8, sh->flags);
+    return parke_bw_finish(bw);
+}
+
+int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh)
+{
+    if (!br || !sh)
+        return PARKE_ERR(EINVAL);
+    memset(sh, 0, sizeof(*sh));
+    sh->frame_width = (uint16_t)parke_br_get_u(br, 16);
+    sh->frame_height = (uint16_t)parke_br_get_u(br, 16);
+    sh->frame_rate_num = (uint16_t)parke_br_get_u(br, 16);
+    sh->frame_rate_den = (uint16_t)parke_br_get_u(br, 16);
+    sh->focal_length = parke_br_get_u(br, 32);
+    uint32_t len = parke_br_get_u(br, 8);
+    if (len < 1 || len > PARKE_MODEL_NAME_MAX)
+        return parke_br_status(br) < 0 ? PARKE_ERR_DATA : PARKE_ERR_LIMIT;
+    for (uint32_t i = 0; i < len; i++)
+        sh->model_name[i] = (char)parke_br_get_u(br, 8);
+    sh->model_version = parke_br_get_u(br, 32);
+    sh->num_aus = (uint8_t)parke_br_get_u(br, 8);
+    if (sh->num_aus > PARKE_MAX_AUS)
+        return parke_br_status(br) < 0 ? PARKE_ERR_DATA : PARKE_ERR_LIMIT;
+    for (int i = 0; i < sh->num_aus; i++)
+        sh->au_unit[i] = (uint8_t)parke_br_get_u(br, 8);
+    for (int i = 0; i < PARKE_POSE_COMPONENTS; i++)
+        sh->pose_step[i] = parke_br_get_u(br, 24);
+    sh->au_step = (uint16_t)parke_br_get_u(br, 16);
+    sh->vertex_step = parke_br_get_u(br, 24);
+    sh->crop_x = (uint16_t)parke_br_get_u(br, 16);
+    sh->crop_y = (uint16_t)parke_br_get_u(br, 16);
+    sh->crop_w = (uint16_t)parke_br_get_u(br, 16);
+    sh->crop_h = (uint16_t)parke_br_get_u(br, 16);
+    sh->flags = (uint8_t)parke_br_get_u(br, 8);
+    if (parke_br_status(br) < 0)
+        return PARKE_ERR_DATA;
+    return parke_sequence_header_check(sh);
+}
+
+void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi)
+{
+    int64_t max, min;
+    uint32_t step;
+    if (i >= PARKE_POSE_COMPONENTS) {
+        step = sh->au_step;
+        max = PARKE_MAX_AU_VALUE;
+        min = -max;
+    } else {
+        step = sh->pose_step[i];
+        max = i <= PARKE_POSE_ROLL ? PARKE_MAX_ANGLE : i <= PARKE_POSE_TY ? PARKE_MAX_POS :
+              PARKE_MAX_SCALE;
+        min = i == PARKE_POSE_SCALE ? 1 : -max;
+    }
+    if (step < 1)
+        step = 1;
+    *lo = (int32_t)parke_ceil_div(min, step);
+    *hi = (int32_t)parke_floor_div(max, step);
+}
+
+int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q)
+{
+    int32_t lo, hi;
+    for (int i = 0; i < PARKE_POSE_COMPONENTS + sh->num_aus; i++) {
+        int32_t v = i < PARKE_POSE_COMPONENTS ? q->pose[i] : q->au[i - PARKE_POSE_COMPONENTS];
+        parke_param_range(sh, i, &lo, &hi);
+        if (v < lo || v > hi)
+            return PARKE_ERR_LIMIT;
+    }
+    return 0;
+}
+
+void parke_dequantise(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                      ParkePose *pose, int32_t *au)
+{
+    if (pose) {
+        pose->yaw = q->pose[PARKE_POSE_YAW] * (int32_t)sh->pose_step[PARKE_POSE_YAW];
+        pose->pitch = q->pose[PARKE_POSE_PITCH] * (int32_t)sh->pose_step[PARKE_POSE_PITCH];
+        pose->roll = q->pose[PARKE_POSE_ROLL] * (int32_t)sh->pose_step[PARKE_POSE_ROLL];
+        pose->tx = q->pose[PARKE_POSE_TX] * (int32_t)sh->pose_step[PARKE_POSE_TX];
+        pose->ty = q->pose[PARKE_POSE_TY] * (int32_t)sh->pose_step[PARKE_POSE_TY];
+        pose->scale = q->pose[PARKE_POSE_SCALE] * (int32_t)sh->pose_step[PARKE_POSE_SCALE];
+    }
+    if (au)
+        for (int i = 0; i < sh->num_aus; i++)
+            au[i] = q->au[i] * (int32_t)sh->au_step;
+}
+
+static int32_t quant1(const ParkeSequenceHeader *sh, int i, int32_t v)
+{
+    int32_t lo, hi;
+    uint32_t step = i < PARKE_POSE_COMPONENTS ? sh->pose_step[i] : sh->au_step;
+    parke_param_range(sh, i, &lo, &hi);
+    int64_t q = parke_round_div(v, step ? step : 1);
+    return q < lo ? lo : q > hi ? hi : (int32_t)q;
+}
+
+void parke_quantise(const ParkeSequenceHeader *sh, const ParkePose *pose,
+                    const int32_t *au, ParkeQuantParams *q)
+{
+    const int32_t v[PARKE_POSE_COMPONENTS] = {
+        pose->yaw, pose->pitch, pose->roll, pose->tx, pose->ty, pose->scale };
+    memset(q, 0, sizeof(*q));
+    for (int i = 0; i < PARKE_POSE_COMPONENTS; i++)
+        q->pose[i] = quant1(sh, i, v[i]);
+    for (int i = 0; au && i < sh->num_aus; i++)
+        q->au[i] = quant1(sh, PARKE_POSE_COMPONENTS + i, au[i]);
+}
+
+void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
+                       const ParkeQuantParams *b, int k, int n, ParkeQuantParams *out)
+{
+    ParkeQuantParams r;
+    memset(&r, 0, sizeof(r));
+    if (n < 1)
+        n = 1;
+    for (int i = 0; i < PARKE_POSE_COMPONENTS; i++)
+        r.pose[i] = a->pose[i] + (int32_t)parke_round_div(
+            ((int64_t)b->pose[i] - a->pose[i]) * k, n);
+    for (int i = 0; i < sh->num_aus; i++)
+        r.au[i] = a->au[i] + (int32_t)parke_round_div(((int64_t)b->au[i] - a->au[i]) * k, n);
+    *out = r;
+}

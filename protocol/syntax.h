@@ -1,0 +1,230 @@
+/*
+ * Messages of the parke bitstream: one struct per message, a validator per
+ * header struct used by both its writer and its parser (so the encoder cannot
+ * emit what a decoder rejects), and write/parse functions.  Field names are
+ * the syntax element names of docs/bitstream.md, section 5, which is the
+ * normative description; the limits below are the decoder limits of 7.
+ *
+ * Writers return the number of bytes the message took (after byte alignment)
+ * or a negative error; parsers return 0 or a negative error:
+ *   PARKE_ERR(EINVAL)      a NULL argument or a struct the validator refuses
+ *                          on the writing side (programmer error),
+ *   PARKE_ERR_DATA         malformed data (truncated, inconsistent),
+ *   PARKE_ERR_LIMIT        a field past a decoder limit,
+ *   PARKE_ERR_UNSUPPORTED  a reserved value (codec id, flag) this version
+ *                          does not know,
+ *   PARKE_ERR(ENOBUFS)     the writer's budget is too small.
+ * Validators return 0, PARKE_ERR_LIMIT, PARKE_ERR_DATA or
+ * PARKE_ERR_UNSUPPORTED.
+ */
+#ifndef PARKE_SYNTAX_H
+#define PARKE_SYNTAX_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "bits.h"
+#include "model.h"
+#include "pose.h"
+#include "rangecoder.h"
+
+/* ---- decoder limits (docs/bitstream.md, 7) ---- */
+#define PARKE_MIN_FRAME_SIZE 16
+#define PARKE_MAX_FRAME_SIZE 4096
+#define PARKE_MAX_FRAME_RATE 240            /* frames per second */
+#define PARKE_MAX_FOCAL ((uint32_t)INT32_MAX) /* Q16 pixels (32767.99 px) */
+#define PARKE_MODEL_NAME_MAX 31
+#define PARKE_MAX_AUS PARKE_MAX_UNITS       /* 64 */
+#define PARKE_MAX_ANGLE_STEP 1024           /* Q16 turns (5.6 degrees) */
+#define PARKE_MAX_POS_STEP (1 << 20)        /* Q16 pixels (16 px) */
+#define PARKE_MAX_SCALE_STEP (1 << 16)      /* Q16 px/mm (1 px/mm) */
+#define PARKE_MAX_AU_STEP 1024              /* Q12 (0.25) */
+#define PARKE_MAX_VERTEX_STEP (1 << 20)     /* Q16 mm (16 mm) */
+#define PARKE_MAX_ANGLE 16384               /* |yaw|, |pitch|, |roll| in Q16 turns */
+#define PARKE_MAX_POS (1 << 29)             /* |tx|, |ty| in Q16 pixels (8192 px) */
+#define PARKE_MAX_SCALE (1 << 24)           /* scale in Q16 px/mm, > 0 */
+#define PARKE_MAX_AU_VALUE 8192             /* |intensity| in Q12 (2.0) */
+#define PARKE_MAX_VERTEX_OFFSET (1 << 24)   /* |residual| in Q16 mm (256 mm) */
+#define PARKE_MAX_GROUP_FRAMES 64
+#define PARKE_MAX_TEXTURE_BYTES (1u << 20)
+
+/* Pose components in the order they are coded. */
+enum ParkePoseComponent {
+    PARKE_POSE_YAW = 0,
+    PARKE_POSE_PITCH,
+    PARKE_POSE_ROLL,
+    PARKE_POSE_TX,
+    PARKE_POSE_TY,
+    PARKE_POSE_SCALE,
+    PARKE_POSE_COMPONENTS
+};
+#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS)
+
+/* sequence_header flags */
+#define PARKE_SEQ_FLAG_PRED2_POSE 0x01   /* second-order prediction of pose */
+#define PARKE_SEQ_FLAG_PRED2_AU 0x02     /* second-order prediction of AUs */
+#define PARKE_SEQ_FLAGS_KNOWN 0x03
+
+typedef struct ParkeSequenceHeader {
+    uint16_t frame_width, frame_height;         /* 16..4096 */
+    uint16_t frame_rate_num, frame_rate_den;    /* 1 <= num/den <= 240 */
+    uint32_t focal_length;                      /* Q16 pixels, 0 = orthographic */
+    char model_name[PARKE_MODEL_NAME_MAX + 1];  /* 1..31 printable ASCII bytes */
+    uint32_t model_version;
+    uint8_t num_aus;                            /* 0..64 */
+    uint8_t au_unit[PARKE_MAX_AUS];             /* model unit index of each coded AU, distinct */
+    uint32_t pose_step[PARKE_POSE_COMPONENTS];  /* quantiser steps (units of ParkePose) */
+    uint16_t au_step;                           /* Q12 */
+    uint32_t vertex_step;                       /* Q16 mm, specific-model residuals */
+    uint16_t crop_x, crop_y, crop_w, crop_h;    /* keyframe crop inside the frame */
+    uint8_t flags;                              /* PARKE_SEQ_FLAG_* */
+} ParkeSequenceHeader;
+
+/* Quantised parameters of one frame: pose[] and au[] are integers q; the
+ * decoder's values are q * step (parke_dequantise()). */
+typedef struct ParkeQuantParams {
+    int32_t pose[PARKE_POSE_COMPONENTS];
+    int32_t au[PARKE_MAX_AUS];
+} ParkeQuantParams;
+
+typedef struct ParkeMsgSpecificModel {
+    uint32_t num_vertices;                      /* = the generic model's count */
+    ParkeQuantParams keyframe;                  /* keyframe pose and AU intensities */
+    ParkeVec3i residual[PARKE_MAX_VERTICES];    /* in units of vertex_step */
+} ParkeMsgSpecificModel;
+
+enum ParkeTextureCodec {
+    PARKE_TEXTURE_AV1 = 0,      /* AV1 low-overhead OBU stream, one frame */
+    PARKE_TEXTURE_PNG = 1,      /* lossless */
+};
+
+typedef struct ParkeMsgKeyframeTexture {
+    uint8_t codec_id;           /* enum ParkeTextureCodec */
+    uint16_t width, height;     /* = crop_w, crop_h of the sequence header */
+    const uint8_t *data;        /* coded picture; parse points into the input */
+    size_t size;                /* 1..PARKE_MAX_TEXTURE_BYTES */
+} ParkeMsgKeyframeTexture;
+
+enum ParkeFrameType {
+    PARKE_FRAME_CODED = 0,      /* absolute or predicted (by position in the group) */
+    PARKE_FRAME_SKIPPED = 1,    /* not coded: interpolated by the decoder */
+};
+
+typedef struct ParkeMsgFrames {
+    uint8_t absolute;           /* 1: frame 0 is absolute (a sync point) */
+    uint8_t count;              /* 1..64 frames, at timestamps t0 .. t0+count-1 */
+    uint8_t skipped[PARKE_MAX_GROUP_FRAMES];
+    ParkeQuantParams frame[PARKE_MAX_GROUP_FRAMES];
+} ParkeMsgFrames;
+
+enum ParkeFaceLostReason {
+    PARKE_FACE_LOST_UNKNOWN = 0,
+    PARKE_FACE_LOST_NO_FACE = 1,
+    PARKE_FACE_LOST_OCCLUDED = 2,
+    PARKE_FACE_LOST_MANY_FACES = 3,
+};
+
+typedef struct ParkeMsgFaceLost {
+    uint8_t reason;             /* enum ParkeFaceLostReason; others read as UNKNOWN */
+} ParkeMsgFaceLost;
+
+/* ---- sequence header ---- */
+int parke_sequence_header_check(const ParkeSequenceHeader *sh);
+/* Defaults: the suggested quantiser steps (0.25 degree, 0.25 px, 0.2 % of
+ * `scale`, 1/32 AU, 1/4 mm vertices), the whole frame as crop. */
+void parke_sequence_header_default(ParkeSequenceHeader *sh, int width, int height,
+                                   int32_t scale);
+int parke_msg_sequence_header_write(ParkeBitWriter *bw, const ParkeSequenceHeader *sh);
+int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh);
+/* The decoder's check of a header against the generic model it holds: the
+ * same name and version (else PARKE_ERR_UNSUPPORTED), every au_unit an AU of
+ * the model (else PARKE_ERR_DATA). */
+int parke_sequence_header_check_model(const ParkeSequenceHeader *sh, const ParkeModel *m);
+
+/* ---- quantised parameters ---- */
+/* Valid range [*lo, *hi] of the quantised value of parameter i (pose
+ * components, then AUs) under the header's steps. */
+void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi);
+/* PARKE_ERR_LIMIT when a value is out of its range. */
+int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q);
+/* Dequantise: pose in ParkePose units, AUs in Q12 (au[i] for coded AU i). */
+void parke_dequantise(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                      ParkePose *pose, int32_t *au);
+/* Quantise (encoder side, informative): round to nearest, halves up,
+ * clamped to the valid ranges. */
+void parke_quantise(const ParkeSequenceHeader *sh, const ParkePose *pose,
+                    const int32_t *au, ParkeQuantParams *q);
+/* Skipped frame k of n between coded frames a (k = 0) and b (k = n):
+ * out = a + round_div((b - a) * k, n), 0 < k < n (docs/bitstream.md, 5.6). */
+void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
+                       const ParkeQuantParams *b, int k, int n, ParkeQuantParams *out);
+
+/* ---- specific model ---- */
+/* generic_vertices: the vertex count of the generic model both ends hold. */
+int parke_msg_specific_model_check(const ParkeMsgSpecificModel *m, const ParkeSequenceHeader *sh,
+                                   uint32_t generic_vertices);
+int parke_msg_specific_model_write(ParkeBitWriter *bw, const ParkeMsgSpecificModel *m,
+                                   const ParkeSequenceHeader *sh, uint32_t generic_vertices);
+int parke_msg_specific_model_parse(ParkeBitReader *br, ParkeMsgSpecificModel *m,
+                                   const ParkeSequenceHeader *sh, uint32_t generic_vertices);
+
+/* ---- keyframe texture ---- */
+int parke_msg_keyframe_texture_check(const ParkeMsgKeyframeTexture *m,
+                                     const ParkeSequenceHeader *sh);
+int parke_msg_keyframe_texture_write(ParkeBitWriter *bw, const ParkeMsgKeyframeTexture *m,
+                                     const ParkeSequenceHeader *sh);
+/* m->data points into the reader's buffer. */
+int parke_msg_keyframe_texture_parse(ParkeBitReader *br, ParkeMsgKeyframeTexture *m,
+                                     const ParkeSequenceHeader *sh);
+
+/* ---- frame parameters ---- */
+/*
+ * Prediction and context state of the frame-parameter coding, kept
+ * identically by encoder and decoder.  It is reset by every absolute group
+ * and lost (synced = 0) on a gap in the timestamps, a parse error or
+ * parke_frame_coder_desync(); while unsynced only an absolute group decodes.
+ */
+typedef struct ParkeFrameCoder {
+    ParkeSequenceHeader sh;
+    ParkeQuantParams key;               /* keyframe parameters: the absolute predictor */
+    int nparams;                        /* 6 + num_aus */
+    int synced;
+    uint32_t next_timestamp;            /* expected timestamp of the next group */
+    int ncoded;                         /* coded frames since the reset, saturating at 2 */
+    int32_t prev[PARKE_MAX_PARAMS];     /* last coded frame */
+    int32_t prev2[PARKE_MAX_PARAMS];    /* the one before */
+    int32_t last_res[PARKE_MAX_PARAMS]; /* last residual, selects contexts */
+    int32_t lo[PARKE_MAX_PARAMS], hi[PARKE_MAX_PARAMS];
+    ParkeSintCtx ctx[PARKE_MAX_PARAMS];
+    ParkeRcProb skip_ctx[2];
+    int last_skipped;
+} ParkeFrameCoder;
+
+/* Start a coder for a sequence (both validated by the caller's parse or by
+ * the check functions); returns PARKE_ERR(EINVAL) for an invalid header or
+ * keyframe parameters. */
+int parke_frame_coder_init(ParkeFrameCoder *fc, const ParkeSequenceHeader *sh,
+                           const ParkeQuantParams *keyframe);
+/* A packet went missing: predicted groups are refused until an absolute one. */
+void parke_frame_coder_desync(ParkeFrameCoder *fc);
+
+int parke_msg_frames_check(const ParkeMsgFrames *m, const ParkeSequenceHeader *sh);
+/*
+ * Code a group of frames starting at frame `timestamp` (the packet's).  A
+ * predicted group (absolute == 0) must follow the previous group without a
+ * gap.  When `states` is not NULL, states[i] receives the range coder state
+ * after frame i (the value a decoder reports for the same frame).
+ */
+int parke_msg_frames_write(ParkeBitWriter *bw, ParkeFrameCoder *fc, uint32_t timestamp,
+                           const ParkeMsgFrames *m, uint32_t *states);
+/* PARKE_ERR(EAGAIN): a predicted group while unsynchronised or after a gap
+ * (conceal until the next absolute group); other errors desync the coder. */
+int parke_msg_frames_parse(ParkeBitReader *br, ParkeFrameCoder *fc, uint32_t timestamp,
+                           ParkeMsgFrames *m, uint32_t *states);
+
+/* ---- small messages ---- */
+int parke_msg_face_lost_write(ParkeBitWriter *bw, const ParkeMsgFaceLost *m);
+int parke_msg_face_lost_parse(ParkeBitReader *br, ParkeMsgFaceLost *m);
+/* face_found and end_of_stream have empty payloads (no functions needed). */
+
+#endif
