@@ -1,0 +1,45 @@
+/*
+ * Temporal filter for tracked landmarks: a one-euro filter (Casiez, Roussel &
+ * Vogel, CHI 2012) per point, whose cutoff rises with speed so that still
+ * stretches are smoothed hard while real motion passes with little lag.
+ * Two changes to the textbook filter:
+ *  - speeds are measured in face sizes per second (the caller passes the face
+ *    size in pixels), so one setting works for small and large faces;
+ *  - a point's cutoff follows the larger of its own speed and the speed of
+ *    the whole face (the mean of all points), so during a head turn every
+ *    point opens up at once, even the ones whose own noisy speed estimate
+ *    lags behind.
+ */
+#ifndef PARKE_LANDMARK_FILTER_H
+#define PARKE_LANDMARK_FILTER_H
+
+#include "parke/common.h"
+
+#define PARKE_FILTER_POINTS 68
+
+typedef struct ParkeLandmarkFilter ParkeLandmarkFilter;
+
+typedef struct ParkeLandmarkFilterSettings {
+    double rate;        /* frames per second, > 0; default 25 */
+    double min_cutoff;  /* Hz, cutoff when still; default 1.0 (tuned on the clips) */
+    double beta;        /* Hz per (face size per second); default 20 (tuned) */
+    double d_cutoff;    /* Hz, cutoff of the speed estimate; default 2.0 */
+} ParkeLandmarkFilterSettings;
+
+void parke_landmark_filter_default_settings(ParkeLandmarkFilterSettings *s);
+
+/* s may be NULL for the defaults; invalid settings give PARKE_ERR(EINVAL). */
+int parke_landmark_filter_new(ParkeLandmarkFilter **out, const ParkeLandmarkFilterSettings *s);
+void parke_landmark_filter_free(ParkeLandmarkFilter **f);
+
+/* Forget the history (after a tracking loss); the next frame passes unfiltered. */
+void parke_landmark_filter_reset(ParkeLandmarkFilter *f);
+
+/*
+ * Filter one frame: in -> out (may be the same array).  face_size is the
+ * face's size in pixels (e.g. the width of the fit box), > 0.
+ */
+void parke_landmark_filter_apply(ParkeLandmarkFilter *f, const float in[PARKE_FILTER_POINTS][2],
+                                 float face_size, float out[PARKE_FILTER_POINTS][2]);
+
+#endif
