@@ -1,0 +1,127 @@
+/*
+ * Scan conversion by exact span bounds (docs/renderer.md §4).  For an edge
+ * a -> b with dy != 0 the pixels of row y (centre yc) on its inner side are
+ *   x >= ceil(n / d)  (dy < 0, left edge, pixel on the edge is inside)
+ *   x <  ceil(n / d)  (dy > 0, right edge, pixel on the edge is outside)
+ * with n = |dy| (a.x - h) + sign(dy) dx (yc - a.y), d = |dy| 2^sub, h = 2^(sub-1).
+ * Horizontal edges only bound the rows: yc in [min y, max y).  n grows by
+ * sign(dy) dx 2^sub per row, so the bound is stepped exactly with a remainder.
+ */
+#include "raster.h"
+
+#include "fixed.h"
+
+static void edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int32_t by,
+                      int sub, int row)
+{
+    int64_t dx = (int64_t)bx - ax, dy = (int64_t)by - ay;
+    int64_t ady = dy < 0 ? -dy : dy, sdx = dy < 0 ? -dx : dx;
+    int64_t h = (int64_t)1 << (sub - 1);
+    int64_t yc = ((int64_t)row << sub) + h;
+    int64_t n = ady * (ax - h) + sdx * (yc - ay);
+    e->d = ady << sub;
+    e->left = dy < 0;
+    /* ceil(n / d) = floor((n + d - 1) / d) */
+    e->q = parke_floor_div(n + e->d - 1, e->d);
+    e->r = n + e->d - 1 - e->q * e->d;
+    int64_t step = sdx << sub;
+    e->qs = parke_floor_div(step, e->d);
+    e->rs = step - e->qs * e->d;
+}
+
+int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
+                       int sub, int w, int h)
+{
+    int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
+    t->area2 = 0;
+    for (int i = 0; i < 3; i++) {
+        if (x[i] <= -PARKE_RASTER_MAX_COORD || x[i] >= PARKE_RASTER_MAX_COORD ||
+            y[i] <= -PARKE_RASTER_MAX_COORD || y[i] >= PARKE_RASTER_MAX_COORD)
+            return 0;
+        t->x[i] = x[i];
+        t->y[i] = y[i];
+        ymin = y[i] < ymin ? y[i] : ymin;
+        ymax = y[i] > ymax ? y[i] : ymax;
+        xmin = x[i] < xmin ? x[i] : xmin;
+        xmax = x[i] > xmax ? x[i] : xmax;
+    }
+    t->sub = sub;
+    t->area2 = ((int64_t)x[1] - x[0]) * ((int64_t)y[2] - y[0]) -
+               ((int64_t)x[2] - x[0]) * ((int64_t)y[1] - y[0]);
+    if (t->area2 <= 0)
+        return 0;
+    int64_t half = (int64_t)1 << (sub - 1);
+    /* rows whose centre yc satisfies ymin <= yc < ymax */
+    int64_t r0 = parke_ceil_div(ymin - half, (int64_t)1 << sub);
+    int64_t r1 = parke_ceil_div(ymax - half, (int64_t)1 << sub);
+    int64_t c0 = parke_ceil_div(xmin - half, (int64_t)1 << sub);
+    int64_t c1 = parke_ceil_div(xmax - half, (int64_t)1 << sub);
+    r0 = r0 < 0 ? 0 : r0;
+    r1 = r1 > h ? h : r1;
+    if (r0 >= r1 || c1 <= 0 || c0 >= w)
+        return 0;
+    t->row0 = (int)r0;
+    t->row1 = (int)r1;
+    t->w = w;
+    t->nedges = 0;
+    for (int i = 0; i < 3; i++) {
+        int j = i == 2 ? 0 : i + 1;
+        if (y[i] != y[j])
+            edge_init(&t->e[t->nedges++], x[i], y[i], x[j], y[j], sub, t->row0);
+    }
+    return 1;
+}
+
+void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
+{
+    for (int row = t->row0; row < t->row1; row++) {
+        int64_t xs = 0, xe = t->w;
+        for (int i = 0; i < t->nedges; i++) {
+            ParkeRasterEdge *e = &t->e[i];
+            if (e->left)
+                xs = e->q > xs ? e->q : xs;
+            else
+                xe = e->q < xe ? e->q : xe;
+            e->q += e->qs;
+            e->r += e->rs;
+            if (e->r >= e->d) {
+                e->r -= e->d;
+                e->q++;
+            }
+        }
+        if (xs < xe)
+            fn(ctx, row, (int)xs, (int)xe);
+    }
+}
+
+void parke_plane_grad(const ParkeRasterTri *t, const int32_t a[3], int frac,
+                      int64_t *gx, int64_t *gy)
+{
+    int64_t da1 = (int64_t)a[1] - a[0], da2 = (int64_t)a[2] - a[0];
+    int64_t dx1 = (int64_t)t->x[1] - t->x[0], dx2 = (int64_t)t->x[2] - t->x[0];
+    int64_t dy1 = (int64_t)t->y[1] - t->y[0], dy2 = (int64_t)t->y[2] - t->y[0];
+    int s = t->sub + frac;
+    int64_t nx = da1 * dy2 - da2 * dy1, ny = da2 * dx1 - da1 * dx2;
+    int64_t lim = PARKE_PLANE_MAX_GRAD;
+    int64_t g = parke_round_div(nx * ((int64_t)1 << s), t->area2);
+    *gx = g < -lim ? -lim : g > lim ? lim : g;
+    g = parke_round_div(ny * ((int64_t)1 << s), t->area2);
+    *gy = g < -lim ? -lim : g > lim ? lim : g;
+}
+
+void parke_plane_base(ParkePlane *p, const ParkeRasterTri *t, int32_t a0, int frac,
+                      int64_t gx, int64_t gy)
+{
+    int64_t h = (int64_t)1 << (t->sub - 1);
+    p->gx = gx;
+    p->gy = gy;
+    p->base = (int64_t)a0 * ((int64_t)1 << frac) -
+              parke_rshift_round(gx * (t->x[0] - h) + gy * (t->y[0] - h), t->sub);
+}
+
+void parke_plane_init(ParkePlane *p, const ParkeRasterTri *t, const int32_t a[3], int frac)
+{
+    int64_t gx, gy;
+    parke_plane_grad(t, a, frac, &gx, &gy);
+    parke_plane_base(p, t, a[0], frac, gx, gy);
+}

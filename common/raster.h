@@ -1,0 +1,72 @@
+/*
+ * Exact integer scan conversion of triangles (docs/renderer.md §4).
+ *
+ * Vertices are in sub-pixel units of 2^sub per pixel; pixel (x, y) is
+ * sampled at its centre (2^sub x + 2^(sub-1), 2^sub y + 2^(sub-1)).  A
+ * pixel is inside when every edge function is positive, or zero on a top or
+ * left edge, so triangles sharing an edge never both draw, nor both miss, a
+ * pixel on it.  Only triangles of positive doubled area (clockwise on a
+ * y-down screen) are drawn.
+ */
+#ifndef PARKE_RASTER_H
+#define PARKE_RASTER_H
+
+#include <stdint.h>
+
+#define PARKE_RASTER_MAX_COORD (1 << 20)   /* |x|, |y| in sub-pixel units */
+#define PARKE_PLANE_MAX_GRAD ((int64_t)1 << 40)
+
+/* One edge as an exact DDA of the span bound ceil(n / d), stepped per row. */
+typedef struct ParkeRasterEdge {
+    int64_t q, r;        /* bound = q, r = remainder in [0, d) */
+    int64_t qs, rs, d;   /* per-row step of the quotient and remainder */
+    int left;            /* 1: lower bound (x >= q), 0: upper bound (x < q) */
+} ParkeRasterEdge;
+
+typedef struct ParkeRasterTri {
+    int32_t x[3], y[3];
+    int sub;
+    int64_t area2;       /* doubled signed area, sub-pixel units squared */
+    int row0, row1;      /* rows [row0, row1) after clipping */
+    int w;               /* clip width */
+    int nedges;
+    ParkeRasterEdge e[3];
+} ParkeRasterTri;
+
+/* An affine attribute: value at pixel (x, y) = base + gx * x + gy * y. */
+typedef struct ParkePlane {
+    int64_t base, gx, gy;
+} ParkePlane;
+
+/* Called for each non-empty span [x0, x1) of row y, rows top to bottom. */
+typedef void (*ParkeSpanFn)(void *ctx, int y, int x0, int x1);
+
+/*
+ * Set up triangle (x[i], y[i]) for scanning into a w x h pixel grid.
+ * Returns 1 if some pixel may be drawn, 0 if nothing is (area <= 0, no row
+ * or column inside the grid); coordinates past PARKE_RASTER_MAX_COORD give 0
+ * with area2 = 0.  When it returns 0 with area2 > 0 (clipped away), the
+ * plane functions may still be used on t.
+ */
+int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
+                       int sub, int w, int h);
+/* Call fn for every span of a triangle set up by parke_raster_setup. */
+void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx);
+
+/* Gradients of attribute values a[3] (at the vertices) per pixel, in units of
+ * 2^-frac: g = round_div(N << (sub + frac), area2), clamped to
+ * +-PARKE_PLANE_MAX_GRAD.  |a| <= 2^28, sub + frac <= 20. */
+void parke_plane_grad(const ParkeRasterTri *t, const int32_t a[3], int frac,
+                      int64_t *gx, int64_t *gy);
+/* The plane through a[0] at vertex 0 with the given gradients. */
+void parke_plane_base(ParkePlane *p, const ParkeRasterTri *t, int32_t a0, int frac,
+                      int64_t gx, int64_t gy);
+/* Both of the above. */
+void parke_plane_init(ParkePlane *p, const ParkeRasterTri *t, const int32_t a[3], int frac);
+
+static inline int64_t parke_plane_at(const ParkePlane *p, int x, int y)
+{
+    return p->base + p->gx * x + p->gy * y;
+}
+
+#endif

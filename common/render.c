@@ -1,0 +1,194 @@
+/*
+ * Renderer lifecycle: settings, keyframe, per-frame drawing
+ * (docs/renderer.md §1).
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "render_internal.h"
+
+void parke_render_default_settings(ParkeRenderSettings *s)
+{
+    s->depth_tolerance = 3 << 16;
+    s->ring_scale = 75366;
+    s->outer_scale = 104858;
+    s->border_nx = 8;
+    s->border_ny = 6;
+    s->draw_warp = 1;
+    s->draw_head = 1;
+}
+
+static int check_settings(const ParkeRenderSettings *s)
+{
+    if (s->depth_tolerance < 0 || s->depth_tolerance > (1 << 28) ||
+        s->ring_scale < 0 || s->ring_scale > (4 << 16) ||
+        s->outer_scale < 0 || s->outer_scale > (8 << 16) ||
+        s->border_nx < 1 || s->border_nx > 256 || s->border_ny < 1 || s->border_ny > 256)
+        return PARKE_ERR(EINVAL);
+    return 0;
+}
+
+int parke_renderer_create(const ParkeRenderSettings *s, ParkeRenderer **out)
+{
+    *out = NULL;
+    ParkeRenderSettings def;
+    if (!s) {
+        parke_render_default_settings(&def);
+        s = &def;
+    }
+    if (check_settings(s) < 0)
+        return PARKE_ERR(EINVAL);
+    ParkeRenderer *r = calloc(1, sizeof(*r));
+    if (!r)
+        return PARKE_ERR(ENOMEM);
+    r->s = *s;
+    parke_render_dsp_init(&r->dsp);
+    *out = r;
+    return 0;
+}
+
+static void drop_keyframe(ParkeRenderer *r)
+{
+    for (int p = 0; p < 3; p++)
+        free(r->tex[p].data);
+    free(r->key);
+    free(r->key_front);
+    free(r->corner_fill);
+    free(r->dmax);
+    free(r->def);
+    free(r->cur);
+    free(r->zbuf);
+    free(r->zbuf_c);
+    free(r->wkey);
+    free(r->wcur);
+    free(r->wtri);
+    ParkeRenderSettings s = r->s;
+    ParkeRenderDSP dsp = r->dsp;
+    memset(r, 0, sizeof(*r));
+    r->s = s;
+    r->dsp = dsp;
+}
+
+void parke_renderer_free(ParkeRenderer **r)
+{
+    if (!r || !*r)
+        return;
+    drop_keyframe(*r);
+    free(*r);
+    *r = NULL;
+}
+
+/* Copy a plane with one replicated column and row (ParkeTexPlane). */
+static int tex_copy(ParkeTexPlane *t, const uint8_t *src, ptrdiff_t stride, int w, int h)
+{
+    t->w = w;
+    t->h = h;
+    t->stride = w + 1;
+    t->data = malloc((size_t)(w + 1) * (h + 1));
+    if (!t->data)
+        return PARKE_ERR(ENOMEM);
+    for (int y = 0; y <= h; y++) {
+        uint8_t *d = t->data + y * t->stride;
+        memcpy(d, src + (y < h ? y : h - 1) * stride, (size_t)w);
+        d[w] = d[w - 1];
+    }
+    return 0;
+}
+
+static int check_model(const ParkeModel *m)
+{
+    if (!m->nverts || m->nverts > PARKE_MAX_VERTICES || m->ntris > PARKE_MAX_TRIANGLES ||
+        !m->verts || (m->ntris && !m->tris) || (m->nring && !m->ring))
+        return PARKE_ERR_DATA;
+    for (uint32_t t = 0; t < m->ntris; t++)
+        for (int k = 0; k < 3; k++)
+            if (m->tris[t].v[k] >= m->nverts)
+                return PARKE_ERR_DATA;
+    for (uint32_t k = 0; k < m->nring; k++)
+        if (m->ring[k] >= m->nverts)
+            return PARKE_ERR_DATA;
+    return 0;
+}
+
+static int alloc_keyframe(ParkeRenderer *r, const ParkeModel *m)
+{
+    size_t nv = m->nverts, nt = m->ntris ? m->ntris : 1;
+    r->key = malloc(nv * sizeof(*r->key));
+    r->cur = malloc(nv * sizeof(*r->cur));
+    r->def = malloc(nv * sizeof(*r->def));
+    r->key_front = malloc(nt);
+    r->corner_fill = malloc(nt * 9);
+    r->dmax = malloc((size_t)(r->w + 2) * (r->h + 2) * sizeof(int32_t));
+    r->zbuf = malloc((size_t)r->w * r->h * sizeof(int32_t));
+    r->zbuf_c = malloc((size_t)r->cw * r->ch * sizeof(int32_t));
+    if (!r->key || !r->cur || !r->def || !r->key_front || !r->corner_fill || !r->dmax ||
+        !r->zbuf || !r->zbuf_c)
+        return PARKE_ERR(ENOMEM);
+    return 0;
+}
+
+int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
+                                const ParkePicture *keyframe, const ParkePose *pose,
+                                const int32_t *au_q12, int nau, int32_t focal)
+{
+    if (!r || !model || !keyframe || !pose || keyframe->w < 1 || keyframe->h < 1 ||
+        keyframe->w > 16384 || keyframe->h > 16384 || nau < 0 || (nau && !au_q12))
+        return PARKE_ERR(EINVAL);
+    drop_keyframe(r);
+    int err = check_model(model);
+    if (err < 0)
+        return err;
+    r->model = model;
+    r->nau = parke_model_num_aus(model);
+    r->focal = focal;
+    r->w = keyframe->w;
+    r->h = keyframe->h;
+    r->cw = (r->w + 1) / 2;
+    r->ch = (r->h + 1) / 2;
+    if ((err = alloc_keyframe(r, model)) < 0)
+        goto fail;
+    for (int p = 0; p < 3; p++) {
+        int w = p ? r->cw : r->w, h = p ? r->ch : r->h;
+        if ((err = tex_copy(&r->tex[p], keyframe->data[p], keyframe->stride[p], w, h)) < 0)
+            goto fail;
+    }
+    parke_deform(model, au_q12, nau, r->def);
+    if ((err = parke_project(r->def, (int)model->nverts, pose, focal, r->key)) < 0)
+        goto fail;
+    if ((err = parke_render_depth_map(r)) < 0 || (err = parke_render_fill_colours(r)) < 0 ||
+        (err = parke_render_warp_setup(r)) < 0)
+        goto fail;
+    r->have_key = 1;
+    return 0;
+fail:
+    drop_keyframe(r);
+    return err;
+}
+
+/* The keyframe picture itself, from the texture copies. */
+static void copy_keyframe(const ParkeRenderer *r, ParkePicture *out)
+{
+    for (int p = 0; p < 3; p++) {
+        const ParkeTexPlane *t = &r->tex[p];
+        for (int y = 0; y < t->h; y++)
+            memcpy(out->data[p] + y * out->stride[p], t->data + y * t->stride, (size_t)t->w);
+    }
+}
+
+int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
+                        int nau, ParkePicture *out)
+{
+    if (!r || !pose || !out || !r->have_key || out->w != r->w || out->h != r->h ||
+        out->stride[1] != out->stride[2] || nau < 0 || (nau && !au_q12))
+        return PARKE_ERR(EINVAL);
+    parke_deform(r->model, au_q12, nau, r->def);
+    int err = parke_project(r->def, (int)r->model->nverts, pose, r->focal, r->cur);
+    if (err < 0)
+        return err;
+    copy_keyframe(r, out);
+    if (r->s.draw_warp)
+        parke_render_warp_draw(r, out);
+    if (r->s.draw_head)
+        parke_render_head_draw(r, out);
+    return 0;
+}

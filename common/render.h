@@ -1,0 +1,69 @@
+/*
+ * The bit-exact renderer: from model parameters to a 4:2:0 picture
+ * (docs/renderer.md is normative; DESIGN.md §2).
+ *
+ *   ParkeRenderSettings s;
+ *   parke_render_default_settings(&s);
+ *   ParkeRenderer *r;
+ *   parke_renderer_create(&s, &r);
+ *   parke_renderer_set_keyframe(r, model, &keyframe, &key_pose, key_au, nau, focal);
+ *   for each frame: parke_renderer_draw(r, &pose, au, nau, &out);
+ *   parke_renderer_free(&r);
+ *
+ * The renderer keeps a copy of the keyframe picture and a reference to the
+ * model: the model must stay valid and unchanged until the next
+ * set_keyframe or free.
+ */
+#ifndef PARKE_RENDER_H
+#define PARKE_RENDER_H
+
+#include <stdint.h>
+
+#include "model.h"
+#include "parke/common.h"
+#include "pose.h"
+
+typedef struct ParkeRenderer ParkeRenderer;
+
+/* Every field changes pixels, so a conforming decoder uses the defaults
+ * unless the bitstream says otherwise. */
+typedef struct ParkeRenderSettings {
+    int32_t depth_tolerance;   /* texture depth test tolerance, Q16 mm; default 196608 (3 mm) */
+    int32_t ring_scale;        /* inner warp ring about its centroid, Q16; default 75366 (1.15) */
+    int32_t outer_scale;       /* outer (half-moving) ring, Q16; default 104858 (1.6) */
+    int border_nx, border_ny;  /* border control points: segments per edge; default 8, 6 */
+    int draw_warp;             /* 0: background is the plain keyframe; default 1 */
+    int draw_head;             /* 0: no head pass (debug); default 1 */
+} ParkeRenderSettings;
+
+void parke_render_default_settings(ParkeRenderSettings *s);
+/* Returns 0, PARKE_ERR(EINVAL) for bad settings, PARKE_ERR(ENOMEM). */
+int parke_renderer_create(const ParkeRenderSettings *s, ParkeRenderer **out);
+void parke_renderer_free(ParkeRenderer **r);
+
+/*
+ * Set the keyframe: model (the specific model), the keyframe picture, the
+ * pose and AU intensities (Q12, nau entries, NULL = neutral) at which the
+ * model's vertices project onto the picture, focal length Q16 pixels (0 =
+ * orthographic).  Computes texture positions, the texture depth map, the
+ * fill colours and the warp mesh.  Returns 0 or a negative error
+ * (PARKE_ERR(EINVAL), PARKE_ERR_DATA for a model with bad indices,
+ * PARKE_ERR(ENOMEM)); on error the renderer has no keyframe.
+ */
+int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
+                                const ParkePicture *keyframe, const ParkePose *pose,
+                                const int32_t *au_q12, int nau, int32_t focal);
+
+/*
+ * Draw one frame at pose / au_q12 into out (allocated by the caller, the
+ * keyframe's size).  Returns 0, PARKE_ERR(EINVAL) (no keyframe, size
+ * mismatch, scale <= 0).  No allocation.
+ */
+int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
+                        int nau, ParkePicture *out);
+
+/* 4:2:0 -> packed RGB24 (w*3 bytes per row at rgb_stride): integer BT.601
+ * limited range, nearest chroma sample (docs/renderer.md §9). */
+void parke_picture_to_rgb24(const ParkePicture *pic, uint8_t *rgb, ptrdiff_t rgb_stride);
+
+#endif

@@ -1,0 +1,101 @@
+/*
+ * The per-pixel kernels in plain C.  Values are stepped by adding the plane
+ * gradients, which equals parke_plane_at() exactly (integer arithmetic).
+ */
+#include "render_internal.h"
+
+static void warp_span(void *vc, int y, int x0, int x1)
+{
+    const ParkeWarpSpan *c = vc;
+    int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
+    int64_t gu = c->u.gx, gv = c->v.gx;
+    uint8_t *d0 = c->dst[0] + y * c->dst_stride;
+    if (c->nplanes == 1) {
+        for (int x = x0; x < x1; x++, u += gu, v += gv)
+            d0[x] = parke_sample_bilinear(c->tex[0], u, v);
+        return;
+    }
+    uint8_t *d1 = c->dst[1] + y * c->dst_stride;
+    for (int x = x0; x < x1; x++, u += gu, v += gv) {
+        d0[x] = parke_sample_bilinear(c->tex[0], u, v);
+        d1[x] = parke_sample_bilinear(c->tex[1], u, v);
+    }
+}
+
+static int32_t clamp_depth(int64_t z)
+{
+    return (int32_t)(z < -PARKE_DEPTH_LIMIT ? -PARKE_DEPTH_LIMIT
+                     : z > PARKE_DEPTH_LIMIT ? PARKE_DEPTH_LIMIT : z);
+}
+
+/* Did the keyframe see the surface at luma texel position (u, v) (Q16 luma
+ * texels >> shift_extra) with keyframe depth zk (Q17 mm)? */
+static int seen(const ParkeHeadSpan *c, int64_t tx, int64_t ty, int64_t zk)
+{
+    tx = tx < -1 ? -1 : tx > c->dw ? c->dw : tx;
+    ty = ty < -1 ? -1 : ty > c->dh ? c->dh : ty;
+    return zk - c->tol <= c->dmax[(ty + 1) * c->dstride + tx + 1];
+}
+
+static uint8_t fill_at(const ParkePlane *p, int x, int y)
+{
+    return parke_clip_u8((int32_t)parke_rshift_round(parke_plane_at(p, x, y), PARKE_FILL_FRAC));
+}
+
+static void head_span_luma(void *vc, int y, int x0, int x1)
+{
+    ParkeHeadSpan *c = vc;
+    int64_t z = parke_plane_at(&c->z, x0, y), gz = c->z.gx;
+    int64_t u = parke_plane_at(&c->u, x0, y), gu = c->u.gx;
+    int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
+    int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
+    int32_t *zb = c->zbuf + y * c->zstride;
+    uint8_t *d = c->dst[0] + y * c->dst_stride;
+    for (int x = x0; x < x1; x++, z += gz, u += gu, v += gv, zk += gzk) {
+        int32_t zi = clamp_depth(z);
+        if (zi >= zb[x])
+            continue;
+        zb[x] = zi;
+        if (c->seen_possible && seen(c, u >> 16, v >> 16, zk)) {
+            d[x] = parke_sample_bilinear(c->tex[0], u, v);
+            continue;
+        }
+        if (!c->fill_ready)
+            parke_head_fill_init(c);
+        d[x] = fill_at(&c->fill[0], x, y);
+    }
+}
+
+static void head_span_chroma(void *vc, int y, int x0, int x1)
+{
+    ParkeHeadSpan *c = vc;
+    int64_t z = parke_plane_at(&c->z, x0, y), gz = c->z.gx;
+    int64_t u = parke_plane_at(&c->u, x0, y), gu = c->u.gx;
+    int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
+    int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
+    int32_t *zb = c->zbuf + y * c->zstride;
+    uint8_t *d0 = c->dst[0] + y * c->dst_stride, *d1 = c->dst[1] + y * c->dst_stride;
+    for (int x = x0; x < x1; x++, z += gz, u += gu, v += gv, zk += gzk) {
+        int32_t zi = clamp_depth(z);
+        if (zi >= zb[x])
+            continue;
+        zb[x] = zi;
+        /* chroma texels are two luma texels; chroma depth is Q16 mm */
+        if (c->seen_possible && seen(c, u >> 15, v >> 15, 2 * zk)) {
+            d0[x] = parke_sample_bilinear(c->tex[0], u, v);
+            d1[x] = parke_sample_bilinear(c->tex[1], u, v);
+            continue;
+        }
+        if (!c->fill_ready)
+            parke_head_fill_init(c);
+        d0[x] = fill_at(&c->fill[0], x, y);
+        d1[x] = fill_at(&c->fill[1], x, y);
+    }
+}
+
+void parke_render_dsp_init(ParkeRenderDSP *dsp)
+{
+    dsp->warp_span = warp_span;
+    dsp->head_span_luma = head_span_luma;
+    dsp->head_span_chroma = head_span_chroma;
+}

@@ -1,0 +1,108 @@
+/*
+ * Texture mapping of the head with a z-buffer and the texture depth test
+ * (thesis §6.2, docs/renderer.md §6).  Triangles in index order; the luma
+ * and the chroma planes are drawn as two passes of the same triangle.
+ */
+#include <string.h>
+
+#include "render_internal.h"
+
+void parke_head_fill_init(ParkeHeadSpan *c)
+{
+    int32_t a[3];
+    int comp0 = c->chroma ? 1 : 0, n = c->chroma ? 2 : 1;
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < 3; k++)
+            a[k] = c->corner_fill[3 * k + comp0 + i];
+        parke_plane_init(&c->fill[i], c->tri, a, PARKE_FILL_FRAC);
+    }
+    c->fill_ready = 1;
+}
+
+/* Bounding box of the projected vertices in pixels of a grid with 2^sub
+ * sub-pixel units, clipped; clears the z-buffer there. */
+static void clear_zbuf(int32_t *zb, int w, int h, const ParkeScreenVertex *sv, uint32_t n,
+                       int sub)
+{
+    int32_t x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+    for (uint32_t i = 0; i < n; i++) {
+        x0 = sv[i].x < x0 ? sv[i].x : x0;
+        x1 = sv[i].x > x1 ? sv[i].x : x1;
+        y0 = sv[i].y < y0 ? sv[i].y : y0;
+        y1 = sv[i].y > y1 ? sv[i].y : y1;
+    }
+    /* one pixel of margin; covers every pixel centre inside the hull */
+    int64_t c0 = (x0 >> sub) - 1, c1 = (x1 >> sub) + 1, r0 = (y0 >> sub) - 1, r1 = (y1 >> sub) + 1;
+    c0 = c0 < 0 ? 0 : c0;
+    r0 = r0 < 0 ? 0 : r0;
+    c1 = c1 >= w ? w - 1 : c1;
+    r1 = r1 >= h ? h - 1 : r1;
+    for (int64_t y = r0; y <= r1; y++)
+        for (int64_t x = c0; x <= c1; x++)
+            zb[y * w + x] = INT32_MAX;
+}
+
+static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
+{
+    const ParkeTriangle *tri = &r->model->tris[t];
+    int32_t x[3], y[3], z[3], u[3], v[3], zk[3];
+    for (int k = 0; k < 3; k++) {
+        const ParkeScreenVertex *c = &r->cur[tri->v[k]], *kv = &r->key[tri->v[k]];
+        x[k] = c->x, y[k] = c->y, z[k] = c->z;
+        u[k] = kv->x, v[k] = kv->y, zk[k] = kv->z;
+    }
+    ParkeRasterTri rt;
+    int luma = parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
+    if (rt.area2 <= 0)
+        return;                          /* back-facing or degenerate */
+    ParkeHeadSpan c;
+    int64_t g[4][2];
+    c.seen_possible = r->key_front[t];
+    parke_plane_grad(&rt, z, PARKE_DEPTH_FRAC, &g[0][0], &g[0][1]);
+    if (c.seen_possible) {
+        parke_plane_grad(&rt, u, PARKE_TEX_FRAC, &g[1][0], &g[1][1]);
+        parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &g[2][0], &g[2][1]);
+        parke_plane_grad(&rt, zk, PARKE_DEPTH_FRAC, &g[3][0], &g[3][1]);
+    } else {
+        memset(g[1], 0, sizeof(g) - sizeof(g[0]));
+    }
+    c.tri = &rt;
+    c.corner_fill = &r->corner_fill[9 * t];
+    c.dmax = r->dmax;
+    c.dstride = r->w + 2;
+    c.dw = r->w;
+    c.dh = r->h;
+    c.tol = 2 * (int64_t)r->s.depth_tolerance;
+    for (int pass = 0; pass < 2; pass++) {
+        int sub = PARKE_SUBPIXEL_FRAC + pass;
+        if (pass && !parke_raster_setup(&rt, x, y, sub, r->cw, r->ch))
+            break;
+        if (!pass && !luma)
+            continue;
+        /* chroma: one more sub-pixel bit and one less fraction bit, so the
+         * gradients are the same numbers */
+        parke_plane_base(&c.z, &rt, z[0], PARKE_DEPTH_FRAC - pass, g[0][0], g[0][1]);
+        parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC - pass, g[1][0], g[1][1]);
+        parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC - pass, g[2][0], g[2][1]);
+        parke_plane_base(&c.zk, &rt, zk[0], PARKE_DEPTH_FRAC - pass, g[3][0], g[3][1]);
+        c.fill_ready = 0;
+        c.chroma = pass;
+        c.dst[0] = out->data[pass];
+        c.dst[1] = out->data[2];
+        c.dst_stride = out->stride[pass];
+        c.zbuf = pass ? r->zbuf_c : r->zbuf;
+        c.zstride = pass ? r->cw : r->w;
+        c.tex[0] = &r->tex[pass];
+        c.tex[1] = &r->tex[2];
+        parke_raster_scan(&rt, pass ? r->dsp.head_span_chroma : r->dsp.head_span_luma, &c);
+    }
+}
+
+void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out)
+{
+    const ParkeModel *m = r->model;
+    clear_zbuf(r->zbuf, r->w, r->h, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC);
+    clear_zbuf(r->zbuf_c, r->cw, r->ch, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC + 1);
+    for (uint32_t t = 0; t < m->ntris; t++)
+        head_tri(r, t, out);
+}

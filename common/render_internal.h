@@ -1,0 +1,119 @@
+/*
+ * Renderer internals shared by render*.c (not a public header).
+ */
+#ifndef PARKE_RENDER_INTERNAL_H
+#define PARKE_RENDER_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fixed.h"
+#include "project.h"
+#include "raster.h"
+#include "render.h"
+
+#define PARKE_TEX_FRAC 12        /* luma texture coordinates: Q4 -> Q16 texels */
+#define PARKE_DEPTH_FRAC 1       /* luma depth planes: Q16 mm -> Q17 mm */
+#define PARKE_FILL_FRAC 16       /* fill colour planes */
+#define PARKE_DEPTH_LIMIT (1 << 30)
+#define PARKE_DEPTH_EMPTY INT32_MAX   /* texture depth map: no surface */
+#define PARKE_DEPTH_OUTSIDE INT32_MIN /* border of the 3x3 maximum map */
+
+/* A texture plane with one replicated column right and one row below, so
+ * that the bilinear sampler reads [i, i+1] x [j, j+1] without clamping. */
+typedef struct ParkeTexPlane {
+    uint8_t *data;
+    ptrdiff_t stride;
+    int w, h;
+} ParkeTexPlane;
+
+/* Bilinear sample at (u, v), Q16 texels of this plane (texel i has its
+ * centre at i + 0.5): weights in 1/16 steps (docs/renderer.md §6). */
+static inline uint8_t parke_sample_bilinear(const ParkeTexPlane *t, int64_t u, int64_t v)
+{
+    int64_t s = u - 32768, r = v - 32768;
+    int64_t smax = (int64_t)(t->w - 1) << 16, rmax = (int64_t)(t->h - 1) << 16;
+    s = s < 0 ? 0 : s > smax ? smax : s;
+    r = r < 0 ? 0 : r > rmax ? rmax : r;
+    int fx = (int)(s >> 12) & 15, fy = (int)(r >> 12) & 15;
+    const uint8_t *p = t->data + (r >> 16) * t->stride + (s >> 16);
+    int a = p[0] * (16 - fx) + p[1] * fx;
+    int b = p[t->stride] * (16 - fx) + p[t->stride + 1] * fx;
+    return (uint8_t)((a * (16 - fy) + b * fy + 128) >> 8);
+}
+
+/* State of one head triangle while its spans are drawn. */
+typedef struct ParkeHeadSpan {
+    ParkePlane u, v, z, zk;
+    ParkePlane fill[3];          /* Y (luma pass) or Cb, Cr (chroma pass) */
+    int fill_ready;
+    const ParkeRasterTri *tri;
+    const uint8_t *corner_fill;  /* [corner][component], 9 bytes */
+    int seen_possible;           /* the keyframe saw the triangle's front */
+    int chroma;
+    uint8_t *dst[2];
+    ptrdiff_t dst_stride;
+    int32_t *zbuf;
+    ptrdiff_t zstride;
+    const ParkeTexPlane *tex[2];
+    const int32_t *dmax;         /* 3x3 maximum of the texture depth map, padded */
+    ptrdiff_t dstride;
+    int dw, dh;                  /* luma texture size */
+    int64_t tol;                 /* Q17 mm */
+} ParkeHeadSpan;
+
+/* One background warp triangle. */
+typedef struct ParkeWarpSpan {
+    ParkePlane u, v;
+    int nplanes;                 /* 1 luma, 2 chroma */
+    uint8_t *dst[2];
+    ptrdiff_t dst_stride;
+    const ParkeTexPlane *tex[2];
+} ParkeWarpSpan;
+
+/* Hot kernels, filled by parke_render_dsp_init (C versions; SIMD later). */
+typedef struct ParkeRenderDSP {
+    ParkeSpanFn warp_span;       /* ctx: ParkeWarpSpan */
+    ParkeSpanFn head_span_luma;  /* ctx: ParkeHeadSpan */
+    ParkeSpanFn head_span_chroma;
+} ParkeRenderDSP;
+
+void parke_render_dsp_init(ParkeRenderDSP *dsp);
+void parke_head_fill_init(ParkeHeadSpan *c);
+
+struct ParkeRenderer {
+    ParkeRenderSettings s;
+    ParkeRenderDSP dsp;
+    int have_key;
+    const ParkeModel *model;
+    int nau;
+    int32_t focal;
+    int w, h, cw, ch;
+    ParkeTexPlane tex[3];
+    ParkeScreenVertex *key;      /* texture position and keyframe depth per vertex */
+    uint8_t *key_front;          /* per triangle */
+    uint8_t *corner_fill;        /* per triangle: 3 corners x (Y, Cb, Cr) */
+    int32_t *dmax;               /* (w + 2) x (h + 2), Q17 mm */
+    /* per-frame scratch */
+    ParkeVec3i *def;
+    ParkeScreenVertex *cur;
+    int32_t *zbuf, *zbuf_c;
+    /* warp mesh */
+    int nborder, nwarp, nwtri;
+    int32_t *wkey, *wcur;        /* 2 per point, Q4 luma */
+    uint16_t *wtri;
+};
+
+/* render_keyframe.c */
+int parke_render_depth_map(ParkeRenderer *r);
+/* render_fill.c */
+int parke_render_fill_colours(ParkeRenderer *r);
+/* render_warp.c */
+int parke_render_warp_setup(ParkeRenderer *r);
+void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key,
+                              int32_t *pts);
+void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out);
+/* render_head.c */
+void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out);
+
+#endif

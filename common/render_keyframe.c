@@ -1,0 +1,75 @@
+/*
+ * The texture depth map (thesis §6.2, docs/renderer.md §5): the depth of the
+ * model as the keyframe camera saw it, one cell per luma texel, and its
+ * maximum over every 3x3 neighbourhood, which the texture test reads.
+ */
+#include <stdlib.h>
+
+#include "render_internal.h"
+
+typedef struct DepthSpan {
+    ParkePlane z;
+    int32_t *map;
+    int w;
+} DepthSpan;
+
+static void depth_span(void *vc, int y, int x0, int x1)
+{
+    DepthSpan *c = vc;
+    int32_t *m = c->map + (ptrdiff_t)y * c->w;
+    int64_t z = parke_plane_at(&c->z, x0, y);
+    for (int x = x0; x < x1; x++, z += c->z.gx) {
+        int64_t zc = z < -PARKE_DEPTH_LIMIT ? -PARKE_DEPTH_LIMIT
+                     : z > PARKE_DEPTH_LIMIT ? PARKE_DEPTH_LIMIT : z;
+        if (zc < m[x])
+            m[x] = (int32_t)zc;
+    }
+}
+
+/* dmax[(y+1)(w+2) + x+1] = max of map over the 3x3 cells around (x, y)
+ * inside the picture; the one-cell border is PARKE_DEPTH_OUTSIDE. */
+static void max3x3(const int32_t *map, int w, int h, int32_t *dmax)
+{
+    ptrdiff_t ds = w + 2;
+    for (int i = 0; i < (w + 2) * (h + 2); i++)
+        dmax[i] = PARKE_DEPTH_OUTSIDE;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            int32_t m = INT32_MIN;
+            for (int j = y - 1; j <= y + 1; j++)
+                for (int i = x - 1; i <= x + 1; i++)
+                    if (j >= 0 && j < h && i >= 0 && i < w && map[j * w + i] > m)
+                        m = map[j * w + i];
+            dmax[(y + 1) * ds + x + 1] = m;
+        }
+}
+
+int parke_render_depth_map(ParkeRenderer *r)
+{
+    const ParkeModel *m = r->model;
+    int32_t *map = malloc((size_t)r->w * r->h * sizeof(int32_t));
+    if (!map)
+        return PARKE_ERR(ENOMEM);
+    for (int i = 0; i < r->w * r->h; i++)
+        map[i] = PARKE_DEPTH_EMPTY;
+    DepthSpan c = { .map = map, .w = r->w };
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        const ParkeTriangle *tri = &m->tris[t];
+        int32_t x[3], y[3], z[3];
+        for (int k = 0; k < 3; k++) {
+            x[k] = r->key[tri->v[k]].x;
+            y[k] = r->key[tri->v[k]].y;
+            z[k] = r->key[tri->v[k]].z;
+        }
+        ParkeRasterTri rt;
+        int vis = parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
+        r->key_front[t] = rt.area2 > 0;
+        if (!vis)
+            continue;
+        parke_plane_init(&c.z, &rt, z, PARKE_DEPTH_FRAC);
+        parke_raster_scan(&rt, depth_span, &c);
+    }
+    max3x3(map, r->w, r->h, r->dmax);
+    free(map);
+    return 0;
+}

@@ -1,0 +1,146 @@
+/*
+ * Rubber-sheet warp of the background (thesis ch. 2, docs/renderer.md §8):
+ * control points on the frame border (fixed), a ring that follows the head
+ * and an outer ring that moves by half, triangulated once at the keyframe.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "delaunay.h"
+#include "render_internal.h"
+
+static int32_t clampi(int64_t v, int64_t lo, int64_t hi)
+{
+    return (int32_t)(v < lo ? lo : v > hi ? hi : v);
+}
+
+static int border_points(const ParkeRenderer *r, int32_t *p)
+{
+    int nx = r->s.border_nx, ny = r->s.border_ny, n = 0;
+    int64_t W = 16 * (int64_t)r->w, H = 16 * (int64_t)r->h;
+    for (int e = 0; e < 2; e++)
+        for (int i = 0; i <= nx; i++) {
+            p[2 * n] = (int32_t)(i * W / nx);
+            p[2 * n + 1] = (int32_t)(e ? H : 0);
+            n++;
+        }
+    for (int e = 0; e < 2; e++)
+        for (int j = 1; j < ny; j++) {
+            p[2 * n] = (int32_t)(e ? W : 0);
+            p[2 * n + 1] = (int32_t)(j * H / ny);
+            n++;
+        }
+    return n;
+}
+
+/* Ring points from projected vertices sv: inner ring scaled about the ring
+ * centroid by ring_scale, outer ring by outer_scale and clamped to the frame.
+ * key = 1: keyframe positions; 0: current (the outer ring moves by half). */
+void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key,
+                              int32_t *pts)
+{
+    const ParkeModel *m = r->model;
+    int n = (int)m->nring;
+    int32_t *in = pts + 2 * r->nborder, *out = in + 2 * n;
+    if (!n)
+        return;
+    int64_t sx = 0, sy = 0;
+    for (int k = 0; k < n; k++) {
+        sx += sv[m->ring[k]].x;
+        sy += sv[m->ring[k]].y;
+    }
+    int64_t cx = parke_round_div(sx, n), cy = parke_round_div(sy, n);
+    int64_t lim = PARKE_SCREEN_LIMIT, W = 16 * (int64_t)r->w, H = 16 * (int64_t)r->h;
+    for (int k = 0; k < n; k++) {
+        int64_t dx = sv[m->ring[k]].x - cx, dy = sv[m->ring[k]].y - cy;
+        in[2 * k] = clampi(cx + parke_rshift_round(dx * r->s.ring_scale, 16), -lim, lim);
+        in[2 * k + 1] = clampi(cy + parke_rshift_round(dy * r->s.ring_scale, 16), -lim, lim);
+        int64_t ox = clampi(cx + parke_rshift_round(dx * r->s.outer_scale, 16), 0, W);
+        int64_t oy = clampi(cy + parke_rshift_round(dy * r->s.outer_scale, 16), 0, H);
+        if (!key) {
+            const int32_t *o = r->wkey + 2 * (r->nborder + n + k);
+            ox = o[0] + parke_rshift_round(ox - o[0], 1);
+            oy = o[1] + parke_rshift_round(oy - o[1], 1);
+        }
+        out[2 * k] = (int32_t)ox;
+        out[2 * k + 1] = (int32_t)oy;
+    }
+}
+
+int parke_render_warp_setup(ParkeRenderer *r)
+{
+    int nb = 2 * (r->s.border_nx + 1) + 2 * (r->s.border_ny - 1);
+    int n = nb + 2 * (int)r->model->nring;
+    if (n > 65536)
+        return PARKE_ERR_LIMIT;
+    r->nborder = nb;
+    r->nwarp = n;
+    r->wkey = malloc((size_t)n * 2 * sizeof(int32_t));
+    r->wcur = malloc((size_t)n * 2 * sizeof(int32_t));
+    r->wtri = malloc((size_t)n * 2 * 3 * sizeof(uint16_t));
+    if (!r->wkey || !r->wcur || !r->wtri)
+        return PARKE_ERR(ENOMEM);
+    border_points(r, r->wkey);
+    parke_render_warp_points(r, r->key, 1, r->wkey);
+    memcpy(r->wcur, r->wkey, (size_t)n * 2 * sizeof(int32_t));
+    int nt = parke_delaunay(r->wkey, n, r->wtri, 2 * n);
+    if (nt < 0)
+        return nt;
+    r->nwtri = nt;
+    return 0;
+}
+
+static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
+{
+    int32_t x[3], y[3], u[3], v[3];
+    for (int k = 0; k < 3; k++) {
+        x[k] = r->wcur[2 * t[k]];
+        y[k] = r->wcur[2 * t[k] + 1];
+        u[k] = r->wkey[2 * t[k]];
+        v[k] = r->wkey[2 * t[k] + 1];
+    }
+    ParkeRasterTri rt;
+    ParkeWarpSpan c;
+    int64_t gux, guy, gvx, gvy;
+    int luma = parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
+    if (rt.area2 <= 0)
+        return;          /* folded over (or degenerate): not drawn */
+    /* the chroma planes (sub 5, frac 11) have the same gradients */
+    parke_plane_grad(&rt, u, PARKE_TEX_FRAC, &gux, &guy);
+    parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &gvx, &gvy);
+    if (luma) {
+        parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC, gux, guy);
+        parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC, gvx, gvy);
+        c.nplanes = 1;
+        c.dst[0] = out->data[0];
+        c.dst_stride = out->stride[0];
+        c.tex[0] = &r->tex[0];
+        parke_raster_scan(&rt, r->dsp.warp_span, &c);
+    }
+    if (parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw, r->ch)) {
+        parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC - 1, gux, guy);
+        parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC - 1, gvx, gvy);
+        c.nplanes = 2;
+        c.dst[0] = out->data[1];
+        c.dst[1] = out->data[2];
+        c.dst_stride = out->stride[1];
+        c.tex[0] = &r->tex[1];
+        c.tex[1] = &r->tex[2];
+        parke_raster_scan(&rt, r->dsp.warp_span, &c);
+    }
+}
+
+void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out)
+{
+    parke_render_warp_points(r, r->cur, 0, r->wcur);
+    for (int t = 0; t < r->nwtri; t++) {
+        const uint16_t *tri = &r->wtri[3 * t];
+        /* a triangle at its keyframe place maps the keyframe onto itself,
+         * which is already in out */
+        if (!memcmp(&r->wcur[2 * tri[0]], &r->wkey[2 * tri[0]], 8) &&
+            !memcmp(&r->wcur[2 * tri[1]], &r->wkey[2 * tri[1]], 8) &&
+            !memcmp(&r->wcur[2 * tri[2]], &r->wkey[2 * tri[2]], 8))
+            continue;
+        warp_tri(r, tri, out);
+    }
+}
