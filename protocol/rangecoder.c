@@ -189,6 +189,8 @@ int parke_rc_dec_finish(const ParkeRangeDecoder *d)
 void parke_sint_ctx_init(ParkeSintCtx *c)
 {
     parke_rc_prob_init(c->zero, 2);
+    /* Most residuals after a zero residual are zero again: start there. */
+    c->zero[0] = PARKE_SINT_ZERO_INIT;
     parke_rc_prob_init(c->sign, 3);
     parke_rc_prob_init(c->prefix, PARKE_SINT_PREFIX_CTX);
 }

@@ -70,7 +70,8 @@ int parke_rc_dec_finish(const ParkeRangeDecoder *d);
 
 /*
  * Binarised signed integers (docs/bitstream.md, 4.5), |v| <= 2^31 - 1:
- *   nonzero flag   (context zero[cond != 0])
+ *   nonzero flag   (context zero[cond != 0]; zero[0] starts at 7/8, all
+ *                  other contexts at 1/2)
  *   sign           (context sign[cond < 0 ? 0 : cond == 0 ? 1 : 2])
  *   class c = floor(log2 |v|) in unary: c ones then a zero unless c == 30,
  *                  the i-th bit with context prefix[min(i, 7)]
@@ -79,6 +80,7 @@ int parke_rc_dec_finish(const ParkeRangeDecoder *d);
  * previous residual, a neighbour's value) that selects contexts.
  */
 #define PARKE_SINT_PREFIX_CTX 8
+#define PARKE_SINT_ZERO_INIT 28672      /* zero[0] starts at P(v == 0) = 7/8 */
 #define PARKE_SINT_MAX_CLASS 30
 
 typedef struct ParkeSintCtx {
