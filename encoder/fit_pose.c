@@ -1,0 +1,331 @@
+/* The full fit: pose, SUs and AUs to the landmarks by Levenberg-Marquardt
+ * with Tikhonov priors and box constraints (docs/fitting.md). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fit_internal.h"
+#include "parke/common.h"
+
+#define NPOSE 6
+#define MAXP (NPOSE + PARKE_MAX_UNITS)
+#define MAXR (2 * PARKE_NUM_LANDMARKS + PARKE_MAX_UNITS)
+#define ANGLE_MAX 1.5      /* yaw, pitch within about +-86 degrees */
+
+typedef struct Problem {
+    const ParkeFitLmModel *lmm;
+    const float (*lm)[2];
+    const ParkeFitSettings *set;
+    double sigma;                  /* landmark noise, pixels */
+    int nact, act[PARKE_MAX_UNITS];/* fitted units */
+    double unit[PARKE_MAX_UNITS];  /* all intensities */
+    double lo[MAXP], hi[MAXP];     /* box of every parameter */
+    double jn[PARKE_FIT_JAW_END][2], jt[PARKE_FIT_JAW_END][2];
+} Problem;
+
+static void unpack(Problem *pb, const double *x, ParkePosef *pose)
+{
+    pose->yaw = x[0], pose->pitch = x[1], pose->roll = x[2];
+    pose->tx = x[3], pose->ty = x[4], pose->scale = exp(x[5]);
+    for (int i = 0; i < pb->nact; i++)
+        pb->unit[pb->act[i]] = x[NPOSE + i];
+}
+
+/* The two residual rows of landmark k and their weights' basis. */
+static int landmark_rows(const Problem *pb, int k, double w[2][2])
+{
+    double sc = 1 / pb->sigma;
+    if (k >= PARKE_FIT_JAW_END) {
+        w[0][0] = sc, w[0][1] = 0, w[1][0] = 0, w[1][1] = sc;
+    } else if (pb->set->contour == PARKE_FIT_CONTOUR_SLIDING) {
+        double a = sc * pb->set->contour_normal, b = sc * pb->set->contour_tangent;
+        w[0][0] = a * pb->jn[k][0], w[0][1] = a * pb->jn[k][1];
+        w[1][0] = b * pb->jt[k][0], w[1][1] = b * pb->jt[k][1];
+    } else {
+        double a = sc * pb->set->contour_normal;
+        w[0][0] = a, w[0][1] = 0, w[1][0] = 0, w[1][1] = a;
+    }
+    return 2;
+}
+
+/* Residuals r (nr of them) and, when J != NULL, the Jacobian (nr x np,
+ * row-major).  Returns nr, or -1 when a point is behind the camera. */
+static int residuals(Problem *pb, const double *x, double *r, double *J, int np)
+{
+    ParkePosef pose;
+    int nr = 0;
+    unpack(pb, x, &pose);
+    for (int k = 0; k < PARKE_NUM_LANDMARKS; k++) {
+        if (!parke_fit_used(pb->set->use, k))
+            continue;
+        double p[3], uv[2], jac[12], dp[6], w[2][2];
+        parke_fit_lmodel_point(pb->lmm, pb->unit, k, p);
+        if (parke_fit_project(&pose, pb->set->focal, p, uv, J ? jac : NULL, J ? dp : NULL))
+            return -1;
+        double e[2] = {uv[0] - pb->lm[k][0], uv[1] - pb->lm[k][1]};
+        landmark_rows(pb, k, w);
+        for (int row = 0; row < 2; row++, nr++) {
+            r[nr] = w[row][0] * e[0] + w[row][1] * e[1];
+            if (!J)
+                continue;
+            double *jr = J + (size_t)nr * np;
+            for (int j = 0; j < NPOSE; j++)
+                jr[j] = w[row][0] * jac[2 * j] + w[row][1] * jac[2 * j + 1];
+            for (int i = 0; i < pb->nact; i++) {
+                const double *d = pb->lmm->disp + ((size_t)k * pb->lmm->nunits + pb->act[i]) * 3;
+                double du = dp[0] * d[0] + dp[1] * d[1] + dp[2] * d[2];
+                double dv = dp[3] * d[0] + dp[4] * d[1] + dp[5] * d[2];
+                jr[NPOSE + i] = w[row][0] * du + w[row][1] * dv;
+            }
+        }
+    }
+    for (int i = 0; i < pb->nact; i++, nr++) {
+        double sg = pb->lmm->kind[pb->act[i]] == PARKE_UNIT_SU ? pb->set->sigma_su
+                                                               : pb->set->sigma_au;
+        r[nr] = x[NPOSE + i] / sg;
+        if (J) {
+            memset(J + (size_t)nr * np, 0, sizeof(double) * (size_t)np);
+            J[(size_t)nr * np + NPOSE + i] = 1 / sg;
+        }
+    }
+    return nr;
+}
+
+static double half_sq(const double *r, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; i++)
+        s += r[i] * r[i];
+    return s / 2;
+}
+
+int parke_fit_cholesky_solve(double *a, double *b, int n)
+{
+    for (int j = 0; j < n; j++) {
+        double d = a[j * n + j];
+        for (int k = 0; k < j; k++)
+            d -= a[j * n + k] * a[j * n + k];
+        if (!(d > 0))
+            return -1;
+        d = sqrt(d);
+        a[j * n + j] = d;
+        for (int i = j + 1; i < n; i++) {
+            double v = a[i * n + j];
+            for (int k = 0; k < j; k++)
+                v -= a[i * n + k] * a[j * n + k];
+            a[i * n + j] = v / d;
+        }
+    }
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < i; k++)
+            b[i] -= a[i * n + k] * b[k];
+        b[i] /= a[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        for (int k = i + 1; k < n; k++)
+            b[i] -= a[k * n + i] * b[k];
+        b[i] /= a[i * n + i];
+    }
+    return 0;
+}
+
+/* One damped step: (J^T J + mu D) d = -J^T r, parameters at a bound whose
+ * gradient points outwards held (projected LM).  Writes x + d, clamped. */
+static int lm_step(const Problem *pb, const double *x, const double *r, const double *J,
+                   int nr, int np, double mu, double *xn)
+{
+    double a[MAXP * MAXP], g[MAXP];
+    for (int i = 0; i < np; i++) {
+        g[i] = 0;
+        for (int k = 0; k < nr; k++)
+            g[i] += J[(size_t)k * np + i] * r[k];
+        for (int j = 0; j <= i; j++) {
+            double s = 0;
+            for (int k = 0; k < nr; k++)
+                s += J[(size_t)k * np + i] * J[(size_t)k * np + j];
+            a[i * np + j] = a[j * np + i] = s;
+        }
+    }
+    for (int i = 0; i < np; i++) {
+        int held = (x[i] <= pb->lo[i] && g[i] > 0) || (x[i] >= pb->hi[i] && g[i] < 0);
+        if (held) {
+            for (int j = 0; j < np; j++)
+                a[i * np + j] = a[j * np + i] = 0;
+            a[i * np + i] = 1, g[i] = 0;
+        } else {
+            a[i * np + i] += mu * (a[i * np + i] + 1e-9);
+        }
+        g[i] = -g[i];
+    }
+    if (parke_fit_cholesky_solve(a, g, np))
+        return -1;
+    for (int i = 0; i < np; i++) {
+        double v = x[i] + g[i];
+        xn[i] = v < pb->lo[i] ? pb->lo[i] : v > pb->hi[i] ? pb->hi[i] : v;
+    }
+    return 0;
+}
+
+typedef struct Work {
+    double r[MAXR], rn[MAXR];
+    double J[MAXR * MAXP];
+} Work;
+
+/* Levenberg-Marquardt from x; returns the final cost (HUGE_VAL if the
+ * start is infeasible) and adds the iterations to *iters. */
+static double lm_run(Problem *pb, Work *w, double *x, int np, int max_iter, int *iters)
+{
+    double xn[MAXP], mu = 1e-3, cost;
+    int nr = residuals(pb, x, w->r, w->J, np);
+    if (nr < 0)
+        return HUGE_VAL;
+    cost = half_sq(w->r, nr);
+    for (int it = 0; it < max_iter; it++) {
+        (*iters)++;
+        if (lm_step(pb, x, w->r, w->J, nr, np, mu, xn)) {
+            mu *= 10;
+            continue;
+        }
+        int nn = residuals(pb, xn, w->rn, NULL, np);
+        double cn = nn < 0 ? HUGE_VAL : half_sq(w->rn, nn);
+        if (cn < cost) {
+            double rel = (cost - cn) / (cost + 1e-300);
+            memcpy(x, xn, sizeof(double) * (size_t)np);
+            cost = cn;
+            residuals(pb, x, w->r, w->J, np);
+            mu = fmax(mu * 0.3, 1e-10);
+            if (rel < 1e-10)
+                break;
+        } else if ((mu *= 4) > 1e8) {
+            break;
+        }
+    }
+    unpack(pb, x, &(ParkePosef){0});
+    return cost;
+}
+
+static void setup(Problem *pb, const ParkeFitLmModel *lmm, const float lm[PARKE_NUM_LANDMARKS][2],
+                  const ParkeFitSettings *set, double scale)
+{
+    memset(pb, 0, sizeof(*pb));
+    pb->lmm = lmm, pb->lm = lm, pb->set = set;
+    pb->sigma = set->sigma_lm * scale;
+    double lo[NPOSE] = {-ANGLE_MAX, -ANGLE_MAX, -10, -1e7, -1e7, log(1e-6)};
+    double hi[NPOSE] = {ANGLE_MAX, ANGLE_MAX, 10, 1e7, 1e7, log(1e6)};
+    for (int j = 0; j < NPOSE; j++)
+        pb->lo[j] = lo[j], pb->hi[j] = hi[j];
+    for (int u = 0; u < lmm->nunits; u++) {
+        int want = lmm->kind[u] == PARKE_UNIT_SU ? set->fit_su : set->fit_au;
+        pb->unit[u] = fmin(fmax(0, lmm->lo[u]), lmm->hi[u]);
+        if (want && lmm->hi[u] > lmm->lo[u]) {
+            pb->lo[NPOSE + pb->nact] = lmm->lo[u];
+            pb->hi[NPOSE + pb->nact] = lmm->hi[u];
+            pb->act[pb->nact++] = u;
+        }
+    }
+    for (int k = 0; k < PARKE_FIT_JAW_END; k++)
+        parke_fit_contour_frame(lm, set->use, k, pb->jn[k], pb->jt[k]);
+}
+
+static void pack_pose(const ParkePosef *p, double *x)
+{
+    x[0] = fmin(fmax(p->yaw, -ANGLE_MAX), ANGLE_MAX);
+    x[1] = fmin(fmax(p->pitch, -ANGLE_MAX), ANGLE_MAX);
+    x[2] = p->roll, x[3] = p->tx, x[4] = p->ty, x[5] = log(p->scale);
+}
+
+/* Rigid fits from the affine start, its mirror in yaw, and the frontal
+ * start; the best one is refined with the units. */
+static double fit_all(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][2],
+                      double *x, int *iters)
+{
+    ParkePosef st[3];
+    int ns = 0, nact = pb->nact, best = -1;
+    double xb[MAXP], bc = HUGE_VAL;
+    if (!parke_fit_affine_pose(pb->lmm, lm, pb->set->use, &st[0])) {
+        st[1] = st[0];
+        st[1].yaw = -st[1].yaw;
+        ns = 2;
+    }
+    parke_fit_frontal_pose(pb->lmm, lm, pb->set->use, &st[ns++]);
+    pb->nact = 0;
+    for (int i = 0; i < ns; i++) {
+        double xs[MAXP];
+        pack_pose(&st[i], xs);
+        double c = lm_run(pb, w, xs, NPOSE, 30, iters);
+        if (c < bc)
+            bc = c, best = i, memcpy(xb, xs, sizeof(double) * NPOSE);
+    }
+    pb->nact = nact;
+    if (best < 0)
+        return HUGE_VAL;
+    memcpy(x, xb, sizeof(double) * NPOSE);
+    for (int i = 0; i < nact; i++)
+        x[NPOSE + i] = fmin(fmax(0, pb->lo[NPOSE + i]), pb->hi[NPOSE + i]);
+    return lm_run(pb, w, x, NPOSE + nact, pb->set->max_iter, iters);
+}
+
+static int check_settings(const ParkeFitSettings *s)
+{
+    if (!(s->focal >= 0) || !isfinite(s->focal) || !(s->sigma_lm > 0) ||
+        !(s->sigma_su > 0) || !(s->sigma_au > 0) || !(s->contour_normal >= 0) ||
+        !(s->contour_tangent >= 0) || s->max_iter < 1 || s->max_iter > 10000 ||
+        (unsigned)s->contour > PARKE_FIT_CONTOUR_WEIGHTED ||
+        (unsigned)s->interp > PARKE_FIT_INTERP_DELAUNAY)
+        return PARKE_ERR(EINVAL);
+    return 0;
+}
+
+/* Euclidean errors of the fitted landmarks. */
+static void measure(Problem *pb, const double *x, double scale, ParkeFitResult *fit)
+{
+    ParkePosef pose;
+    double sum2 = 0, sum = 0;
+    int n = 0;
+    unpack(pb, x, &pose);
+    for (int k = 0; k < PARKE_NUM_LANDMARKS; k++) {
+        double p[3], uv[2];
+        if (!parke_fit_used(pb->set->use, k))
+            continue;
+        parke_fit_lmodel_point(pb->lmm, pb->unit, k, p);
+        if (parke_fit_project(&pose, pb->set->focal, p, uv, NULL, NULL))
+            continue;
+        double e = hypot(uv[0] - pb->lm[k][0], uv[1] - pb->lm[k][1]);
+        sum2 += e * e, sum += e, n++;
+    }
+    fit->rms_px = n ? sqrt(sum2 / n) : 0;
+    fit->mean_norm = n ? sum / n / scale : 0;
+}
+
+int parke_fit_landmarks(const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS][2],
+                        const ParkeFitSettings *set, ParkeFitResult *fit)
+{
+    ParkeFitLmModel lmm;
+    Problem pb;
+    double scale, x[MAXP];
+    if (!m || !set || !fit || check_settings(set))
+        return PARKE_ERR(EINVAL);
+    int ret = parke_fit_check_landmarks(lm, set->use, &scale);
+    if (ret || (ret = parke_fit_lmodel_init(m, &lmm)))
+        return ret;
+    Work *w = malloc(sizeof(*w));
+    if (!w) {
+        parke_fit_lmodel_free(&lmm);
+        return PARKE_ERR(ENOMEM);
+    }
+    memset(fit, 0, sizeof(*fit));
+    setup(&pb, &lmm, lm, set, scale);
+    fit->cost = fit_all(&pb, w, lm, x, &fit->iterations);
+    if (isfinite(fit->cost)) {
+        unpack(&pb, x, &fit->pose);
+        fit->pose.roll = remainder(fit->pose.roll, 2 * 3.14159265358979323846);
+        for (int u = 0; u < lmm.nunits; u++)
+            fit->unit[u] = pb.unit[u];
+        measure(&pb, x, scale, fit);
+    } else {
+        ret = PARKE_ERR_DATA;
+    }
+    free(w);
+    parke_fit_lmodel_free(&lmm);
+    return ret;
+}
