@@ -144,8 +144,10 @@ int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh)
     sh->frame_rate_den = (uint16_t)parke_br_get_u(br, 16);
     sh->focal_length = parke_br_get_u(br, 32);
     uint32_t len = parke_br_get_u(br, 8);
-    if (len < 1 || len > PARKE_MODEL_NAME_MAX)
-        return parke_br_status(br) < 0 ? PARKE_ERR_DATA : PARKE_ERR_LIMIT;
+    if (parke_br_status(br) < 0 || len < 1)
+        return PARKE_ERR_DATA;
+    if (len > PARKE_MODEL_NAME_MAX)
+        return PARKE_ERR_LIMIT;
     for (uint32_t i = 0; i < len; i++)
         sh->model_name[i] = (char)parke_br_get_u(br, 8);
     sh->model_version = parke_br_get_u(br, 32);
