@@ -80,6 +80,30 @@ static void update(ParkeFrameCoder *fc, const ParkeQuantParams *q, const int32_t
         fc->ncoded++;
 }
 
+void parke_frame_coder_last(const ParkeFrameCoder *fc, ParkeQuantParams *q)
+{
+    memset(q, 0, sizeof(*q));
+    for (int i = 0; i < fc->nparams; i++)
+        set_param(q, i, fc->prev[i]);
+}
+
+void parke_msg_frames_fill_skipped(const ParkeSequenceHeader *sh, const ParkeQuantParams *before,
+                                   ParkeMsgFrames *m)
+{
+    int last = -1;      /* index of the last coded frame seen, -1: `before` */
+    for (int i = 0; i < m->count; i++) {
+        if (!m->skipped[i]) {
+            const ParkeQuantParams *a = last < 0 ? before : &m->frame[last];
+            for (int k = last + 1; k < i; k++)
+                parke_interpolate(sh, a, &m->frame[i], k - last, i - last, &m->frame[k]);
+            last = i;
+        }
+    }
+    const ParkeQuantParams *hold = last < 0 ? before : &m->frame[last];
+    for (int k = last + 1; k < m->count; k++)
+        m->frame[k] = *hold;
+}
+
 int parke_msg_frames_check(const ParkeMsgFrames *m, const ParkeSequenceHeader *sh)
 {
     if (!m || !sh)
@@ -211,10 +235,14 @@ int parke_msg_frames_parse(ParkeBitReader *br, ParkeFrameCoder *fc, uint32_t tim
     const uint8_t *tail;
     size_t size = parke_br_tail(br, &tail);
     ParkeRangeDecoder d;
+    ParkeQuantParams before;
+    parke_frame_coder_last(fc, &before);
     if (ret == 0) {
         parke_rc_dec_init(&d, tail, size);
         ret = read_group(fc, &d, m, states);
     }
+    if (ret == 0)
+        parke_msg_frames_fill_skipped(&fc->sh, &before, m);
     if (ret < 0) {
         fc->synced = 0;
         return ret;

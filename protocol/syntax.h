@@ -218,9 +218,23 @@ int parke_msg_frames_check(const ParkeMsgFrames *m, const ParkeSequenceHeader *s
 int parke_msg_frames_write(ParkeBitWriter *bw, ParkeFrameCoder *fc, uint32_t timestamp,
                            const ParkeMsgFrames *m, uint32_t *states);
 /* PARKE_ERR(EAGAIN): a predicted group while unsynchronised or after a gap
- * (conceal until the next absolute group); other errors desync the coder. */
+ * (conceal until the next absolute group); other errors desync the coder.
+ * On success skipped frames hold their reconstructed values
+ * (parke_msg_frames_fill_skipped), so every frame of m is ready to render. */
 int parke_msg_frames_parse(ParkeBitReader *br, ParkeFrameCoder *fc, uint32_t timestamp,
                            ParkeMsgFrames *m, uint32_t *states);
+/*
+ * Reconstruct the skipped frames of a group (docs/bitstream.md, 5.6): a run
+ * of skipped frames between two coded frames of the group is interpolated
+ * with parke_interpolate(); a run with no coded frame after it in the group
+ * holds the last coded value.  `before` is the last coded frame before the
+ * group (used by a predicted group that starts with skipped frames).
+ * The encoder calls it to know what the decoder shows.
+ */
+void parke_msg_frames_fill_skipped(const ParkeSequenceHeader *sh, const ParkeQuantParams *before,
+                                   ParkeMsgFrames *m);
+/* The last coded frame's values held by the coder. */
+void parke_frame_coder_last(const ParkeFrameCoder *fc, ParkeQuantParams *q);
 
 /* ---- small messages ---- */
 int parke_msg_face_lost_write(ParkeBitWriter *bw, const ParkeMsgFaceLost *m);

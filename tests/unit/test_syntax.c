@@ -445,10 +445,14 @@ static void test_frames_round_trip(void **state)
                 if (m.skipped[i])
                     memset(&m.frame[i], 0, sizeof(m.frame[i]));
             }
+            ParkeQuantParams before;
+            parke_frame_coder_last(&enc, &before);
             ParkeBitWriter bw;
             parke_bw_init(&bw, buf, sizeof(buf));
             int n = parke_msg_frames_write(&bw, &enc, (uint32_t)f, &m, se);
             assert_true(n > 0);
+            /* what the decoder shows for the skipped frames */
+            parke_msg_frames_fill_skipped(&sh, &before, &m);
             uint8_t *exact = malloc((size_t)n);
             assert_non_null(exact);
             memcpy(exact, buf, (size_t)n);
@@ -466,6 +470,30 @@ static void test_frames_round_trip(void **state)
             f += m.count;
         }
     }
+}
+
+static void test_fill_skipped(void **state)
+{
+    static ParkeMsgFrames m;
+    ParkeSequenceHeader sh;
+    make_header(&sh, 1);
+    ParkeQuantParams before;
+    memset(&before, 0, sizeof(before));
+    before.pose[0] = 10;
+    memset(&m, 0, sizeof(m));
+    m.count = 7;
+    /* S S C S S S C ... then S at the end: values 10 | ? ? 13 ? ? ? 21 */
+    int skipped[7] = { 1, 1, 0, 1, 1, 1, 0 };
+    for (int i = 0; i < 7; i++)
+        m.skipped[i] = (uint8_t)skipped[i];
+    m.frame[2].pose[0] = 13;
+    m.frame[6].pose[0] = 21;
+    m.count = 8;
+    m.skipped[7] = 1;
+    parke_msg_frames_fill_skipped(&sh, &before, &m);
+    const int32_t expect[8] = { 11, 12, 13, 15, 17, 19, 21, 21 };
+    for (int i = 0; i < 8; i++)
+        assert_int_equal(m.frame[i].pose[0], expect[i]);
 }
 
 /* Encode groups of a track; keep the payloads for loss experiments. */
@@ -622,6 +650,7 @@ int main(void)
         cmocka_unit_test(test_specific_model),
         cmocka_unit_test(test_texture_and_small_messages),
         cmocka_unit_test(test_frames_round_trip),
+        cmocka_unit_test(test_fill_skipped),
         cmocka_unit_test(test_frames_loss_and_resync),
         cmocka_unit_test(test_frames_validator_and_garbage),
     };
