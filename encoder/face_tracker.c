@@ -20,6 +20,8 @@ struct ParkeFaceTracker {
     float box[4];           /* implied box of the last frame's (raw) points */
     int since_verify, misses;
     int faces;
+    unsigned frame;
+    float follow;           /* running mean of ParkeFaceResult.follow */
 };
 
 void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
@@ -27,7 +29,8 @@ void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
     parke_detect_default_settings(&s->detect);
     s->rebox = 1;
     s->rebox_drift = 0.04f;
-    s->loss_drift = 0.12f;
+    s->loss_drift = 0.25f;
+    s->loss_follow = 0.6f;
     s->min_face = 20;
     s->verify_interval = 25;
     s->verify_misses = 4;
@@ -44,7 +47,7 @@ int parke_face_tracker_new(ParkeFaceTracker **out, const ParkeCascade *c,
     if (!s)
         parke_face_tracker_default_settings(&def), s = &def;
     if (!c || !sp || s->rebox < 0 || s->rebox > 8 || !(s->rebox_drift > 0) ||
-        !(s->loss_drift >= s->rebox_drift) || !(s->min_face >= 1) || s->verify_interval < 0 ||
+        !(s->loss_drift >= s->rebox_drift) || !(s->loss_follow >= 0) || !(s->min_face >= 1) || s->verify_interval < 0 ||
         s->verify_misses < 1)
         return PARKE_ERR(EINVAL);
     ParkeFaceTracker *t = calloc(1, sizeof(*t));
@@ -111,6 +114,7 @@ static int start(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff
         return ret;
     t->tracking = 1;
     t->since_verify = t->misses = 0;
+    t->follow = 0;
     res->found = 1;
     return 0;
 }
@@ -136,6 +140,29 @@ static int verify(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdif
     return n > 0;
 }
 
+/*
+ * How much of a box shift the fit follows: fit again from the box moved by
+ * 10 % of its size (the direction turns every frame) and compare.  On a face
+ * the trees pull the points back onto the features (small ratio); on
+ * something else the points just move with the box (ratio near 1).
+ */
+static int follows_box(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff_t stride,
+                       const float box[4], float pts[PARKE_SHAPE_POINTS][2], float *ratio)
+{
+    float q[PARKE_SHAPE_POINTS][2], b[4];
+    float d = 0.1f * (box[2] - box[0]);
+    float dx = (t->frame & 1) ? d : -d, dy = (t->frame & 2) ? d : -d;
+    b[0] = box[0] + dx, b[2] = box[2] + dx, b[1] = box[1] + dy, b[3] = box[3] + dy;
+    int ret = parke_shape_predictor_fit(t->sp, grey, w, h, stride, b, q);
+    if (ret)
+        return ret;
+    double e = 0;
+    for (int i = 0; i < PARKE_SHAPE_POINTS; i++)
+        e += (q[i][0] - pts[i][0]) * dx + (q[i][1] - pts[i][1]) * dy;
+    *ratio = (float)(e / PARKE_SHAPE_POINTS / (2.0 * d * d));
+    return 0;
+}
+
 /* One tracked frame: fit from the last implied box, re-box on fast motion. */
 static int follow(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff_t stride,
                   ParkeFaceResult *res)
@@ -154,8 +181,14 @@ static int follow(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdif
         parke_shape_implied_box(t->sp, res->raw, box);
         res->drift = drift(res->fit_box, box);
     }
+    if (t->s.loss_follow > 0) {
+        if ((ret = follows_box(t, grey, w, h, stride, res->fit_box, res->raw, &res->follow)))
+            return ret;
+        t->follow = 0.5f * t->follow + 0.5f * res->follow;
+    }
     float size = box[2] - box[0], cx = (box[0] + box[2]) / 2, cy = (box[1] + box[3]) / 2;
-    int lost = res->drift > t->s.loss_drift || !(size >= t->s.min_face) || cx < 0 || cy < 0 ||
+    int lost = res->drift > t->s.loss_drift || (t->s.loss_follow > 0 && t->follow > t->s.loss_follow) ||
+               !(size >= t->s.min_face) || cx < 0 || cy < 0 ||
                cx >= w || cy >= h;
     if (!lost && t->s.verify_interval && ++t->since_verify >= t->s.verify_interval) {
         t->since_verify = 0;
@@ -177,6 +210,7 @@ int parke_face_tracker_process(ParkeFaceTracker *t, const uint8_t *grey, int w, 
         return PARKE_ERR(EINVAL);
     memset(res, 0, sizeof(*res));
     res->faces = t->faces;
+    t->frame++;
     int ret = 1;
     if (t->tracking && (ret = follow(t, grey, w, h, stride, res)) < 0)
         return ret;

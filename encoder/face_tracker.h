@@ -12,6 +12,12 @@
  *    Above rebox_drift the face moved fast: fit once more from the new box.
  *    Still above loss_drift after that, the fit has no stable face under it:
  *    lost.
+ *  - box following: the points are fitted a second time from the box moved
+ *    by 10 % of its size.  On a face the trees pull the points back onto the
+ *    features, so they move by a small part of the shift (follow ~0.0-0.3);
+ *    on a non-face they move with the box (follow ~1).  The running mean
+ *    (weight 1/2 per frame) above loss_follow is a loss.  This catches a fit
+ *    that slid off the face onto background, which drift alone does not;
  *  - a box that shrinks below min_face pixels or leaves the frame;
  *  - verification: every verify_interval frames the detector looks in a
  *    window around the face; after verify_misses misses in a row the track
@@ -36,7 +42,9 @@ typedef struct ParkeFaceTrackerSettings {
     ParkeDetectSettings detect; /* full-frame detection; defaults of cascade.h */
     int rebox;                  /* re-box passes after a detection; default 1 */
     float rebox_drift;          /* fit again when drift exceeds this; default 0.04 */
-    float loss_drift;           /* lost when drift still exceeds this; default 0.12 */
+    float loss_drift;           /* lost when drift still exceeds this; default 0.25 */
+    float loss_follow;          /* lost when the running mean of `follow` exceeds this;
+                                   default 0.6; 0 = no check (saves one fit per frame) */
     float min_face;             /* lost when the box gets smaller (pixels); default 20 */
     int verify_interval;        /* frames between verifications, 0 = never; default 25 */
     int verify_misses;          /* misses in a row that drop the track; default 4 */
@@ -52,6 +60,7 @@ typedef struct ParkeFaceResult {
     ParkeRect det;          /* the detection used, when detected */
     float fit_box[4];       /* dlib-style box of the final fit (l, t, r, b) */
     float drift;            /* the consistency measure above */
+    float follow;           /* how much a box shift moves the points (0: none, 1: all) */
     float raw[PARKE_SHAPE_POINTS][2]; /* unfiltered points */
     float pts[PARKE_SHAPE_POINTS][2]; /* filtered points (= raw without the filter) */
 } ParkeFaceResult;

@@ -2,7 +2,7 @@
  * One-euro landmark filter (see landmark_filter.h).  Per point and frame:
  *   v  = (x - x_prev_filtered) * rate / face_size    (face sizes per second)
  *   v' = lowpass(v, d_cutoff)
- *   fc = min_cutoff + beta * max(|v'|, |v'_face|)
+ *   fc = min_cutoff + beta * max(0, |v'| - own_floor, |v'_face| - face_floor)
  *   x' = lowpass(x, fc)
  * with lowpass(x, fc): y += alpha (x - y), alpha = 1 / (1 + rate / (2 pi fc)).
  */
@@ -24,9 +24,11 @@ struct ParkeLandmarkFilter {
 void parke_landmark_filter_default_settings(ParkeLandmarkFilterSettings *s)
 {
     s->rate = 25;
-    s->min_cutoff = 1.0;
-    s->beta = 20;
+    s->min_cutoff = 0.5;
+    s->beta = 60;
     s->d_cutoff = 2.0;
+    s->own_floor = 0.3;
+    s->face_floor = 0.1;
 }
 
 int parke_landmark_filter_new(ParkeLandmarkFilter **out, const ParkeLandmarkFilterSettings *s)
@@ -35,9 +37,9 @@ int parke_landmark_filter_new(ParkeLandmarkFilter **out, const ParkeLandmarkFilt
     *out = NULL;
     if (!s)
         parke_landmark_filter_default_settings(&def), s = &def;
-    if (!(s->rate > 0 && s->rate < 1e4) || !(s->min_cutoff > 0) || !(s->beta >= 0) ||
-        !(s->d_cutoff > 0) || !isfinite(s->min_cutoff) || !isfinite(s->beta) ||
-        !isfinite(s->d_cutoff))
+    if (!(s->rate > 0 && s->rate < 1e4) || !(s->min_cutoff > 0 && s->min_cutoff < 1e6) ||
+        !(s->beta >= 0 && s->beta < 1e6) || !(s->d_cutoff > 0 && s->d_cutoff < 1e6) ||
+        !(s->own_floor >= 0 && s->own_floor < 1e6) || !(s->face_floor >= 0 && s->face_floor < 1e6))
         return PARKE_ERR(EINVAL);
     ParkeLandmarkFilter *f = calloc(1, sizeof(*f));
     if (!f)
@@ -92,12 +94,13 @@ void parke_landmark_filter_apply(ParkeLandmarkFilter *f, const float in[NPTS][2]
         return;
     }
     double k = s->rate / face_size, ad = alpha(s->rate, s->d_cutoff);
-    double vface = speed(f->cdx, f->cx, c, k, ad);
+    double vface = speed(f->cdx, f->cx, c, k, ad) - s->face_floor;
     memcpy(f->cx, c, sizeof(c));
     for (int i = 0; i < NPTS; i++) {
         double x[2] = { in[i][0], in[i][1] };
-        double v = speed(f->dx[i], f->x[i], x, k, ad);
-        double a = alpha(s->rate, s->min_cutoff + s->beta * (v > vface ? v : vface));
+        double v = speed(f->dx[i], f->x[i], x, k, ad) - s->own_floor;
+        double vmax = v > vface ? v : vface;
+        double a = alpha(s->rate, s->min_cutoff + s->beta * (vmax > 0 ? vmax : 0));
         for (int d = 0; d < 2; d++) {
             f->x[i][d] += a * (x[d] - f->x[i][d]);
             out[i][d] = (float)f->x[i][d];

@@ -5,10 +5,11 @@
  * Two changes to the textbook filter:
  *  - speeds are measured in face sizes per second (the caller passes the face
  *    size in pixels), so one setting works for small and large faces;
- *  - a point's cutoff follows the larger of its own speed and the speed of
- *    the whole face (the mean of all points), so during a head turn every
- *    point opens up at once, even the ones whose own noisy speed estimate
- *    lags behind.
+ *  - a point's cutoff follows the larger of the speed of the whole face (the
+ *    mean of all points, so that during a head turn every point opens up at
+ *    once) and the point's own speed (so that a talking mouth opens its own
+ *    points), each less a noise floor, so that the estimation noise of a
+ *    still face does not open the filter.
  */
 #ifndef PARKE_LANDMARK_FILTER_H
 #define PARKE_LANDMARK_FILTER_H
@@ -21,9 +22,12 @@ typedef struct ParkeLandmarkFilter ParkeLandmarkFilter;
 
 typedef struct ParkeLandmarkFilterSettings {
     double rate;        /* frames per second, > 0; default 25 */
-    double min_cutoff;  /* Hz, cutoff when still; default 1.0 (tuned on the clips) */
-    double beta;        /* Hz per (face size per second); default 20 (tuned) */
+    double min_cutoff;  /* Hz, cutoff when still; default 0.5 (tuned on the clips) */
+    double beta;        /* Hz per (face size per second); default 60 (tuned) */
     double d_cutoff;    /* Hz, cutoff of the speed estimate; default 2.0 */
+    double own_floor;   /* face sizes per second: a point's own speed counts only
+                           above this (its noise level on still faces); default 0.3 */
+    double face_floor;  /* the same for the face's speed; default 0.1 */
 } ParkeLandmarkFilterSettings;
 
 void parke_landmark_filter_default_settings(ParkeLandmarkFilterSettings *s);

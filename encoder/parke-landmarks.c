@@ -200,8 +200,8 @@ static void print_frame(const Ctx *c, const Frame *f)
     printf("{\"input\": ");
     json_string(f->input);
     printf(", \"frame\": %ld, \"width\": %d, \"height\": %d, \"face_count\": %d, "
-           "\"detected\": %s, \"faces\": [", f->index, f->w, f->h, r->faces,
-           r->detected ? "true" : "false");
+           "\"detected\": %s, \"drift\": %.4f, \"follow\": %.4f, \"faces\": [", f->index, f->w, f->h, r->faces,
+           r->detected ? "true" : "false", r->drift, r->follow);
     if (r->found) {
         printf("{\"box\": [%d, %d, %d, %d], \"fit_box\": [%.3f, %.3f, %.3f, %.3f], \"points\": [",
                b.x, b.y, b.w, b.h, r->fit_box[0], r->fit_box[1], r->fit_box[2], r->fit_box[3]);
