@@ -103,8 +103,8 @@ int parke_project(const ParkeVec3i *p, int n, const ParkePose *pose, int32_t foc
         int64_t py = parke_rshift_round(r[3] * x + r[4] * y + r[5] * z, 30);
         int64_t pz = parke_rshift_round(r[6] * x + r[7] * y + r[8] * z, 30);
         if (!focal) {
-            out[i].x = clamp_screen(parke_rshift_round(((int64_t)pose->tx << 16) + pose->scale * px, 28));
-            out[i].y = clamp_screen(parke_rshift_round(((int64_t)pose->ty << 16) + pose->scale * py, 28));
+            out[i].x = clamp_screen(parke_rshift_round((int64_t)pose->tx * 65536 + pose->scale * px, 28));
+            out[i].y = clamp_screen(parke_rshift_round((int64_t)pose->ty * 65536 + pose->scale * py, 28));
         } else {
             int64_t den = d0 + pz;
             den = den < dmin ? dmin : den;

@@ -17,20 +17,26 @@ static void edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, in
     int64_t dx = (int64_t)bx - ax, dy = (int64_t)by - ay;
     int64_t ady = dy < 0 ? -dy : dy, sdx = dy < 0 ? -dx : dx;
     int64_t h = (int64_t)1 << (sub - 1);
-    int64_t yc = ((int64_t)row << sub) + h;
+    int64_t yc = (int64_t)row * ((int64_t)1 << sub) + h;
     int64_t n = ady * (ax - h) + sdx * (yc - ay);
     e->d = ady << sub;
     e->left = dy < 0;
     /* ceil(n / d) = floor((n + d - 1) / d) */
     e->q = parke_floor_div(n + e->d - 1, e->d);
     e->r = n + e->d - 1 - e->q * e->d;
-    int64_t step = sdx << sub;
+    int64_t step = sdx * ((int64_t)1 << sub);
     e->qs = parke_floor_div(step, e->d);
     e->rs = step - e->qs * e->d;
 }
 
 int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
                        int sub, int w, int h)
+{
+    return parke_raster_setup_clip(t, x, y, sub, 0, 0, w, h);
+}
+
+int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
+                            int sub, int cx0, int cy0, int cx1, int cy1)
 {
     int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
     t->area2 = 0;
@@ -56,13 +62,14 @@ int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3]
     int64_t r1 = parke_ceil_div(ymax - half, (int64_t)1 << sub);
     int64_t c0 = parke_ceil_div(xmin - half, (int64_t)1 << sub);
     int64_t c1 = parke_ceil_div(xmax - half, (int64_t)1 << sub);
-    r0 = r0 < 0 ? 0 : r0;
-    r1 = r1 > h ? h : r1;
-    if (r0 >= r1 || c1 <= 0 || c0 >= w)
+    r0 = r0 < cy0 ? cy0 : r0;
+    r1 = r1 > cy1 ? cy1 : r1;
+    if (r0 >= r1 || c1 <= cx0 || c0 >= cx1)
         return 0;
     t->row0 = (int)r0;
     t->row1 = (int)r1;
-    t->w = w;
+    t->cx0 = cx0;
+    t->cx1 = cx1;
     t->nedges = 0;
     for (int i = 0; i < 3; i++) {
         int j = i == 2 ? 0 : i + 1;
@@ -75,7 +82,7 @@ int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3]
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
 {
     for (int row = t->row0; row < t->row1; row++) {
-        int64_t xs = 0, xe = t->w;
+        int64_t xs = t->cx0, xe = t->cx1;
         for (int i = 0; i < t->nedges; i++) {
             ParkeRasterEdge *e = &t->e[i];
             if (e->left)

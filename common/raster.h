@@ -28,7 +28,7 @@ typedef struct ParkeRasterTri {
     int sub;
     int64_t area2;       /* doubled signed area, sub-pixel units squared */
     int row0, row1;      /* rows [row0, row1) after clipping */
-    int w;               /* clip width */
+    int cx0, cx1;        /* clip columns [cx0, cx1) */
     int nedges;
     ParkeRasterEdge e[3];
 } ParkeRasterTri;
@@ -50,6 +50,9 @@ typedef void (*ParkeSpanFn)(void *ctx, int y, int x0, int x1);
  */
 int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
                        int sub, int w, int h);
+/* The same, clipped to columns [cx0, cx1) and rows [cy0, cy1). */
+int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
+                            int sub, int cx0, int cy0, int cx1, int cy1);
 /* Call fn for every span of a triangle set up by parke_raster_setup. */
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx);
 

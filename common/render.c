@@ -14,6 +14,7 @@ void parke_render_default_settings(ParkeRenderSettings *s)
     s->outer_scale = 104858;
     s->border_nx = 8;
     s->border_ny = 6;
+    s->border_band = 2;
     s->draw_warp = 1;
     s->draw_head = 1;
 }
@@ -23,7 +24,8 @@ static int check_settings(const ParkeRenderSettings *s)
     if (s->depth_tolerance < 0 || s->depth_tolerance > (1 << 28) ||
         s->ring_scale < 0 || s->ring_scale > (4 << 16) ||
         s->outer_scale < 0 || s->outer_scale > (8 << 16) ||
-        s->border_nx < 1 || s->border_nx > 256 || s->border_ny < 1 || s->border_ny > 256)
+        s->border_nx < 1 || s->border_nx > 256 || s->border_ny < 1 || s->border_ny > 256 ||
+        s->border_band < 0 || s->border_band > 64)
         return PARKE_ERR(EINVAL);
     return 0;
 }

@@ -32,6 +32,8 @@ typedef struct ParkeRenderSettings {
     int32_t ring_scale;        /* inner warp ring about its centroid, Q16; default 75366 (1.15) */
     int32_t outer_scale;       /* outer (half-moving) ring, Q16; default 104858 (1.6) */
     int border_nx, border_ny;  /* border control points: segments per edge; default 8, 6 */
+    int border_band;           /* rows and columns at each picture edge the warp leaves
+                                * as the keyframe (chroma: (band + 1) / 2); default 2 */
     int draw_warp;             /* 0: background is the plain keyframe; default 1 */
     int draw_head;             /* 0: no head pass (debug); default 1 */
 } ParkeRenderSettings;

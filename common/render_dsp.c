@@ -4,21 +4,53 @@
  */
 #include "render_internal.h"
 
+/* Bilinear sample without clamping, for (s, r) = (u, v) - 1/2 texel known to
+ * be inside [0, (w-1) << 16] x [0, (h-1) << 16]; equals parke_sample_bilinear. */
+static inline uint8_t sample_inside(const uint8_t *tex, ptrdiff_t stride, int64_t s, int64_t r)
+{
+    const uint8_t *p = tex + (r >> 16) * stride + (s >> 16);
+    int fx = (int)(s >> 12) & 15, fy = (int)(r >> 12) & 15;
+    int a = (p[0] << 4) + (p[1] - p[0]) * fx;
+    int b = (p[stride] << 4) + (p[stride + 1] - p[stride]) * fx;
+    return (uint8_t)(((a << 4) + (b - a) * fy + 128) >> 8);
+}
+
+/* Both ends of the span sample inside the texture (the coordinates are
+ * affine along the span, so every pixel between does too). */
+static int span_inside(const ParkeTexPlane *t, int64_t u0, int64_t v0, int64_t gu, int64_t gv,
+                       int n)
+{
+    int64_t u1 = u0 + gu * (n - 1), v1 = v0 + gv * (n - 1);
+    int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
+    return u0 >= 32768 && u1 >= 32768 && u0 <= hu && u1 <= hu &&
+           v0 >= 32768 && v1 >= 32768 && v0 <= hv && v1 <= hv;
+}
+
 static void warp_span(void *vc, int y, int x0, int x1)
 {
     const ParkeWarpSpan *c = vc;
     int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
     int64_t gu = c->u.gx, gv = c->v.gx;
     uint8_t *d0 = c->dst[0] + y * c->dst_stride;
-    if (c->nplanes == 1) {
-        for (int x = x0; x < x1; x++, u += gu, v += gv)
-            d0[x] = parke_sample_bilinear(c->tex[0], u, v);
+    uint8_t *d1 = c->nplanes > 1 ? c->dst[1] + y * c->dst_stride : NULL;
+    const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
+    if (span_inside(t0, u, v, gu, gv, x1 - x0)) {
+        int64_t s = u - 32768, r = v - 32768;
+        if (!d1) {
+            for (int x = x0; x < x1; x++, s += gu, r += gv)
+                d0[x] = sample_inside(t0->data, t0->stride, s, r);
+            return;
+        }
+        for (int x = x0; x < x1; x++, s += gu, r += gv) {
+            d0[x] = sample_inside(t0->data, t0->stride, s, r);
+            d1[x] = sample_inside(t1->data, t1->stride, s, r);
+        }
         return;
     }
-    uint8_t *d1 = c->dst[1] + y * c->dst_stride;
     for (int x = x0; x < x1; x++, u += gu, v += gv) {
-        d0[x] = parke_sample_bilinear(c->tex[0], u, v);
-        d1[x] = parke_sample_bilinear(c->tex[1], u, v);
+        d0[x] = parke_sample_bilinear(t0, u, v);
+        if (d1)
+            d1[x] = parke_sample_bilinear(t1, u, v);
     }
 }
 

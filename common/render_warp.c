@@ -102,7 +102,9 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     ParkeRasterTri rt;
     ParkeWarpSpan c;
     int64_t gux, guy, gvx, gvy;
-    int luma = parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
+    /* the outermost band rows and columns stay the keyframe's */
+    int b = r->s.border_band, bc = (b + 1) / 2;
+    int luma = parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC, b, b, r->w - b, r->h - b);
     if (rt.area2 <= 0)
         return;          /* folded over (or degenerate): not drawn */
     /* the chroma planes (sub 5, frac 11) have the same gradients */
@@ -117,7 +119,8 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.tex[0] = &r->tex[0];
         parke_raster_scan(&rt, r->dsp.warp_span, &c);
     }
-    if (parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw, r->ch)) {
+    if (parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc, r->cw - bc,
+                                r->ch - bc)) {
         parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC - 1, gux, guy);
         parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC - 1, gvx, gvy);
         c.nplanes = 2;

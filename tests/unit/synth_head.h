@@ -18,7 +18,7 @@
 #define SYNTH_NLON 28
 #define SYNTH_PI 3.14159265358979323846
 
-static int synth_vid(int i, int j)
+static inline int synth_vid(int i, int j)
 {
     /* i = 1..NLAT-1 rings, j = 0..NLON-1; 0 = top pole, last = bottom pole */
     if (i == 0)
@@ -28,7 +28,7 @@ static int synth_vid(int i, int j)
     return 1 + (i - 1) * SYNTH_NLON + (j % SYNTH_NLON);
 }
 
-static void synth_tri(ParkeModel *m, int a, int b, int c, double th, double ph)
+static inline void synth_tri(ParkeModel *m, int a, int b, int c, double th, double ph)
 {
     ParkeTriangle *t = &m->tris[m->ntris++];
     const ParkeVec3i *A = &m->verts[a], *B = &m->verts[b], *C = &m->verts[c];
@@ -46,13 +46,13 @@ static void synth_tri(ParkeModel *m, int a, int b, int c, double th, double ph)
                   : PARKE_MAT_SKIN;
 }
 
-static int32_t synth_q16(double mm)
+static inline int32_t synth_q16(double mm)
 {
     return (int32_t)floor(mm * 65536 + 0.5);
 }
 
 /* Build the model; free with synth_head_free. */
-static ParkeModel *synth_head(void)
+static inline ParkeModel *synth_head(void)
 {
     const double rx = 70, ry = 90, rz = 80;
     ParkeModel *m = calloc(1, sizeof(*m));
@@ -110,7 +110,7 @@ static ParkeModel *synth_head(void)
     return m;
 }
 
-static void synth_head_free(ParkeModel *m)
+static inline void synth_head_free(ParkeModel *m)
 {
     if (!m)
         return;
@@ -123,7 +123,7 @@ static void synth_head_free(ParkeModel *m)
 }
 
 /* A procedural keyframe: smooth shading, a checker and stripes, chroma ramps. */
-static void synth_texture(ParkePicture *p)
+static inline void synth_texture(ParkePicture *p)
 {
     for (int y = 0; y < p->h; y++)
         for (int x = 0; x < p->w; x++) {

@@ -1,0 +1,319 @@
+/*
+ * Scan conversion: the fill rule (every pixel of a tiled square exactly
+ * once), the white-square experiment of thesis fig. 2.10, and plane
+ * stepping against direct evaluation.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "delaunay.h"
+#include "raster.h"
+#include "render_internal.h"
+
+static unsigned seed_from_env(void)
+{
+    const char *s = getenv("PARKE_SEED");
+    unsigned seed = s ? (unsigned)strtoul(s, NULL, 10) : 777u;
+    printf("seed %u (set PARKE_SEED to change)\n", seed);
+    return seed;
+}
+
+static int irand(unsigned *st, int lo, int hi)
+{
+    *st = *st * 1103515245u + 12345u;
+    return lo + (int)((*st >> 8) % (unsigned)(hi - lo + 1));
+}
+
+#define GW 80
+#define GH 72
+
+typedef struct Count {
+    uint8_t c[GH][GW];
+} Count;
+
+static void count_span(void *ctx, int y, int x0, int x1)
+{
+    Count *c = ctx;
+    assert_true(y >= 0 && y < GH && x0 >= 0 && x1 <= GW && x0 < x1);
+    for (int x = x0; x < x1; x++)
+        c->c[y][x]++;
+}
+
+/* Tile the square [X0, X1) x [Y0, Y1) (Q4) with a Delaunay triangulation of
+ * its corners, points on its sides and random interior points. */
+static void tile_and_count(unsigned *st, int sub, int cluster)
+{
+    int S = 1 << sub, h = S / 2;
+    int X0 = irand(st, -8 * S, 20 * S), Y0 = irand(st, -8 * S, 20 * S);
+    int X1 = X0 + irand(st, 20 * S, 70 * S), Y1 = Y0 + irand(st, 20 * S, 60 * S);
+    int32_t pts[2 * 200];
+    int n = 0;
+    int32_t corner[8] = { X0, Y0, X1, Y0, X1, Y1, X0, Y1 };
+    memcpy(pts, corner, sizeof(corner));
+    n = 4;
+    for (int i = 0; i < 8; i++) {        /* points on the sides */
+        int t = irand(st, 1, 99);
+        pts[2 * n] = i < 4 ? X0 + (X1 - X0) * t / 100 : (i & 1 ? X0 : X1);
+        pts[2 * n + 1] = i < 4 ? (i & 1 ? Y0 : Y1) : Y0 + (Y1 - Y0) * t / 100;
+        n++;
+    }
+    int cy = irand(st, Y0 + 1, Y1 - 1);
+    for (int i = 0; i < 120; i++, n++) {
+        pts[2 * n] = irand(st, X0 + 1, X1 - 1);
+        /* cluster: near-collinear points make slivers */
+        pts[2 * n + 1] = cluster ? cy + irand(st, -3, 3) : irand(st, Y0 + 1, Y1 - 1);
+    }
+    uint16_t tris[3 * 400];
+    int nt = parke_delaunay(pts, n, tris, 400);
+    assert_true(nt > 0);
+    static Count c;
+    memset(&c, 0, sizeof(c));
+    for (int t = 0; t < nt; t++) {
+        int32_t x[3], y[3];
+        for (int k = 0; k < 3; k++) {
+            x[k] = pts[2 * tris[3 * t + k]];
+            y[k] = pts[2 * tris[3 * t + k] + 1];
+        }
+        ParkeRasterTri rt;
+        if (parke_raster_setup(&rt, x, y, sub, GW, GH))
+            parke_raster_scan(&rt, count_span, &c);
+    }
+    for (int py = 0; py < GH; py++)
+        for (int px = 0; px < GW; px++) {
+            int cx = px * S + h, cyy = py * S + h;
+            int inside = cx >= X0 && cx < X1 && cyy >= Y0 && cyy < Y1;
+            if (c.c[py][px] != inside)
+                fail_msg("pixel (%d, %d) written %d times, expected %d", px, py, c.c[py][px], inside);
+        }
+}
+
+static void test_fill_rule_tiled_square(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    for (int i = 0; i < 200; i++)
+        tile_and_count(&st, i & 1 ? 5 : 4, i % 3 == 0);
+}
+
+static void test_fill_rule_culls_negative_area(void **state)
+{
+    (void)state;
+    int32_t x[3] = { 0, 0, 300 }, y[3] = { 0, 300, 0 };   /* anticlockwise */
+    ParkeRasterTri rt;
+    assert_int_equal(parke_raster_setup(&rt, x, y, 4, GW, GH), 0);
+    assert_true(rt.area2 < 0);
+    int32_t x2[3] = { 0, 300, 0 }, y2[3] = { 0, 0, 300 };
+    assert_int_equal(parke_raster_setup(&rt, x2, y2, 4, GW, GH), 1);
+    /* a pixel centre exactly on a vertex or the right edge is outside:
+     * triangle (8,8)-(24,8)-(8,24) in Q4 covers only pixel (0,0) */
+    static Count c;
+    memset(&c, 0, sizeof(c));
+    int32_t x3[3] = { 8, 24, 8 }, y3[3] = { 8, 8, 24 };
+    assert_int_equal(parke_raster_setup(&rt, x3, y3, 4, GW, GH), 1);
+    parke_raster_scan(&rt, count_span, &c);
+    assert_int_equal(c.c[0][0], 1);
+    assert_int_equal(c.c[0][1], 0);
+    assert_int_equal(c.c[1][0], 0);
+}
+
+/* ---- the white square experiment ---- */
+
+#define WS 128
+typedef struct WarpCheck {
+    ParkeWarpSpan w;
+    uint8_t count[WS][WS];
+    int inner;                    /* the triangle lies inside the white square */
+    int bad_dropout, bad_exact;
+} WarpCheck;
+
+static void check_span(void *ctx, int y, int x0, int x1)
+{
+    WarpCheck *c = ctx;
+    for (int x = x0; x < x1; x++) {
+        int64_t u = parke_plane_at(&c->w.u, x, y), v = parke_plane_at(&c->w.v, x, y);
+        uint8_t px = parke_sample_bilinear(c->w.tex[0], u, v);
+        c->w.dst[0][y * c->w.dst_stride + x] = px;
+        c->count[y][x]++;
+        /* inside the mapped square a pixel may be grey at the square's edge
+         * (bilinear: at worst a corner, white weight (7/16)^2), never black */
+        if (c->inner && px < 16 + (235 - 16) * 36 / 256)
+            c->bad_dropout++;
+        /* preimage at least half a texel inside the square: exactly white */
+        int64_t lo = (int64_t)(32 * 2 + 1) << 15, hi = (int64_t)(96 * 2 - 1) << 15;
+        if (u >= lo && u <= hi && v >= lo && v <= hi && px != 235)
+            c->bad_exact++;
+    }
+}
+
+static void test_white_square(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    static uint8_t tex[(WS + 1) * (WS + 1)], out[WS * WS];
+    for (int y = 0; y <= WS; y++)
+        for (int x = 0; x <= WS; x++) {
+            int xx = x < WS ? x : WS - 1, yy = y < WS ? y : WS - 1;
+            tex[y * (WS + 1) + x] = xx >= 32 && xx < 96 && yy >= 32 && yy < 96 ? 235 : 16;
+        }
+    ParkeTexPlane tp = { tex, WS + 1, WS, WS };
+    for (int iter = 0; iter < 50; iter++) {
+        int32_t before[2 * 25], after[2 * 25];
+        for (int j = 0; j < 5; j++)
+            for (int i = 0; i < 5; i++) {
+                int k = j * 5 + i, inner = i > 0 && i < 4 && j > 0 && j < 4;
+                before[2 * k] = i * 32 * 16;
+                before[2 * k + 1] = j * 32 * 16;
+                after[2 * k] = before[2 * k] + (inner ? irand(&st, -120, 120) : 0);
+                after[2 * k + 1] = before[2 * k + 1] + (inner ? irand(&st, -120, 120) : 0);
+            }
+        uint16_t tris[3 * 50];
+        int nt = parke_delaunay(before, 25, tris, 50);
+        assert_true(nt > 0);
+        static WarpCheck c;
+        memset(&c, 0, sizeof(c));
+        memset(out, 0, sizeof(out));
+        c.w.dst[0] = out;
+        c.w.dst_stride = WS;
+        c.w.tex[0] = &tp;
+        c.w.nplanes = 1;
+        for (int t = 0; t < nt; t++) {
+            int32_t x[3], y[3], u[3], v[3];
+            c.inner = 1;
+            for (int k = 0; k < 3; k++) {
+                int p = tris[3 * t + k];
+                x[k] = after[2 * p], y[k] = after[2 * p + 1];
+                u[k] = before[2 * p], v[k] = before[2 * p + 1];
+                c.inner &= u[k] >= 32 * 16 && u[k] <= 96 * 16 && v[k] >= 32 * 16 && v[k] <= 96 * 16;
+            }
+            ParkeRasterTri rt;
+            int vis = parke_raster_setup(&rt, x, y, 4, WS, WS);
+            /* moves of at most 7.5 px on a 32 px grid cannot fold the mesh */
+            assert_true(rt.area2 > 0);
+            if (!vis)
+                continue;
+            parke_plane_init(&c.w.u, &rt, u, PARKE_TEX_FRAC);
+            parke_plane_init(&c.w.v, &rt, v, PARKE_TEX_FRAC);
+            parke_raster_scan(&rt, check_span, &c);
+        }
+        for (int y = 0; y < WS; y++)
+            for (int x = 0; x < WS; x++)
+                if (c.count[y][x] != 1)
+                    fail_msg("iteration %d: pixel (%d, %d) drawn %d times", iter, x, y, c.count[y][x]);
+        if (c.bad_dropout || c.bad_exact)
+            fail_msg("iteration %d: %d dark pixels in the square, %d not exactly white",
+                     iter, c.bad_dropout, c.bad_exact);
+    }
+}
+
+/* ---- planes ---- */
+
+typedef struct StepCheck {
+    ParkePlane p;
+    int spans;
+} StepCheck;
+
+static void step_span(void *ctx, int y, int x0, int x1)
+{
+    StepCheck *c = ctx;
+    int64_t a = parke_plane_at(&c->p, x0, y);
+    for (int x = x0; x < x1; x++, a += c->p.gx)
+        assert_true(a == parke_plane_at(&c->p, x, y));
+    c->spans++;
+}
+
+static void test_plane_stepping_and_accuracy(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    int drawn = 0;
+    for (int i = 0; i < 3000; i++) {
+        int32_t x[3], y[3], a[3];
+        for (int k = 0; k < 3; k++) {
+            x[k] = irand(&st, -200, 1400);
+            y[k] = irand(&st, -200, 1200);
+            a[k] = irand(&st, -(1 << 20), 1 << 20);
+        }
+        int sub = 4 + (i & 1), frac = irand(&st, 0, 12);
+        ParkeRasterTri rt;
+        if (!parke_raster_setup(&rt, x, y, sub, GW, GH))
+            continue;
+        StepCheck c = { .spans = 0 };
+        parke_plane_init(&c.p, &rt, a, frac);
+        parke_raster_scan(&rt, step_span, &c);
+        drawn += c.spans > 0;
+        /* at every vertex the plane gives the vertex value, within the
+         * rounding of base (1/2) and gradients (1/2 per pixel of distance) */
+        if (c.p.gx == PARKE_PLANE_MAX_GRAD || c.p.gx == -PARKE_PLANE_MAX_GRAD ||
+            c.p.gy == PARKE_PLANE_MAX_GRAD || c.p.gy == -PARKE_PLANE_MAX_GRAD)
+            continue;       /* a sliver with a clamped gradient */
+        for (int k = 0; k < 3; k++) {
+            double px = (x[k] - (1 << (sub - 1))) / (double)(1 << sub);
+            double py = (y[k] - (1 << (sub - 1))) / (double)(1 << sub);
+            double val = c.p.base + c.p.gx * px + c.p.gy * py;
+            double err = fabs(val - a[k] * (double)(1 << frac));
+            double dist = (fabs((double)x[k] - x[0]) + fabs((double)y[k] - y[0])) / (1 << sub);
+            if (err > 0.5 + 0.5 * dist + 1e-6)
+                fail_msg("vertex %d: plane %.3f, value %.3f, bound %.3f", k, val,
+                         a[k] * (double)(1 << frac), 0.5 + 0.5 * dist);
+        }
+    }
+    assert_true(drawn > 100);
+}
+
+/* The DSP warp kernel equals direct per-pixel evaluation (checkasm-style). */
+static void test_warp_kernel_matches_direct(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    static uint8_t tex[(GW + 1) * (GH + 1)], d0[GW * GH], d1[GW * GH];
+    for (size_t i = 0; i < sizeof(tex); i++)
+        tex[i] = (uint8_t)irand(&st, 0, 255);
+    ParkeTexPlane tp = { tex, GW + 1, GW, GH };
+    ParkeRenderDSP dsp;
+    parke_render_dsp_init(&dsp);
+    for (int i = 0; i < 500; i++) {
+        int32_t x[3], y[3], u[3], v[3];
+        for (int k = 0; k < 3; k++) {
+            x[k] = irand(&st, -100, GW * 16 + 100);
+            y[k] = irand(&st, -100, GH * 16 + 100);
+            u[k] = irand(&st, -300, GW * 16 + 300);
+            v[k] = irand(&st, -300, GH * 16 + 300);
+        }
+        ParkeRasterTri rt, rt2;
+        if (!parke_raster_setup(&rt, x, y, 4, GW, GH))
+            continue;
+        rt2 = rt;
+        ParkeWarpSpan w = { .nplanes = 1, .dst = { d0 }, .dst_stride = GW, .tex = { &tp } };
+        parke_plane_init(&w.u, &rt, u, PARKE_TEX_FRAC);
+        parke_plane_init(&w.v, &rt, v, PARKE_TEX_FRAC);
+        memset(d0, 0, sizeof(d0));
+        memset(d1, 0, sizeof(d1));
+        parke_raster_scan(&rt, dsp.warp_span, &w);
+        WarpCheck *c = calloc(1, sizeof(*c));
+        c->w = w;
+        c->w.dst[0] = d1;
+        parke_raster_scan(&rt2, check_span, c);
+        free(c);
+        assert_memory_equal(d0, d1, sizeof(d0));
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fill_rule_tiled_square),
+        cmocka_unit_test(test_fill_rule_culls_negative_area),
+        cmocka_unit_test(test_white_square),
+        cmocka_unit_test(test_plane_stepping_and_accuracy),
+        cmocka_unit_test(test_warp_kernel_matches_direct),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
