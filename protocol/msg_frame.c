@@ -104,6 +104,19 @@ void parke_msg_frames_fill_skipped(const ParkeSequenceHeader *sh, const ParkeQua
         m->frame[k] = *hold;
 }
 
+int parke_msg_frames_peek(const uint8_t *payload, size_t len, int *absolute, int *count)
+{
+    if (!payload || !len)
+        return PARKE_ERR_DATA;
+    if (payload[0] & 1)
+        return PARKE_ERR_UNSUPPORTED;
+    if (absolute)
+        *absolute = payload[0] >> 7;
+    if (count)
+        *count = ((payload[0] >> 1) & 63) + 1;
+    return 0;
+}
+
 int parke_msg_frames_check(const ParkeMsgFrames *m, const ParkeSequenceHeader *sh)
 {
     if (!m || !sh)

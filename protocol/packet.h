@@ -123,9 +123,9 @@ typedef struct ParkeMessage {
 typedef struct ParkeReassemblerSettings {
     size_t max_message_size;    /* default 1 MiB, at most PARKE_REASM_MAX_MESSAGE */
     int max_partials;           /* concurrent partial messages, default 4, 1..64 */
-    int max_age;                /* a partial is evicted when a packet arrives whose
-                                   seq is more than max_age past the partial's
-                                   newest fragment; default 2048, 1..32767 */
+    int max_age;                /* a partial that got no fragment during the last
+                                   max_age pushed packets (of any stream) is
+                                   dropped; default 2048, 1..32767 */
 } ParkeReassemblerSettings;
 
 #define PARKE_REASM_MAX_MESSAGE (64u << 20)

@@ -4,9 +4,10 @@
  * fragments may arrive in any order and interleaved with other packets.
  * Memory is bounded by max_partials * max_message_size: a new message that
  * finds every slot taken evicts the one that has waited longest, and any
- * partial whose newest fragment is more than max_age packets old is dropped.
+ * partial that received nothing during the last max_age pushes is dropped.
+ * Age counts pushed packets, not sequence numbers, because sequence numbers
+ * of different streams are unrelated.
  */
-#include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,7 +19,8 @@
 typedef struct Partial {
     int used;
     uint8_t type, stream_id;
-    uint16_t first_seq, newest_seq;
+    uint16_t first_seq;
+    uint64_t newest;        /* push counter at its newest fragment */
     uint16_t count, received;
     uint32_t timestamp;
     size_t last_len;
@@ -38,6 +40,7 @@ struct ParkeReassembler {
     Recent recent[RECENT];
     int next_recent;
     uint8_t *out;           /* the last complete message handed out */
+    uint64_t pushes;
     ParkeReassemblerStats stats;
 };
 
@@ -108,11 +111,11 @@ const ParkeReassemblerStats *parke_reassembler_stats(const ParkeReassembler *r)
     return &r->stats;
 }
 
-static void evict_stale(ParkeReassembler *r, uint16_t seq)
+static void evict_stale(ParkeReassembler *r)
 {
     for (int i = 0; i < r->s.max_partials; i++) {
         Partial *p = &r->part[i];
-        if (p->used && (int16_t)(uint16_t)(seq - p->newest_seq) > r->s.max_age) {
+        if (p->used && r->pushes - p->newest > (uint64_t)r->s.max_age) {
             drop(p);
             r->stats.evicted++;
         }
@@ -142,19 +145,15 @@ static Partial *find(ParkeReassembler *r, const ParkePacketHeader *h, uint16_t f
 }
 
 /* A free slot, or the one whose newest fragment is oldest. */
-static Partial *take_slot(ParkeReassembler *r, uint16_t seq)
+static Partial *take_slot(ParkeReassembler *r)
 {
     Partial *oldest = NULL;
-    int age = INT_MIN;
     for (int i = 0; i < r->s.max_partials; i++) {
         Partial *p = &r->part[i];
         if (!p->used)
             return p;
-        int a = (int16_t)(uint16_t)(seq - p->newest_seq);
-        if (a > age) {
-            age = a;
+        if (!oldest || p->newest < oldest->newest)
             oldest = p;
-        }
     }
     drop(oldest);
     r->stats.evicted++;
@@ -173,7 +172,7 @@ static int start(ParkeReassembler *r, Partial *p, const ParkePacketHeader *h, ui
     p->type = h->type;
     p->stream_id = h->stream_id;
     p->first_seq = first;
-    p->newest_seq = h->seq;
+    p->newest = r->pushes;
     p->count = h->frag_count;
     p->timestamp = h->timestamp;
     return 0;
@@ -216,7 +215,7 @@ static int push_fragment(ParkeReassembler *r, const ParkePacketHeader *h,
         return PARKE_ERR_DATA;
     }
     if (!p) {
-        p = take_slot(r, h->seq);
+        p = take_slot(r);
         int ret = start(r, p, h, first);
         if (ret < 0)
             return ret;
@@ -227,8 +226,7 @@ static int push_fragment(ParkeReassembler *r, const ParkePacketHeader *h,
     }
     p->have[h->frag_index] = 1;
     p->received++;
-    if ((int16_t)(uint16_t)(h->seq - p->newest_seq) > 0)
-        p->newest_seq = h->seq;
+    p->newest = r->pushes;
     memcpy(p->data + (size_t)h->frag_index * PARKE_FRAG_MAX_PAYLOAD, payload,
            h->payload_length);
     if (h->frag_index + 1 == h->frag_count)
@@ -255,7 +253,8 @@ int parke_reassembler_push(ParkeReassembler *r, const ParkePacketHeader *h,
         return ret;
     free(r->out);
     r->out = NULL;
-    evict_stale(r, h->seq);
+    r->pushes++;
+    evict_stale(r);
     if (!(h->flags & PARKE_PKT_FLAG_FRAG)) {
         if (h->payload_length > r->s.max_message_size) {
             r->stats.rejected++;

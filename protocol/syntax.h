@@ -233,6 +233,11 @@ int parke_msg_frames_parse(ParkeBitReader *br, ParkeFrameCoder *fc, uint32_t tim
  */
 void parke_msg_frames_fill_skipped(const ParkeSequenceHeader *sh, const ParkeQuantParams *before,
                                    ParkeMsgFrames *m);
+/* Stateless inspection of a frames payload (for jitter buffers): whether
+ * the group is absolute (a sync point) and how many frames it covers.
+ * PARKE_ERR_DATA for an empty payload, PARKE_ERR_UNSUPPORTED when the
+ * reserved bit is set. */
+int parke_msg_frames_peek(const uint8_t *payload, size_t len, int *absolute, int *count);
 /* The last coded frame's values held by the coder. */
 void parke_frame_coder_last(const ParkeFrameCoder *fc, ParkeQuantParams *q);
 

@@ -190,11 +190,11 @@ typedef struct Pkt {
     int size;
 } Pkt;
 
-static int fragment(Pkt *out, int max, uint8_t type, uint32_t ts, uint16_t *seq,
-                    const uint8_t *msg, size_t size)
+static int fragment_stream(Pkt *out, int max, uint8_t type, uint8_t stream, uint32_t ts,
+                           uint16_t *seq, const uint8_t *msg, size_t size)
 {
     ParkeFragmenter f;
-    int n = parke_fragmenter_init(&f, type, 3, ts, seq, msg, size);
+    int n = parke_fragmenter_init(&f, type, stream, ts, seq, msg, size);
     assert_true(n > 0 && n <= max);
     for (int i = 0; i < n; i++) {
         out[i].size = parke_fragmenter_next(&f, out[i].b, sizeof(out[i].b));
@@ -202,6 +202,12 @@ static int fragment(Pkt *out, int max, uint8_t type, uint32_t ts, uint16_t *seq,
     }
     assert_int_equal(parke_fragmenter_next(&f, out[0].b, PARKE_PACKET_MAX), 0);
     return n;
+}
+
+static int fragment(Pkt *out, int max, uint8_t type, uint32_t ts, uint16_t *seq,
+                    const uint8_t *msg, size_t size)
+{
+    return fragment_stream(out, max, type, 3, ts, seq, msg, size);
 }
 
 static int push(ParkeReassembler *r, const Pkt *p, ParkeMessage *m)
@@ -335,6 +341,33 @@ static void test_concurrency_and_size_limits(void **state)
     parke_reassembler_close(&r);
 }
 
+static void test_streams_with_same_seq(void **state)
+{
+    static Pkt pk[2][MAXP];
+    static uint8_t msg[2][4000];
+    ParkeReassembler *r;
+    assert_int_equal(parke_reassembler_open(&r, NULL), 0);
+    int n[2];
+    for (int m = 0; m < 2; m++) {
+        uint16_t seq = 100;
+        memset(msg[m], 'a' + m, sizeof(msg[m]));
+        n[m] = fragment_stream(pk[m], MAXP, PARKE_PKT_SPECIFIC_MODEL, (uint8_t)m, 5, &seq,
+                               msg[m], sizeof(msg[m]));
+    }
+    int done = 0;
+    for (int i = 0; i < n[0]; i++)
+        for (int m = 1; m >= 0; m--) {
+            ParkeMessage out;
+            if (push(r, &pk[m][i], &out) == 1) {
+                assert_int_equal(out.stream_id, m);
+                assert_memory_equal(out.data, msg[m], sizeof(msg[m]));
+                done++;
+            }
+        }
+    assert_int_equal(done, 2);
+    parke_reassembler_close(&r);
+}
+
 static void test_fragmenter_limits(void **state)
 {
     static uint8_t msg[PARKE_PACKET_MAX_PAYLOAD + 1];
@@ -362,6 +395,7 @@ int main(void)
         cmocka_unit_test(test_fragment_shuffle_duplicate),
         cmocka_unit_test(test_missing_fragment_and_eviction),
         cmocka_unit_test(test_concurrency_and_size_limits),
+        cmocka_unit_test(test_streams_with_same_seq),
         cmocka_unit_test(test_fragmenter_limits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -460,6 +460,10 @@ static void test_frames_round_trip(void **state)
             parke_br_init(&br, exact, (size_t)n);
             assert_int_equal(parke_msg_frames_parse(&br, &dec, (uint32_t)f, &back, sd), 0);
             free(exact);
+            int pa, pc;
+            assert_int_equal(parke_msg_frames_peek(buf, (size_t)n, &pa, &pc), 0);
+            assert_int_equal(pa, m.absolute);
+            assert_int_equal(pc, m.count);
             assert_int_equal(back.count, m.count);
             assert_int_equal(back.absolute, m.absolute);
             for (int i = 0; i < m.count; i++) {
