@@ -12,6 +12,7 @@
 
 #include "parke/common.h"
 #include "container.h"
+#include "syntax.h"
 
 static uint64_t rng;
 
@@ -224,6 +225,180 @@ static void test_random_files_never_crash(void **state)
     }
 }
 
+/* ---- the whole stack: messages -> packets -> file -> packets -> messages ---- */
+
+#define NGROUPS 40
+#define GROUP 5
+
+typedef struct Stack {
+    ParkeSequenceHeader sh;
+    ParkeMsgSpecificModel model;
+    uint8_t texture[5000];
+    ParkeQuantParams track[NGROUPS * GROUP];
+    uint8_t file[200000];
+    size_t size, frames_at;     /* bytes, offset of the first frames packet */
+} Stack;
+
+static void send_message(ParkeContainerWriter *w, uint8_t type, uint32_t ts, uint16_t *seq,
+                         const uint8_t *msg, size_t size, int drop_every)
+{
+    ParkeFragmenter f;
+    uint8_t pkt[PARKE_PACKET_MAX];
+    assert_true(parke_fragmenter_init(&f, type, 1, ts, seq, msg, size) > 0);
+    int n;
+    while ((n = parke_fragmenter_next(&f, pkt, sizeof(pkt))) > 0)
+        if (!drop_every || (f.h.seq % drop_every) != 0)
+            assert_int_equal(parke_container_write(w, pkt, (size_t)n), 0);
+    assert_int_equal(n, 0);
+}
+
+static void write_stream(Stack *st, int drop_every)
+{
+    static uint8_t msg[1 << 16];
+    Mem m = { st->file, 0, sizeof(st->file), 0, 0 };
+    ParkeContainerWriter *w;
+    assert_int_equal(parke_container_writer_open(&w, mem_write, &m), 0);
+    uint16_t seq = 0;
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, msg, sizeof(msg));
+    int n = parke_msg_sequence_header_write(&bw, &st->sh);
+    assert_true(n > 0);
+    send_message(w, PARKE_PKT_SEQUENCE_HEADER, 0, &seq, msg, (size_t)n, 0);
+    parke_bw_init(&bw, msg, sizeof(msg));
+    n = parke_msg_specific_model_write(&bw, &st->model, &st->sh, st->model.num_vertices);
+    assert_true(n > PARKE_PACKET_MAX_PAYLOAD);       /* fragmented */
+    send_message(w, PARKE_PKT_SPECIFIC_MODEL, 0, &seq, msg, (size_t)n, 0);
+    ParkeMsgKeyframeTexture tex = { PARKE_TEXTURE_PNG, st->sh.crop_w, st->sh.crop_h,
+                                    st->texture, sizeof(st->texture) };
+    parke_bw_init(&bw, msg, sizeof(msg));
+    n = parke_msg_keyframe_texture_write(&bw, &tex, &st->sh);
+    send_message(w, PARKE_PKT_KEYFRAME_TEXTURE, 0, &seq, msg, (size_t)n, 0);
+    send_message(w, 200, 0, &seq, msg, 10, 0);        /* a reserved type */
+    ParkeFrameCoder enc;
+    assert_int_equal(parke_frame_coder_init(&enc, &st->sh, &st->model.keyframe), 0);
+    st->frames_at = m.size;
+    static ParkeMsgFrames fr;
+    for (int g = 0; g < NGROUPS; g++) {
+        memset(&fr, 0, sizeof(fr));
+        fr.absolute = g % 5 == 0;
+        fr.count = GROUP;
+        for (int k = 0; k < GROUP; k++)
+            fr.frame[k] = st->track[g * GROUP + k];
+        parke_bw_init(&bw, msg, PARKE_PACKET_MAX_PAYLOAD);
+        n = parke_msg_frames_write(&bw, &enc, (uint32_t)(g * GROUP), &fr, NULL);
+        assert_true(n > 0);
+        send_message(w, PARKE_PKT_FRAMES, (uint32_t)(g * GROUP), &seq, msg, (size_t)n,
+                     drop_every);
+    }
+    send_message(w, PARKE_PKT_END_OF_STREAM, NGROUPS * GROUP, &seq, msg, 0, 0);
+    parke_container_writer_close(&w);
+    st->size = m.size;
+}
+
+/* Returns the number of frames decoded; checks every decoded value. */
+static int read_stream(Stack *st, const uint8_t *data, size_t size)
+{
+    static ParkeMsgSpecificModel model;
+    static ParkeMsgFrames fr;
+    ParkeContainerReader *r;
+    ParkeReassembler *ra;
+    assert_int_equal(parke_container_reader_open_mem(&r, data, size), 0);
+    assert_int_equal(parke_reassembler_open(&ra, NULL), 0);
+    ParkeSequenceHeader sh;
+    ParkeFrameCoder dec;
+    int have_sh = 0, have_model = 0, have_tex = 0, frames = 0, eos = 0, ret;
+    ParkePacketHeader h;
+    const uint8_t *pkt;
+    while ((ret = parke_container_read(r, &h, &pkt)) != PARKE_ERR_EOF) {
+        ParkeMessage m;
+        if (ret < 0 || parke_reassembler_push(ra, &h, pkt + parke_packet_header_size(&h), &m) != 1)
+            continue;
+        ParkeBitReader br;
+        parke_br_init(&br, m.data, m.size);
+        switch (m.type) {
+        case PARKE_PKT_SEQUENCE_HEADER:
+            have_sh = parke_msg_sequence_header_parse(&br, &sh) == 0;
+            break;
+        case PARKE_PKT_SPECIFIC_MODEL:
+            have_model = have_sh && parke_msg_specific_model_parse(&br, &model, &sh,
+                                                                   st->model.num_vertices) == 0;
+            if (have_model)
+                assert_int_equal(parke_frame_coder_init(&dec, &sh, &model.keyframe), 0);
+            break;
+        case PARKE_PKT_KEYFRAME_TEXTURE: {
+            ParkeMsgKeyframeTexture t;
+            have_tex = have_sh && parke_msg_keyframe_texture_parse(&br, &t, &sh) == 0;
+            if (have_tex)
+                assert_memory_equal(t.data, st->texture, sizeof(st->texture));
+            break;
+        }
+        case PARKE_PKT_FRAMES:
+            if (!have_tex || !have_model ||
+                parke_msg_frames_parse(&br, &dec, m.timestamp, &fr, NULL) < 0)
+                break;
+            for (int k = 0; k < fr.count; k++)
+                assert_memory_equal(&fr.frame[k], &st->track[m.timestamp + k],
+                                    sizeof(fr.frame[k]));
+            frames += fr.count;
+            break;
+        case PARKE_PKT_END_OF_STREAM:
+            eos = 1;
+            break;
+        default:
+            assert_false(parke_packet_type_known(m.type));   /* skipped */
+        }
+    }
+    assert_true(eos);
+    parke_reassembler_close(&ra);
+    parke_container_reader_close(&r);
+    return frames;
+}
+
+static void test_whole_stack(void **state)
+{
+    static Stack st;
+    parke_sequence_header_default(&st.sh, 360, 288, 52429);
+    st.sh.num_aus = 6;
+    for (int i = 0; i < 6; i++)
+        st.sh.au_unit[i] = (uint8_t)i;
+    st.sh.crop_w = 200;
+    st.sh.crop_h = 240;
+    memset(&st.model, 0, sizeof(st.model));
+    st.model.num_vertices = 900;
+    st.model.keyframe.pose[PARKE_POSE_TX] = 700;
+    st.model.keyframe.pose[PARKE_POSE_SCALE] = 500;
+    for (uint32_t v = 0; v < st.model.num_vertices; v++)
+        st.model.residual[v] = (ParkeVec3i){ (int32_t)(rnd() % 41) - 20,
+                                             (int32_t)(rnd() % 41) - 20, (int32_t)(rnd() % 9) - 4 };
+    for (size_t i = 0; i < sizeof(st.texture); i++)
+        st.texture[i] = (uint8_t)rnd();
+    ParkeQuantParams q = st.model.keyframe;
+    for (int f = 0; f < NGROUPS * GROUP; f++) {
+        q.pose[PARKE_POSE_YAW] += (int32_t)(rnd() % 3) - 1;
+        q.au[f % 6] = (int32_t)(rnd() % 9);
+        st.track[f] = q;
+    }
+    write_stream(&st, 0);
+    assert_int_equal(read_stream(&st, st.file, st.size), NGROUPS * GROUP);
+    /* Garbage spliced in the middle and a damaged byte: some groups are lost,
+     * decoding resumes at the next absolute group, every decoded value is right. */
+    static uint8_t bad[sizeof(st.file) + 600];
+    size_t span = st.size - st.frames_at, at = st.frames_at + span / 3;
+    memcpy(bad, st.file, at);
+    for (int i = 0; i < 500; i++)
+        bad[at + i] = (uint8_t)rnd();
+    memcpy(bad + at + 500, st.file + at, st.size - at);
+    bad[st.frames_at + span * 3 / 4 + 500] ^= 0x10;
+    int frames = read_stream(&st, bad, st.size + 500);
+    printf("  %d of %d frames decoded from the damaged file\n", frames, NGROUPS * GROUP);
+    assert_true(frames >= NGROUPS * GROUP / 2 && frames < NGROUPS * GROUP);
+    /* Lost frames packets: groups after a loss wait for the next absolute group. */
+    write_stream(&st, 7);
+    frames = read_stream(&st, st.file, st.size);
+    printf("  %d of %d frames decoded with every 7th packet lost\n", frames, NGROUPS * GROUP);
+    assert_true(frames > 0 && frames < NGROUPS * GROUP);
+}
+
 int main(void)
 {
     seed_rng();
@@ -234,6 +409,7 @@ int main(void)
         cmocka_unit_test(test_truncated_file),
         cmocka_unit_test(test_file_header),
         cmocka_unit_test(test_random_files_never_crash),
+        cmocka_unit_test(test_whole_stack),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
