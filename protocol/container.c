@@ -61,6 +61,8 @@ static int fill(ParkeContainerReader *r, size_t want)
         int n = source(r, r->buf + r->end, WINDOW - r->end);
         if (n < 0)
             return n;
+        if ((size_t)n > WINDOW - r->end)
+            return PARKE_ERR(EIO);      /* the callback broke its contract */
         if (n == 0)
             r->eof = 1;
         r->end += (size_t)n;

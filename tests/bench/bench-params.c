@@ -228,6 +228,10 @@ int main(void)
            "header and CRC.  MPEG-4 FAPs need about 70 bits/frame; the goal is 40.\n\n",
            FPS, SECONDS, NFRAMES, seed, NAUS, sh.pose_step[0] * 360.0 / 65536,
            sh.pose_step[PARKE_POSE_SCALE], PARKE_PACKET_HEADER + PARKE_PACKET_CRC);
+    printf("AUs:");
+    for (int i = 0; i < NAUS; i++)
+        printf(" %s", au_names[i]);
+    printf(".\n\n");
     printf("| configuration | params bits/frame | packets bits/frame | packets kbit/s |\n");
     printf("|---|---:|---:|---:|\n");
     for (size_t i = 0; i < sizeof(cfg) / sizeof(cfg[0]); i++) {
