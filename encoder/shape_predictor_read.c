@@ -104,7 +104,7 @@ static int get_count(Cur *c, int64_t lo, int64_t hi, size_t elem, const char *wh
     }
     if ((uint64_t)v * elem > c->size - c->pos) {
         c->pos = at;
-        return bad(c, PARKE_ERR_DATA, "count larger than the rest of the file", v);
+        return bad(c, PARKE_ERR_DATA, "count larger than the rest of the file (truncated or corrupt)", v);
     }
     *out = (int)v;
     return 0;
@@ -178,7 +178,7 @@ static int read_level(Cur *c, ParkeShapePredictor *sp, ParkeSpLevel *lv)
     size_t tree_bytes = 4 + (size_t)sp->nsplits * 8 +
                         (size_t)sp->nleaves * (4 + PARKE_SP_COORDS * MIN_FLOAT_BYTES);
     if ((uint64_t)lv->ntrees * tree_bytes > c->size - c->pos)
-        return bad(c, PARKE_ERR_DATA, "number of trees larger than the rest of the file",
+        return bad(c, PARKE_ERR_DATA, "number of trees larger than the rest of the file (truncated or corrupt)",
                    lv->ntrees);
     lv->splits = malloc(sizeof(ParkeSpSplit) * (size_t)lv->ntrees * sp->nsplits);
     lv->leaves = malloc(sizeof(float) * PARKE_SP_COORDS * (size_t)lv->ntrees * sp->nleaves);
