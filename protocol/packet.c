@@ -9,6 +9,15 @@ int parke_packet_type_known(unsigned type)
     return type >= PARKE_PKT_SEQUENCE_HEADER && type <= PARKE_PKT_END_OF_STREAM;
 }
 
+const char *parke_packet_type_name(unsigned type)
+{
+    static const char *const names[] = {
+        "reserved", "sequence_header", "specific_model", "keyframe_texture", "frames",
+        "face_lost", "face_found", "end_of_stream", "texture_patch",
+    };
+    return type < sizeof(names) / sizeof(names[0]) ? names[type] : "reserved";
+}
+
 int parke_packet_type_fragmentable(unsigned type)
 {
     return type == PARKE_PKT_SPECIFIC_MODEL || type == PARKE_PKT_KEYFRAME_TEXTURE ||

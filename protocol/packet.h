@@ -56,6 +56,8 @@ typedef struct ParkePacketHeader {
 
 /* 1 when type is one this version decodes (1..7), 0 for reserved types. */
 int parke_packet_type_known(unsigned type);
+/* "sequence_header", "frames", ... or "reserved" (for logs). */
+const char *parke_packet_type_name(unsigned type);
 /* 1 for the types whose messages may be split into fragments. */
 int parke_packet_type_fragmentable(unsigned type);
 

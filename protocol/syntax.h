@@ -87,6 +87,7 @@ typedef struct ParkeQuantParams {
     int32_t au[PARKE_MAX_AUS];
 } ParkeQuantParams;
 
+/* Large (about 48 KiB): allocate it rather than putting it on the stack. */
 typedef struct ParkeMsgSpecificModel {
     uint32_t num_vertices;                      /* = the generic model's count */
     ParkeQuantParams keyframe;                  /* keyframe pose and AU intensities */
