@@ -356,7 +356,8 @@ static int finish(Scratch *sc, const ParkeDetectSettings *s, int w, int h, Parke
         if (r.w > 0 && r.h > 0)
             sc->hits[k++] = r;
     }
-    qsort(sc->hits, (size_t)k, sizeof(ParkeRect), cmp_area);
+    if (k > 1)
+        qsort(sc->hits, (size_t)k, sizeof(ParkeRect), cmp_area);
     for (int i = 0; i < k && i < max; i++)
         out[i] = sc->hits[i];
     *count = k;
