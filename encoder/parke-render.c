@@ -16,8 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fit.h"
 #include "media.h"
+#include "photo_fit.h"
 #include "picture_io.h"
 #include "project.h"
 #include "pts.h"
@@ -40,11 +40,10 @@ typedef struct Options {
 
 typedef struct Job {
     const ParkeModel *generic;
-    ParkeModel *loaded, *specific;
+    ParkeModel *loaded;
     ParkePicture photo;
-    ParkeFitResult fit;
+    ParkePhotoFit pf;
     ParkeRenderer *renderer;
-    int nau;
 } Job;
 
 static void usage(FILE *f)
@@ -138,24 +137,6 @@ static int parse_args(int argc, char **argv, Options *o)
     return 0;
 }
 
-/* The landmarks must describe a face inside the photo that is large enough. */
-static int check_landmarks(const float lm[68][2], int w, int h, const char *path)
-{
-    for (int i = 0; i < 68; i++)
-        if (lm[i][0] < -0.1 * w || lm[i][0] > 1.1 * w || lm[i][1] < -0.1 * h || lm[i][1] > 1.1 * h) {
-            fprintf(stderr, "parke-render: %s: landmark %d (%.1f, %.1f) lies outside the %dx%d photo\n",
-                    path, i, lm[i][0], lm[i][1], w, h);
-            return -1;
-        }
-    double eye = hypot(lm[45][0] - lm[36][0], lm[45][1] - lm[36][1]);
-    if (eye < 8) {
-        fprintf(stderr, "parke-render: %s: the face is too small (outer eye corners %.1f px apart, need 8)\n",
-                path, eye);
-        return -1;
-    }
-    return 0;
-}
-
 static int write_png(const char *path, const ParkePicture *pic)
 {
     uint8_t *rgb = malloc((size_t)pic->w * pic->h * 3);
@@ -207,62 +188,32 @@ static int prepare(const Options *o, Job *job)
                 o->photo, job->photo.w, job->photo.h);
         return PARKE_ERR_LIMIT;
     }
-    if (check_landmarks(lm, job->photo.w, job->photo.h, o->landmarks) < 0)
-        return PARKE_ERR_DATA;
-    ParkeFitSettings fs;
-    parke_fit_default_settings(&fs);
-    fs.interp = o->interp;
-    if ((ret = parke_fit_landmarks(job->generic, lm, &fs, &job->fit)) < 0 ||
-        (ret = parke_fit_specific(job->generic, lm, &fs, &job->fit, &job->specific, NULL)) < 0) {
-        fprintf(stderr, "parke-render: %s: the model does not fit these landmarks: %s\n",
-                o->landmarks, parke_strerror(ret));
+    if ((ret = parke_photo_fit(job->generic, job->photo.w, job->photo.h, lm, o->interp,
+                               &job->pf, err, sizeof(err))) < 0) {
+        fprintf(stderr, "parke-render: %s: %s\n", o->landmarks ? o->landmarks : o->photo, err);
         return ret;
     }
+    const ParkeFitResult *fit = &job->pf.fit;
     fprintf(stderr, "parke-render: fit: yaw %.1f pitch %.1f roll %.1f deg, error %.3f of the eye distance\n",
-            job->fit.pose.yaw * 180 / M_PI, job->fit.pose.pitch * 180 / M_PI,
-            job->fit.pose.roll * 180 / M_PI, job->fit.mean_norm);
-    ParkePose kp;
-    int32_t kau[PARKE_MAX_UNITS];
-    job->nau = parke_model_num_aus(job->specific);
+            fit->pose.yaw * 180 / M_PI, fit->pose.pitch * 180 / M_PI,
+            fit->pose.roll * 180 / M_PI, fit->mean_norm);
     ParkeRenderSettings rs;
     parke_render_default_settings(&rs);
-    if ((ret = parke_fit_to_fixed(job->specific, &job->fit, &kp, kau, job->nau)) < 0 ||
-        (ret = parke_renderer_create(&rs, &job->renderer)) < 0 ||
-        (ret = parke_renderer_set_keyframe(job->renderer, job->specific, &job->photo, &kp,
-                                           kau, job->nau, 0)) < 0) {
+    if ((ret = parke_renderer_create(&rs, &job->renderer)) < 0 ||
+        (ret = parke_renderer_set_keyframe(job->renderer, job->pf.specific, &job->photo, &job->pf.pose,
+                                           job->pf.au, job->pf.nau, 0)) < 0) {
         fprintf(stderr, "parke-render: cannot set up the renderer: %s\n", parke_strerror(ret));
         return ret;
     }
     return 0;
 }
 
-/* The script frame that reproduces the photograph. */
-static void start_frame(const Job *job, ParkeScriptFrame *f)
-{
-    memset(f, 0, sizeof(*f));
-    f->yaw = job->fit.pose.yaw * 180 / M_PI;
-    f->pitch = job->fit.pose.pitch * 180 / M_PI;
-    f->roll = job->fit.pose.roll * 180 / M_PI;
-    f->zoom = 1.0;
-    for (int u = 0; u < job->nau; u++)
-        f->au[u] = job->fit.unit[u];
-}
-
 static int draw(Job *job, const ParkeScriptFrame *f, ParkePicture *out)
 {
-    ParkePosef pf = job->fit.pose;
-    pf.yaw = f->yaw * M_PI / 180;
-    pf.pitch = f->pitch * M_PI / 180;
-    pf.roll = f->roll * M_PI / 180;
-    pf.tx += f->dx;
-    pf.ty += f->dy;
-    pf.scale *= f->zoom;
     ParkePose p;
-    parke_pose_quantise(&pf, &p);
     int32_t au[PARKE_MAX_UNITS];
-    for (int u = 0; u < job->nau; u++)
-        au[u] = (int32_t)lround(f->au[u] * 4096);
-    return parke_renderer_draw(job->renderer, &p, au, job->nau, out);
+    parke_photo_fit_params(&job->pf, f, &p, au);
+    return parke_renderer_draw(job->renderer, &p, au, job->pf.nau, out);
 }
 
 static int is_y4m(const char *path)
@@ -301,7 +252,7 @@ static int run_frames(Job *job, const ParkeScript *s, const Options *o)
 /* The face's square crop (centre of the landmarks, 2.4x their extent). */
 static void face_crop(const Job *job, int *x0, int *y0, int *side)
 {
-    const ParkePosef *p = &job->fit.pose;
+    const ParkePosef *p = &job->pf.fit.pose;
     double half = 0.5 * 1.6 * 150 * p->scale;   /* the head is about 150 mm wide */
     int s = (int)fmin(2 * half, fmin(job->photo.w, job->photo.h));
     s &= ~1;
@@ -333,12 +284,12 @@ static int run_sheet(Job *job, const Options *o)
         const ParkePicture *src = &job->photo;
         if (cell > 0) {
             ParkeScriptFrame f;
-            start_frame(job, &f);
+            parke_photo_fit_start(&job->pf, &f);
             f.pitch = 0;
             f.roll = 0;
             char err[256];
             for (int k = 0; k < 4 && views[cell - 1][k]; k++)
-                if (parke_script_assign(&f, job->specific, views[cell - 1][k], err, sizeof(err)) < 0) {
+                if (parke_script_assign(&f, job->pf.specific, views[cell - 1][k], err, sizeof(err)) < 0) {
                     fprintf(stderr, "parke-render: sheet view %d: %s\n", cell, err);
                 }
             if ((ret = draw(job, &f, &pic)) < 0)
@@ -367,19 +318,19 @@ static int run(const Options *o, Job *job)
 {
     char err[512];
     ParkeScriptFrame f;
-    start_frame(job, &f);
+    parke_photo_fit_start(&job->pf, &f);
     if (o->sheet)
         return run_sheet(job, o);
     ParkeScript s = { 0 };
     int ret;
     if (o->script) {
-        if ((ret = parke_script_load(o->script, job->specific, &f, &s, err, sizeof(err))) < 0) {
+        if ((ret = parke_script_load(o->script, job->pf.specific, &f, &s, err, sizeof(err))) < 0) {
             fprintf(stderr, "parke-render: %s\n", err);
             return ret;
         }
     } else {
         for (int i = 0; i < o->nassign; i++)
-            if ((ret = parke_script_assign(&f, job->specific, o->assign[i], err, sizeof(err))) < 0) {
+            if ((ret = parke_script_assign(&f, job->pf.specific, o->assign[i], err, sizeof(err))) < 0) {
                 fprintf(stderr, "parke-render: %s\n", err);
                 return ret;
             }
@@ -413,7 +364,7 @@ int main(int argc, char **argv)
     if (ret == 0 && o.out)
         ret = run(&o, &job);
     parke_renderer_free(&job.renderer);
-    parke_model_free(&job.specific);
+    parke_photo_fit_free(&job.pf);
     parke_model_free(&job.loaded);
     parke_picture_free(&job.photo);
     return ret < 0 ? 1 : 0;
