@@ -540,11 +540,14 @@ static int newton_cg(ParkeSpring *s, double rtol, int max_iter)
     return it;
 }
 
-/* Backtracking along dv until the Hooke energy does not increase; near the
- * minimum, where energy differences drown in rounding, a step that
+/* Backtracking along dv to sufficient decrease of the Hooke energy
+ * (Armijo; dE/dt = -2 F.dv); near the minimum, where energy differences
+ * drown in rounding, a step that keeps the energy within rounding and
  * lowers the force norm f0 is taken as well. */
 static int line_search(ParkeSpring *s, double e0, double f0)
 {
+    force_vec(s, PARKE_SPRING_HOOKE, s->q);
+    double slope = 2 * dot2(s, s->q, s->dv);
     for (int m = 0; m < s->nfree; m++) {
         int i = s->order[m];
         s->xs[2 * i] = s->x[0][i], s->xs[2 * i + 1] = s->x[1][i];
@@ -555,8 +558,9 @@ static int line_search(ParkeSpring *s, double e0, double f0)
             s->x[0][i] = s->xs[2 * i] + t * s->dv[2 * i];
             s->x[1][i] = s->xs[2 * i + 1] + t * s->dv[2 * i + 1];
         }
-        if (spring_energy(s, PARKE_SPRING_HOOKE) <= e0 ||
-            force_vec(s, PARKE_SPRING_HOOKE, NULL) < f0)
+        double e = spring_energy(s, PARKE_SPRING_HOOKE);
+        if (e <= e0 - 1e-4 * t * slope ||
+            (e <= e0 * (1 + 1e-13) && force_vec(s, PARKE_SPRING_HOOKE, NULL) < f0))
             return 0;
     }
     for (int m = 0; m < s->nfree; m++) {

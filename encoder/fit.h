@@ -53,6 +53,10 @@ typedef struct ParkeFitSettings {
     double contour_normal; /* jaw weight across the contour (SLIDING) or of
                             * the whole error (WEIGHTED); default 1.0 / 0.5 */
     double contour_tangent;/* SLIDING: jaw weight along the contour; default 0.1 */
+    int contour_march;     /* SLIDING: 1 (default) re-picks the mesh vertex of the
+                            * side jaw landmarks (0-5, 11-16) on the silhouette of
+                            * the current pose ("landmark marching"); 0 keeps the
+                            * model's bindings */
     int max_iter;          /* Levenberg-Marquardt iterations; default 60, 1..10000 */
     int interp;            /* enum ParkeFitInterp; default SPRING */
     ParkeSpringSettings spring;   /* default parke_spring_default_settings() */
@@ -79,6 +83,8 @@ typedef struct ParkeFitResult {
     double mean_norm;      /* mean Euclidean landmark error / outer-eye-corner distance */
     double cost;           /* final value of the objective (docs/fitting.md) */
     int iterations;        /* LM iterations, all starts */
+    int32_t contour[17];   /* jaw landmark k stands for this vertex (contour
+                            * marching), or -1: the model's binding */
 } ParkeFitResult;
 
 typedef struct ParkeFitSpecificStats {

@@ -47,6 +47,31 @@ static inline int parke_fit_used(const uint8_t *use, int k)
     return !use || use[k];
 }
 
+/* Contour marching (docs/fitting.md): for the jaw landmarks away from the
+ * chin, the mesh vertices on a horizontal line through the bound vertex are
+ * candidates, and at each pose the one on the silhouette (the extreme one
+ * along the outward contour normal) stands for the landmark. */
+#define PARKE_FIT_MAX_CAND 48
+typedef struct ParkeFitContourSet {
+    int nunits;
+    int ncand[PARKE_FIT_JAW_END];
+    int vert[PARKE_FIT_JAW_END][PARKE_FIT_MAX_CAND];
+    double *base;     /* [JAW_END][MAX_CAND][3] */
+    double *disp;     /* [JAW_END][MAX_CAND][nunits][3] */
+    double obase[PARKE_FIT_JAW_END][3];   /* the model's own binding */
+    double *odisp;    /* [JAW_END][nunits][3] */
+} ParkeFitContourSet;
+
+int parke_fit_contour_init(const ParkeModel *m, const ParkeFitLmModel *lmm, ParkeFitContourSet *cs);
+void parke_fit_contour_free(ParkeFitContourSet *cs);
+/* Pick the silhouette vertex of every marching jaw landmark at pose and
+ * units, rewrite its rows in lmm, and write the vertex (or -1 for the
+ * model's binding) to chosen[]. */
+void parke_fit_contour_update(const ParkeFitContourSet *cs, ParkeFitLmModel *lmm,
+                              const ParkePosef *pose, double focal, const double *unit,
+                              const float lm[PARKE_NUM_LANDMARKS][2], const uint8_t *use,
+                              int32_t chosen[PARKE_FIT_JAW_END]);
+
 /* Weak-perspective start: the affine camera that best maps the neutral 3-D
  * landmarks to lm, made a scaled rotation.  Returns 0 or PARKE_ERR_DATA. */
 int parke_fit_affine_pose(const ParkeFitLmModel *lmm, const float lm[PARKE_NUM_LANDMARKS][2],

@@ -18,6 +18,7 @@ void parke_fit_default_settings(ParkeFitSettings *s)
     s->contour = PARKE_FIT_CONTOUR_SLIDING;
     s->contour_normal = 1.0;
     s->contour_tangent = 0.1;
+    s->contour_march = 1;
     s->max_iter = 60;
     s->interp = PARKE_FIT_INTERP_SPRING;
     parke_spring_default_settings(&s->spring);

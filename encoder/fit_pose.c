@@ -13,7 +13,9 @@
 #define ANGLE_MAX 1.5      /* yaw, pitch within about +-86 degrees */
 
 typedef struct Problem {
-    const ParkeFitLmModel *lmm;
+    ParkeFitLmModel *lmm;
+    const ParkeFitContourSet *cs;  /* contour marching, or NULL */
+    int32_t contour[PARKE_FIT_JAW_END];
     const float (*lm)[2];
     const ParkeFitSettings *set;
     double sigma;                  /* landmark noise, pixels */
@@ -204,7 +206,7 @@ static double lm_run(Problem *pb, Work *w, double *x, int np, int max_iter, int 
     return cost;
 }
 
-static void setup(Problem *pb, const ParkeFitLmModel *lmm, const float lm[PARKE_NUM_LANDMARKS][2],
+static void setup(Problem *pb, ParkeFitLmModel *lmm, const float lm[PARKE_NUM_LANDMARKS][2],
                   const ParkeFitSettings *set, double scale)
 {
     memset(pb, 0, sizeof(*pb));
@@ -223,8 +225,10 @@ static void setup(Problem *pb, const ParkeFitLmModel *lmm, const float lm[PARKE_
             pb->act[pb->nact++] = u;
         }
     }
-    for (int k = 0; k < PARKE_FIT_JAW_END; k++)
+    for (int k = 0; k < PARKE_FIT_JAW_END; k++) {
         parke_fit_contour_frame(lm, set->use, k, pb->jn[k], pb->jt[k]);
+        pb->contour[k] = -1;
+    }
 }
 
 static void pack_pose(const ParkePosef *p, double *x)
@@ -262,7 +266,19 @@ static double fit_all(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][
     memcpy(x, xb, sizeof(double) * NPOSE);
     for (int i = 0; i < nact; i++)
         x[NPOSE + i] = fmin(fmax(0, pb->lo[NPOSE + i]), pb->hi[NPOSE + i]);
-    return lm_run(pb, w, x, NPOSE + nact, pb->set->max_iter, iters);
+    double cost = HUGE_VAL;
+    /* with marching: pick the silhouette vertices at the current estimate,
+     * refit, and once more (the silhouette moves with the pose) */
+    for (int round = 0; round < (pb->cs ? 3 : 1); round++) {
+        if (pb->cs) {
+            ParkePosef pose;
+            unpack(pb, x, &pose);
+            parke_fit_contour_update(pb->cs, pb->lmm, &pose, pb->set->focal, pb->unit, lm,
+                                     pb->set->use, pb->contour);
+        }
+        cost = lm_run(pb, w, x, NPOSE + nact, pb->set->max_iter, iters);
+    }
+    return cost;
 }
 
 static int check_settings(const ParkeFitSettings *s)
@@ -301,31 +317,40 @@ int parke_fit_landmarks(const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS]
                         const ParkeFitSettings *set, ParkeFitResult *fit)
 {
     ParkeFitLmModel lmm;
+    ParkeFitContourSet cs;
     Problem pb;
     double scale, x[MAXP];
+    int march = set && set->contour == PARKE_FIT_CONTOUR_SLIDING && set->contour_march;
     if (!m || !set || !fit || check_settings(set))
         return PARKE_ERR(EINVAL);
     int ret = parke_fit_check_landmarks(lm, set->use, &scale);
     if (ret || (ret = parke_fit_lmodel_init(m, &lmm)))
         return ret;
     Work *w = malloc(sizeof(*w));
-    if (!w) {
+    if (!w || (march && parke_fit_contour_init(m, &lmm, &cs))) {
+        free(w);
         parke_fit_lmodel_free(&lmm);
         return PARKE_ERR(ENOMEM);
     }
     memset(fit, 0, sizeof(*fit));
+    for (int k = 0; k < PARKE_FIT_JAW_END; k++)
+        fit->contour[k] = -1;
     setup(&pb, &lmm, lm, set, scale);
+    pb.cs = march ? &cs : NULL;
     fit->cost = fit_all(&pb, w, lm, x, &fit->iterations);
     if (isfinite(fit->cost)) {
         unpack(&pb, x, &fit->pose);
         fit->pose.roll = remainder(fit->pose.roll, 2 * 3.14159265358979323846);
         for (int u = 0; u < lmm.nunits; u++)
             fit->unit[u] = pb.unit[u];
+        memcpy(fit->contour, pb.contour, sizeof(fit->contour));
         measure(&pb, x, scale, fit);
     } else {
         ret = PARKE_ERR_DATA;
     }
     free(w);
+    if (march)
+        parke_fit_contour_free(&cs);
     parke_fit_lmodel_free(&lmm);
     return ret;
 }

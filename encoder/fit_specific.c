@@ -129,12 +129,12 @@ static int landmark_error(const Build *b, const ParkeBinding *bd, const float lm
 
 /* W W^T for the bindings of the used landmarks (W: landmark x vertex
  * weights), with a small ridge for landmarks bound alike. */
-static void binding_gram(const ParkeModel *m, const int *ks, int nk, double *g)
+static void binding_gram(const ParkeBinding *bind, const int *ks, int nk, double *g)
 {
     double tr = 0;
     for (int a = 0; a < nk; a++)
         for (int c = 0; c < nk; c++) {
-            const ParkeBinding *x = &m->landmarks[ks[a]], *y = &m->landmarks[ks[c]];
+            const ParkeBinding *x = &bind[ks[a]], *y = &bind[ks[c]];
             double v = 0;
             for (int i = 0; i < 3; i++)
                 for (int j = 0; j < 3; j++)
@@ -153,25 +153,32 @@ static void binding_gram(const ParkeModel *m, const int *ks, int nk, double *g)
 static int major_offsets(Build *b, const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS][2],
                          const ParkeFitSettings *set, const ParkeFitResult *fit)
 {
+    ParkeBinding bind[PARKE_NUM_LANDMARKS];
     int ks[PARKE_NUM_LANDMARKS], nk = 0, majors = 0, ret = 0;
     double d[2][PARKE_NUM_LANDMARKS], e[2] = {0, 0};
     double *g = malloc(sizeof(double) * 2 * PARKE_NUM_LANDMARKS * PARKE_NUM_LANDMARKS);
     if (!g)
         return PARKE_ERR(ENOMEM);
+    for (int k = 0; k < PARKE_NUM_LANDMARKS; k++) {
+        bind[k] = m->landmarks[k];
+        /* a marched jaw landmark stands for its silhouette vertex */
+        if (k < PARKE_FIT_JAW_END && fit->contour[k] >= 0 && fit->contour[k] < b->n)
+            bind[k] = (ParkeBinding){{(uint16_t)fit->contour[k], 0, 0}, {65536, 0, 0}};
+    }
     for (int k = 0; k < PARKE_NUM_LANDMARKS && !ret; k++) {
         if (!parke_fit_used(set->use, k))
             continue;
-        ret = landmark_error(b, &m->landmarks[k], lm[k], k, lm, set, fit, e);
+        ret = landmark_error(b, &bind[k], lm[k], k, lm, set, fit, e);
         d[0][nk] = e[0], d[1][nk] = e[1];
         ks[nk++] = k;
     }
     for (int a = 0; a < 2 && !ret; a++) {
-        binding_gram(m, ks, nk, g);
+        binding_gram(bind, ks, nk, g);
         ret = parke_fit_cholesky_solve(g, d[a], nk) ? PARKE_ERR_DATA : 0;
     }
     free(g);
     for (int c = 0; c < nk && !ret; c++) {
-        const ParkeBinding *bd = &m->landmarks[ks[c]];
+        const ParkeBinding *bd = &bind[ks[c]];
         for (int j = 0; j < 3; j++) {
             int v = bd->v[j];
             if (!bd->w[j])

@@ -1,0 +1,148 @@
+/* Contour marching for the jaw-line landmarks (fit_internal.h). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fit_internal.h"
+#include "parke/common.h"
+
+/* Jaw landmarks that march: the sides, not the chin (6..10), whose contour
+ * is the bottom of the face rather than a side silhouette. */
+static int marches(int k)
+{
+    return k <= 5 || k >= 11;
+}
+
+/* Vertices of skin triangles (not eyeballs, teeth or the mouth cavity). */
+static uint8_t *skin_vertices(const ParkeModel *m)
+{
+    uint8_t *skin = calloc(m->nverts, 1);
+    for (uint32_t t = 0; skin && t < m->ntris; t++)
+        if (m->tris[t].material == PARKE_MAT_SKIN)
+            for (int j = 0; j < 3; j++)
+                if (m->tris[t].v[j] < m->nverts)
+                    skin[m->tris[t].v[j]] = 1;
+    return skin;
+}
+
+/* The bound vertex of landmark k with the largest weight. */
+static int main_vertex(const ParkeModel *m, int k)
+{
+    const ParkeBinding *b = &m->landmarks[k];
+    int j = b->w[1] > b->w[0] ? 1 : 0;
+    j = b->w[2] > b->w[j] ? 2 : j;
+    return b->v[j] < m->nverts ? b->v[j] : -1;
+}
+
+static void candidates(ParkeFitContourSet *cs, const ParkeModel *m, const uint8_t *skin, int k)
+{
+    int v0 = main_vertex(m, k);
+    if (v0 < 0 || !marches(k))
+        return;
+    double x0 = m->verts[v0].x / 65536.0, y0 = m->verts[v0].y / 65536.0, z0 = m->verts[v0].z / 65536.0;
+    for (uint32_t i = 0; i < m->nverts && cs->ncand[k] < PARKE_FIT_MAX_CAND; i++) {
+        double x = m->verts[i].x / 65536.0, y = m->verts[i].y / 65536.0, z = m->verts[i].z / 65536.0;
+        if (!skin[i] || fabs(y - y0) > 6 || !(x0 != 0) || x / x0 < 0.3 || x / x0 > 1.15 ||
+            z < z0 - 80 || z > z0 + 25)
+            continue;
+        cs->vert[k][cs->ncand[k]++] = (int)i;
+    }
+}
+
+/* Base point and unit displacements of vertex v. */
+static void vertex_rows(const ParkeModel *m, int v, double *base, double *disp)
+{
+    base[0] = m->verts[v].x / 65536.0;
+    base[1] = m->verts[v].y / 65536.0;
+    base[2] = m->verts[v].z / 65536.0;
+    for (uint32_t u = 0; u < m->nunits; u++) {
+        double *d = disp + 3 * u;
+        d[0] = d[1] = d[2] = 0;
+        for (uint32_t i = 0; i < m->units[u].count; i++)
+            if (m->units[u].d[i].vertex == v) {
+                d[0] += m->units[u].d[i].dx / 65536.0;
+                d[1] += m->units[u].d[i].dy / 65536.0;
+                d[2] += m->units[u].d[i].dz / 65536.0;
+            }
+    }
+}
+
+int parke_fit_contour_init(const ParkeModel *m, const ParkeFitLmModel *lmm, ParkeFitContourSet *cs)
+{
+    size_t nu = (size_t)lmm->nunits + 1;
+    memset(cs, 0, sizeof(*cs));
+    cs->nunits = lmm->nunits;
+    uint8_t *skin = skin_vertices(m);
+    cs->base = malloc(sizeof(double) * PARKE_FIT_JAW_END * PARKE_FIT_MAX_CAND * 3);
+    cs->disp = malloc(sizeof(double) * PARKE_FIT_JAW_END * PARKE_FIT_MAX_CAND * nu * 3);
+    cs->odisp = malloc(sizeof(double) * PARKE_FIT_JAW_END * nu * 3);
+    if (!skin || !cs->base || !cs->disp || !cs->odisp) {
+        free(skin);
+        parke_fit_contour_free(cs);
+        return PARKE_ERR(ENOMEM);
+    }
+    for (int k = 0; k < PARKE_FIT_JAW_END; k++) {
+        candidates(cs, m, skin, k);
+        for (int c = 0; c < cs->ncand[k]; c++)
+            vertex_rows(m, cs->vert[k][c], cs->base + (k * PARKE_FIT_MAX_CAND + c) * 3,
+                        cs->disp + (k * PARKE_FIT_MAX_CAND + c) * nu * 3);
+        memcpy(cs->obase[k], lmm->base[k], sizeof(cs->obase[k]));
+        memcpy(cs->odisp + k * nu * 3, lmm->disp + (size_t)k * lmm->nunits * 3,
+               sizeof(double) * 3 * (size_t)lmm->nunits);
+    }
+    free(skin);
+    return 0;
+}
+
+void parke_fit_contour_free(ParkeFitContourSet *cs)
+{
+    free(cs->base);
+    free(cs->disp);
+    free(cs->odisp);
+    cs->base = cs->disp = cs->odisp = NULL;
+}
+
+static double outward_score(const ParkePosef *pose, double focal, const double *base,
+                            const double *disp, int nunits, const double *unit, const double o[2])
+{
+    double p[3] = {base[0], base[1], base[2]}, uv[2];
+    for (int u = 0; u < nunits; u++)
+        for (int a = 0; a < 3; a++)
+            p[a] += unit[u] * disp[3 * u + a];
+    if (parke_fit_project(pose, focal, p, uv, NULL, NULL))
+        return -HUGE_VAL;
+    return o[0] * uv[0] + o[1] * uv[1];
+}
+
+void parke_fit_contour_update(const ParkeFitContourSet *cs, ParkeFitLmModel *lmm,
+                              const ParkePosef *pose, double focal, const double *unit,
+                              const float lm[PARKE_NUM_LANDMARKS][2], const uint8_t *use,
+                              int32_t chosen[PARKE_FIT_JAW_END])
+{
+    size_t nu = (size_t)cs->nunits + 1;
+    double cx = 0, cy = 0;
+    int nc = 0;
+    for (int k = 27; k < 36; k++)          /* the nose: inside the contour */
+        if (parke_fit_used(use, k))
+            cx += lm[k][0], cy += lm[k][1], nc++;
+    for (int k = 0; k < PARKE_FIT_JAW_END; k++) {
+        double n[2], t[2], o[2];
+        const double *bb = cs->obase[k], *bd = cs->odisp + k * nu * 3;
+        chosen[k] = -1;
+        if (cs->ncand[k] > 0 && nc > 0 && parke_fit_used(use, k)) {
+            parke_fit_contour_frame(lm, use, k, n, t);
+            double side = n[0] * (lm[k][0] - cx / nc) + n[1] * (lm[k][1] - cy / nc);
+            o[0] = side < 0 ? -n[0] : n[0], o[1] = side < 0 ? -n[1] : n[1];
+            double best = outward_score(pose, focal, bb, bd, cs->nunits, unit, o);
+            for (int c = 0; c < cs->ncand[k]; c++) {
+                const double *b = cs->base + (k * PARKE_FIT_MAX_CAND + c) * 3;
+                const double *d = cs->disp + (k * PARKE_FIT_MAX_CAND + c) * nu * 3;
+                double sc = outward_score(pose, focal, b, d, cs->nunits, unit, o);
+                if (sc > best)
+                    best = sc, bb = b, bd = d, chosen[k] = cs->vert[k][c];
+            }
+        }
+        memcpy(lmm->base[k], bb, sizeof(lmm->base[k]));
+        memcpy(lmm->disp + (size_t)k * lmm->nunits * 3, bd, sizeof(double) * 3 * (size_t)lmm->nunits);
+    }
+}

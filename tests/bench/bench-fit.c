@@ -1,0 +1,336 @@
+/*
+ * bench-fit: generic -> specific fitting.  Fit time (global, full LM), the
+ * spring solvers (CG vs Gauss-Seidel, linear vs Hooke) against Delaunay
+ * interpolation (residual, iterations, time, fold-overs, error on held-out
+ * landmarks), and the normalised reprojection error on the annotated photos
+ * and on tracked video frames.  Markdown on stdout.
+ *
+ * Usage: bench-fit [DATA_DIR] [FRAMES]   (default ../shared/data, 250 frames)
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "face_models.h"
+#include "face_tracker.h"
+#include "fit.h"
+#include "media.h"
+#include "model.h"
+#include "project.h"
+#include "pts.h"
+
+#include "../unit/synth_face.h"
+
+static const char *photos[] = {"breakingbad", "einstein", "takeo"};
+#define NPHOTOS 3
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static double eye_distance(const float lm[68][2])
+{
+    return hypot(lm[36][0] - lm[45][0], lm[36][1] - lm[45][1]);
+}
+
+/* Landmark k of vertices v (mm) plus the fitted AUs, projected. */
+static void landmark_uv(const ParkeModel *m, const double *v, const ParkeFitResult *fit, int k,
+                        double uv[2])
+{
+    const ParkeBinding *b = &m->landmarks[k];
+    double p[3] = {0, 0, 0};
+    for (int j = 0; j < 3; j++) {
+        if (!b->w[j])
+            continue;
+        double q[3] = {v[3 * b->v[j]], v[3 * b->v[j] + 1], v[3 * b->v[j] + 2]};
+        for (uint32_t u = 0; u < m->nunits; u++) {
+            const ParkeUnit *un = &m->units[u];
+            for (uint32_t i = 0; un->kind == PARKE_UNIT_AU && fit->unit[u] != 0 && i < un->count; i++)
+                if (un->d[i].vertex == b->v[j]) {
+                    q[0] += fit->unit[u] * un->d[i].dx / 65536.0;
+                    q[1] += fit->unit[u] * un->d[i].dy / 65536.0;
+                    q[2] += fit->unit[u] * un->d[i].dz / 65536.0;
+                }
+        }
+        for (int a = 0; a < 3; a++)
+            p[a] += b->w[j] / 65536.0 * q[a];
+    }
+    parke_fit_project(&fit->pose, 0, p, uv, NULL, NULL);
+}
+
+/* Mean error / eye distance of the global fit (eq. 5.3) at (yaw, pitch). */
+static double global_error(const ParkeModel *m, const float lm[68][2], const ParkeFitGlobal *g)
+{
+    double r[9], sum = 0;
+    ParkePosef view = {g->yaw, g->pitch, 0, 0, 0, 1};
+    for (int k = 0; k < 68; k++) {
+        const ParkeBinding *b = &m->landmarks[k];
+        double p[3] = {0, 0, 0}, c[3];
+        for (int j = 0; j < 3; j++)
+            for (int a = 0; a < 3 && b->w[j]; a++)
+                p[a] += b->w[j] / 65536.0 * (&m->verts[b->v[j]].x)[a] / 65536.0;
+        parke_project_point_ref(p, &view, 0, c);
+        double ct = cos(g->theta), st = sin(g->theta);
+        double x = g->s1 * (ct * c[0] - st * c[1]) + g->t1, y = g->s2 * (st * c[0] + ct * c[1]) + g->t2;
+        sum += hypot(x - lm[k][0], y - lm[k][1]);
+    }
+    (void)r;
+    return sum / 68 / eye_distance(lm);
+}
+
+static int load_photo(const char *dir, int i, float lm[68][2])
+{
+    char path[1024], err[256];
+    snprintf(path, sizeof(path), "%s/images/%s.pts", dir, photos[i]);
+    return parke_pts_load(path, lm, err, sizeof(err));
+}
+
+static void bench_photos(const ParkeModel *m, const char *dir)
+{
+    printf("### Fit to the hand-annotated photos\n\n");
+    printf("Mean landmark error over the 68 points divided by the outer-eye-corner distance "
+           "(points 36-45); times are the minimum of 20 runs.\n\n");
+    printf("| photo | global fit (eq. 5.1-5.3) | error global | full fit (LM) | LM iterations | "
+           "error full | rms px | yaw, pitch, roll (deg) |\n");
+    printf("|---|---|---|---|---|---|---|---|\n");
+    for (int i = 0; i < NPHOTOS; i++) {
+        float lm[68][2];
+        ParkeFitSettings set;
+        ParkeFitResult fit;
+        ParkeFitGlobal g;
+        double tg = 1e9, tf = 1e9;
+        if (load_photo(dir, i, lm))
+            continue;
+        parke_fit_default_settings(&set);
+        for (int r = 0; r < 20; r++) {
+            double t0 = now();
+            parke_fit_landmarks(m, lm, &set, &fit);
+            double t1 = now();
+            parke_fit_global(m, lm, &set, fit.pose.yaw, fit.pose.pitch, &g);
+            double t2 = now();
+            tf = fmin(tf, t1 - t0), tg = fmin(tg, t2 - t1);
+        }
+        printf("| %s | %.1f us | %.4f | %.2f ms | %d | %.4f | %.2f | %.1f, %.1f, %.1f |\n",
+               photos[i], tg * 1e6, global_error(m, lm, &g), tf * 1e3, fit.iterations,
+               fit.mean_norm, fit.rms_px, fit.pose.yaw * 180 / PI, fit.pose.pitch * 180 / PI,
+               fit.pose.roll * 180 / PI);
+    }
+    printf("\n");
+}
+
+typedef struct Method {
+    const char *name;
+    int interp, solver, law;
+} Method;
+
+static const Method methods[] = {
+    {"spring linear, CG", PARKE_FIT_INTERP_SPRING, PARKE_SPRING_CG, PARKE_SPRING_LINEAR},
+    {"spring linear, Gauss-Seidel", PARKE_FIT_INTERP_SPRING, PARKE_SPRING_GAUSS_SEIDEL,
+     PARKE_SPRING_LINEAR},
+    {"spring Hooke, Newton-CG", PARKE_FIT_INTERP_SPRING, PARKE_SPRING_CG, PARKE_SPRING_HOOKE},
+    {"spring Hooke, Gauss-Seidel (thesis)", PARKE_FIT_INTERP_SPRING, PARKE_SPRING_GAUSS_SEIDEL,
+     PARKE_SPRING_HOOKE},
+    {"Delaunay interpolation", PARKE_FIT_INTERP_DELAUNAY, 0, 0},
+};
+#define NMETHODS 5
+
+/* Held-out landmarks: every third inner one. */
+static int held_out(int k)
+{
+    return k >= 17 && k % 3 == 0;
+}
+
+static void bench_local(const ParkeModel *m, const char *dir)
+{
+    double *v = malloc(sizeof(double) * 3 * m->nverts);
+    if (!v)
+        return;
+    printf("### Local fit: spring frame vs Delaunay interpolation\n\n");
+    printf("Specific model from the photo's landmarks with every third inner landmark held "
+           "out (17 points): `held-out` is their mean error / eye distance on the specific "
+           "model (with the fitted AUs) against the annotation; `fitted` the same on the fitted "
+           "model before the local fit.  Residual: L2 norm of the net spring force on the free "
+           "vertices (start -> end, mm), tolerance 1e-10 relative (linear) or 1e-6 (Hooke).  "
+           "Folds: front-facing triangles turned over.  Time: the whole "
+           "parke_fit_specific_vertices(), minimum of 5 runs.\n\n");
+    printf("| photo | method | iterations (outer) | residual | energy | time | folds | "
+           "held-out | fitted |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (int i = 0; i < NPHOTOS; i++) {
+        float lm[68][2];
+        uint8_t use[68];
+        ParkeFitSettings set;
+        ParkeFitResult fit;
+        if (load_photo(dir, i, lm))
+            continue;
+        for (int k = 0; k < 68; k++)
+            use[k] = !held_out(k);
+        parke_fit_default_settings(&set);
+        set.use = use;
+        if (parke_fit_landmarks(m, lm, &set, &fit))
+            continue;
+        double fitted = 0, scale = eye_distance(lm);
+        int nh = 0;
+        for (int k = 0; k < 68; k++)
+            nh += held_out(k);
+        for (int mi = 0; mi < NMETHODS; mi++) {
+            ParkeFitSpecificStats st;
+            double t = 1e9, err = 0;
+            set.interp = methods[mi].interp;
+            set.spring.solver = methods[mi].solver;
+            set.spring.law = methods[mi].law;
+            for (int r = 0; r < 5; r++) {
+                double t0 = now();
+                int ret = parke_fit_specific_vertices(m, lm, &set, &fit, v, &st);
+                t = fmin(t, now() - t0);
+                if (ret)
+                    break;
+            }
+            for (int k = 0; k < 68; k++) {
+                double uv[2];
+                if (!held_out(k))
+                    continue;
+                landmark_uv(m, v, &fit, k, uv);
+                err += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]);
+            }
+            if (mi == 0) {
+                double *g = malloc(sizeof(double) * 3 * m->nverts);
+                for (uint32_t j = 0; g && j < 3 * m->nverts; j++)
+                    g[j] = (&m->verts[j / 3].x)[j % 3] / 65536.0;
+                for (uint32_t u = 0; g && u < m->nunits; u++)
+                    for (uint32_t j = 0; m->units[u].kind == PARKE_UNIT_SU && j < m->units[u].count; j++) {
+                        const ParkeDisplacement *d = &m->units[u].d[j];
+                        g[3 * d->vertex] += fit.unit[u] * d->dx / 65536.0;
+                        g[3 * d->vertex + 1] += fit.unit[u] * d->dy / 65536.0;
+                        g[3 * d->vertex + 2] += fit.unit[u] * d->dz / 65536.0;
+                    }
+                for (int k = 0; g && k < 68; k++) {
+                    double uv[2];
+                    if (!held_out(k))
+                        continue;
+                    landmark_uv(m, g, &fit, k, uv);
+                    fitted += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]);
+                }
+                free(g);
+            }
+            if (methods[mi].interp == PARKE_FIT_INTERP_SPRING)
+                printf("| %s | %s | %d (%d) | %.2g -> %.2g | %.3g | %.2f ms | %d | %.4f | %.4f |\n",
+                       photos[i], methods[mi].name, st.spring.iterations, st.spring.outer,
+                       st.spring.residual0, st.spring.residual, st.spring.energy, t * 1e3,
+                       st.flipped, err / nh / scale, fitted / nh / scale);
+            else
+                printf("| %s | %s | - | - | - | %.2f ms | %d | %.4f | %.4f |\n", photos[i],
+                       methods[mi].name, t * 1e3, st.flipped, err / nh / scale,
+                       fitted / nh / scale);
+        }
+    }
+    printf("\n");
+    free(v);
+}
+
+/* Track a clip with the cascade + shape predictor and fit every frame. */
+static void bench_clip(const ParkeModel *m, ParkeFaceTracker *tr, const char *dir,
+                       const char *name, int max_frames)
+{
+    char path[1024], err[256];
+    ParkeMediaIn *in = NULL;
+    const ParkePicture *pic;
+    uint8_t *grey = NULL;
+    double sum = 0, sumg = 0, tf = 0, worst = 0;
+    int frames = 0, found = 0, fitted = 0;
+    snprintf(path, sizeof(path), "%s/video/%s", dir, name);
+    if (parke_media_open(&in, path, NULL, err, sizeof(err))) {
+        printf("| %s | (cannot open: %s) | | | | |\n", name, err);
+        return;
+    }
+    parke_face_tracker_reset(tr);
+    while (frames < max_frames && !parke_media_read(in, &pic, err, sizeof(err))) {
+        ParkeFaceResult res;
+        ParkeFitSettings set;
+        ParkeFitResult fit;
+        ParkeFitGlobal g;
+        float lm[68][2];
+        frames++;
+        if (!grey && !(grey = malloc((size_t)pic->w * pic->h)))
+            break;
+        parke_face_grey_from_luma(pic->data[0], pic->stride[0], pic->w, pic->h, grey, pic->w);
+        if (parke_face_tracker_process(tr, grey, pic->w, pic->h, pic->w, &res) || !res.found)
+            continue;
+        found++;
+        for (int k = 0; k < 68; k++)       /* dlib: (0, 0) is the top-left pixel centre */
+            lm[k][0] = res.raw[k][0] + 0.5f, lm[k][1] = res.raw[k][1] + 0.5f;
+        parke_fit_default_settings(&set);
+        double t0 = now();
+        if (parke_fit_landmarks(m, lm, &set, &fit))
+            continue;
+        tf += now() - t0;
+        if (!parke_fit_global(m, lm, &set, fit.pose.yaw, fit.pose.pitch, &g))
+            sumg += global_error(m, lm, &g);
+        sum += fit.mean_norm, worst = fmax(worst, fit.mean_norm);
+        fitted++;
+    }
+    free(grey);
+    parke_media_close(&in);
+    if (!fitted) {
+        printf("| %s | %d | %d | - | - | - | - |\n", name, frames, found);
+        return;
+    }
+    printf("| %s | %d | %d | %.4f | %.4f | %.4f | %.2f ms |\n", name, frames, found,
+           sumg / fitted, sum / fitted, worst, tf / fitted * 1e3);
+}
+
+static void bench_video(const ParkeModel *m, const char *dir, int max_frames)
+{
+    ParkeCascade *c = NULL;
+    ParkeShapePredictor *sp = NULL;
+    ParkeFaceTracker *tr = NULL;
+    char err[256];
+    static const char *clips[] = {"grid_bbaf2n.mpg", "fgnet_franck.webm"};
+    printf("### Fit to tracked video frames\n\n");
+    if (parke_face_cascade_open(&c, NULL, 0, err, sizeof(err)) ||
+        parke_face_landmarks_open(&sp, NULL, err, sizeof(err)) ||
+        parke_face_tracker_new(&tr, c, sp, NULL)) {
+        printf("(skipped: %s)\n\n", err);
+        goto done;
+    }
+    printf("Landmarks from the cascade detector + dlib shape predictor (unfiltered), the "
+           "first %d frames; error = mean landmark error of the fit / eye distance, averaged "
+           "over the frames with a face (worst frame too).\n\n", max_frames);
+    printf("| clip | frames | faces | error global | error full fit | worst frame | "
+           "fit time / frame |\n|---|---|---|---|---|---|---|\n");
+    for (int i = 0; i < 2; i++)
+        bench_clip(m, tr, dir, clips[i], max_frames);
+    printf("\n");
+done:
+    parke_face_tracker_free(&tr);
+    parke_shape_predictor_free(&sp);
+    parke_cascade_free(&c);
+}
+
+int main(int argc, char **argv)
+{
+    const char *dir = argc > 1 ? argv[1] : PARKE_SOURCE_DIR "/../shared/data";
+    int frames = argc > 2 ? atoi(argv[2]) : 250;
+    const ParkeModel *m = parke_model_builtin();
+    Synth *synth = NULL;
+    printf("## Model fitting (bench-fit)\n\n");
+    if (!m) {
+        synth = malloc(sizeof(*synth));
+        if (!synth)
+            return 1;
+        make_synth(synth);
+        m = &synth->m;
+        printf("(no built-in model: the synthetic test face instead)\n\n");
+    }
+    printf("Model `%s`: %u vertices, %u triangles, %u units; orthographic camera.\n\n",
+           m->name, m->nverts, m->ntris, m->nunits);
+    bench_photos(m, dir);
+    bench_local(m, dir);
+    bench_video(m, dir, frames > 0 ? frames : 250);
+    free(synth);
+    return 0;
+}

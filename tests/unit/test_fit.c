@@ -1,0 +1,320 @@
+/* Generic -> specific fitting: projection, global fit, full fit on synthetic
+ * and annotated landmarks, the specific model, the fixed-point conversion,
+ * and degenerate input. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fit.h"
+#include "model.h"
+#include "parke/common.h"
+#include "project.h"
+#include "pts.h"
+
+#define PI 3.14159265358979323846
+
+#include "synth_face.h"
+
+static const ParkePosef true_pose = {0.25, -0.12, 0.08, 180.0, 150.0, 1.6};
+static const double true_unit[4] = {0.5, 0.3, 0.4, -0.3};
+
+static void test_projection_matches_renderer(void **state)
+{
+    ParkePosef pose = {0.4, -0.3, 0.2, 100, 80, 1.7};
+    double p[3] = {12.5, -30.25, -41}, uv[2], ref[3], jac[12], dp[6];
+    for (int f = 0; f < 2; f++) {
+        double focal = f ? 500 : 0;
+        assert_int_equal(parke_fit_project(&pose, focal, p, uv, jac, dp), 0);
+        parke_project_point_ref(p, &pose, focal, ref);
+        assert_true(fabs(uv[0] - ref[0]) < 1e-9 && fabs(uv[1] - ref[1]) < 1e-9);
+        /* derivatives against central differences */
+        double *par[6] = {&pose.yaw, &pose.pitch, &pose.roll, &pose.tx, &pose.ty, &pose.scale};
+        for (int j = 0; j < 6; j++) {
+            double h = 1e-6, keep = *par[j], a[2], b[2];
+            double step = j == 5 ? keep * h : h;
+            *par[j] = keep + step;
+            parke_fit_project(&pose, focal, p, a, NULL, NULL);
+            *par[j] = keep - step;
+            parke_fit_project(&pose, focal, p, b, NULL, NULL);
+            *par[j] = keep;
+            /* column 5 is d/d(log scale) */
+            double den = 2 * (j == 5 ? h : step);
+            assert_true(fabs((a[0] - b[0]) / den - jac[2 * j]) < 1e-4);
+            assert_true(fabs((a[1] - b[1]) / den - jac[2 * j + 1]) < 1e-4);
+        }
+        for (int j = 0; j < 3; j++) {
+            double keep = p[j], a[2], b[2];
+            p[j] = keep + 1e-6;
+            parke_fit_project(&pose, focal, p, a, NULL, NULL);
+            p[j] = keep - 1e-6;
+            parke_fit_project(&pose, focal, p, b, NULL, NULL);
+            p[j] = keep;
+            assert_true(fabs((a[0] - b[0]) / 2e-6 - dp[j]) < 1e-4);
+            assert_true(fabs((a[1] - b[1]) / 2e-6 - dp[3 + j]) < 1e-4);
+        }
+    }
+    double behind[3] = {0, 0, -1000};
+    assert_int_equal(parke_fit_project(&pose, 500, behind, uv, NULL, NULL), PARKE_ERR(EDOM));
+}
+
+static void test_global_fit_recovers_affine(void **state)
+{
+    Synth *s = malloc(sizeof(*s));
+    float lm[68][2];
+    ParkeFitGlobal g;
+    assert_non_null(s);
+    make_synth(s);
+    /* a frontal model mapped by eq. 5.3 exactly: recover s1, s2, theta, t */
+    double s1 = 1.3, s2 = 1.7, th = 0.2, t1 = 40, t2 = -25;
+    for (int k = 0; k < 68; k++) {
+        double p[3] = {0, 0, 0};
+        const ParkeBinding *b = &s->m.landmarks[k];
+        for (int j = 0; j < 3; j++)
+            for (int a = 0; a < 3; a++)
+                p[a] += b->w[j] / 65536.0 * (&s->verts[b->v[j]].x)[a] / 65536.0;
+        lm[k][0] = (float)(s1 * (cos(th) * p[0] - sin(th) * p[1]) + t1);
+        lm[k][1] = (float)(s2 * (sin(th) * p[0] + cos(th) * p[1]) + t2);
+    }
+    assert_int_equal(parke_fit_global(&s->m, lm, NULL, 0, 0, &g), 0);
+    assert_true(fabs(g.s1 - s1) < 1e-4 && fabs(g.s2 - s2) < 1e-4);
+    assert_true(fabs(g.theta - th) < 1e-5);
+    assert_true(fabs(g.t1 - t1) < 1e-2 && fabs(g.t2 - t2) < 1e-2);
+    assert_true(fabs(g.sz - sqrt(s1 * s2)) < 1e-4);
+    assert_true(g.rms < 1e-3);
+    free(s);
+}
+
+static void check_fit(const ParkeModel *m, const ParkeFitResult *fit, double tol_angle)
+{
+    assert_true(fabs(fit->pose.yaw - true_pose.yaw) < tol_angle);
+    assert_true(fabs(fit->pose.pitch - true_pose.pitch) < tol_angle);
+    assert_true(fabs(fit->pose.roll - true_pose.roll) < tol_angle / 3);
+    assert_true(fabs(fit->pose.scale / true_pose.scale - 1) < 0.03);
+    assert_true(fabs(fit->pose.tx - true_pose.tx) < 3 && fabs(fit->pose.ty - true_pose.ty) < 3);
+    (void)m;
+}
+
+static void test_fit_synthetic(void **state)
+{
+    Synth *s = malloc(sizeof(*s));
+    float lm[68][2];
+    ParkeFitSettings set;
+    ParkeFitResult fit;
+    assert_non_null(s);
+    make_synth(s);
+    parke_fit_default_settings(&set);
+    /* the synthetic jaw points are fixed mesh points, not a silhouette */
+    set.contour_march = 0;
+    /* exact landmarks: pose, units and points recovered closely */
+    assert_int_equal(synth_landmarks(&s->m, true_unit, &true_pose, 0, 1, lm), 0);
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), 0);
+    print_message("exact: yaw %.4f pitch %.4f roll %.4f scale %.4f units %.3f %.3f %.3f %.3f rms %.3f px\n",
+                  fit.pose.yaw, fit.pose.pitch, fit.pose.roll, fit.pose.scale, fit.unit[0],
+                  fit.unit[1], fit.unit[2], fit.unit[3], fit.rms_px);
+    check_fit(&s->m, &fit, 0.02);
+    for (int u = 0; u < 4; u++)
+        assert_true(fabs(fit.unit[u] - true_unit[u]) < 0.1);
+    assert_true(fit.rms_px < 0.3);
+    /* noisy landmarks (0.5 px rms): pose within tolerance, small error */
+    assert_int_equal(synth_landmarks(&s->m, true_unit, &true_pose, 0.5, 7, lm), 0);
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), 0);
+    print_message("noisy: yaw %.4f pitch %.4f roll %.4f rms %.3f px, mean/eye %.4f\n",
+                  fit.pose.yaw, fit.pose.pitch, fit.pose.roll, fit.rms_px, fit.mean_norm);
+    check_fit(&s->m, &fit, 0.06);
+    assert_true(fit.rms_px < 1.0);
+    assert_true(fit.mean_norm < 0.02);
+    /* AU box: intensities stay in [min, max] */
+    for (int u = 0; u < 4; u++)
+        assert_true(fit.unit[u] >= s->units[u].min / 4096.0 && fit.unit[u] <= s->units[u].max / 4096.0);
+    free(s);
+}
+
+/* The specific model puts the landmarks on the photo at the fitted pose and
+ * AUs, and is neutral. */
+static void test_specific_model(void **state)
+{
+    Synth *s = malloc(sizeof(*s));
+    float lm[68][2];
+    ParkeFitSettings set;
+    ParkeFitResult fit;
+    ParkeFitSpecificStats st;
+    double *v = malloc(sizeof(double) * 3 * SNV);
+    assert_non_null(s);
+    assert_non_null(v);
+    make_synth(s);
+    parke_fit_default_settings(&set);
+    assert_int_equal(synth_landmarks(&s->m, true_unit, &true_pose, 1.0, 3, lm), 0);
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), 0);
+    for (int interp = 0; interp < 2; interp++) {
+        set.interp = interp;
+        assert_int_equal(parke_fit_specific_vertices(&s->m, lm, &set, &fit, v, &st), 0);
+        assert_true(st.majors >= 68 && st.majors <= 3 * 68);
+        ParkeModel *sp = NULL;
+        assert_int_equal(parke_fit_specific(&s->m, lm, &set, &fit, &sp, NULL), 0);
+        /* project specific + fitted AUs with the renderer's reference */
+        double au[2] = {fit.unit[0], fit.unit[1]};
+        double *out = malloc(sizeof(double) * 3 * SNV);
+        assert_non_null(out);
+        parke_project_ref(sp, au, 2, &fit.pose, 0, out);
+        for (int k = 0; k < 68; k++) {
+            ParkeBinding b0 = sp->landmarks[k];
+            if (k < 17 && fit.contour[k] >= 0)     /* marched onto the silhouette */
+                b0 = (ParkeBinding){{(uint16_t)fit.contour[k], 0, 0}, {65536, 0, 0}};
+            const ParkeBinding *b = &b0;
+            double uv[2] = {0, 0};
+            for (int j = 0; j < 3; j++)
+                for (int a = 0; a < 2; a++)
+                    uv[a] += b->w[j] / 65536.0 * out[3 * b->v[j] + a];
+            double e[2] = {uv[0] - lm[k][0], uv[1] - lm[k][1]};
+            if (k >= 17) {
+                if (hypot(e[0], e[1]) >= 0.01)
+                    print_message("interp %d landmark %d: error %g %g\n", interp, k, e[0], e[1]);
+                assert_true(hypot(e[0], e[1]) < 0.01);
+            } else {        /* sliding: on the contour, i.e. no normal error */
+                double t[2] = {lm[k < 16 ? k + 1 : 16][0] - lm[k > 0 ? k - 1 : 0][0],
+                               lm[k < 16 ? k + 1 : 16][1] - lm[k > 0 ? k - 1 : 0][1]};
+                double l = hypot(t[0], t[1]);
+                assert_true(fabs((e[0] * -t[1] + e[1] * t[0]) / l) < 0.01);
+            }
+        }
+        /* neutral: the open jaw is not baked in (AU26 moves the chin) */
+        parke_project_ref(sp, NULL, 0, &fit.pose, 0, out);
+        int chin = sp->landmarks[57].v[0];
+        double uvn = out[3 * chin + 1];
+        parke_project_ref(sp, au, 2, &fit.pose, 0, out);
+        assert_true(out[3 * chin + 1] - uvn > 2.0);
+        assert_int_equal(sp->nverts, SNV);
+        free(out);
+        parke_model_free(&sp);
+    }
+    free(v);
+    free(s);
+}
+
+static void test_to_fixed(void **state)
+{
+    Synth *s = malloc(sizeof(*s));
+    ParkeFitResult fit = {0};
+    ParkePose p;
+    int32_t au[6];
+    assert_non_null(s);
+    make_synth(s);
+    fit.pose = (ParkePosef){2 * PI / 65536 * 100.5, -0.3, 2 * PI + 0.1, 12.25, -3.5 / 65536, 1.5};
+    fit.unit[0] = 0.50012;              /* 2048.49 -> 2048 */
+    fit.unit[1] = 1.7;                  /* clamped to max 4096 */
+    fit.unit[2] = 0.3;                  /* an SU: not part of the keyframe AUs */
+    assert_int_equal(parke_fit_to_fixed(&s->m, &fit, &p, au, 6), 0);
+    assert_int_equal(p.yaw, 101);       /* 100.5 rounds half up */
+    assert_int_equal(p.pitch, (int32_t)floor(-0.3 / (2 * PI) * 65536 + 0.5));
+    assert_int_equal(p.roll, (int32_t)floor(0.1 / (2 * PI) * 65536 + 0.5));   /* wrapped */
+    assert_int_equal(p.tx, 12 * 65536 + 16384);
+    assert_int_equal(p.ty, -3);         /* -3.5 rounds half up */
+    assert_int_equal(p.scale, 98304);
+    assert_int_equal(au[0], 2048);
+    assert_int_equal(au[1], 4096);
+    assert_int_equal(au[2], 0);
+    assert_int_equal(au[5], 0);
+    fit.pose.yaw = 3.0;                 /* past 90 degrees: clamped */
+    assert_int_equal(parke_fit_to_fixed(&s->m, &fit, &p, au, 6), 0);
+    assert_int_equal(p.yaw, 16384);
+    fit.pose.scale = NAN;
+    assert_int_equal(parke_fit_to_fixed(&s->m, &fit, &p, au, 6), PARKE_ERR(EINVAL));
+    free(s);
+}
+
+static void test_degenerate_landmarks(void **state)
+{
+    Synth *s = malloc(sizeof(*s));
+    float lm[68][2];
+    ParkeFitSettings set;
+    ParkeFitResult fit;
+    ParkeFitGlobal g;
+    double v[3 * SNV];
+    assert_non_null(s);
+    make_synth(s);
+    parke_fit_default_settings(&set);
+    for (int k = 0; k < 68; k++)
+        lm[k][0] = 10 + 2.0f * k, lm[k][1] = 5 + 1.0f * k;            /* one line */
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), PARKE_ERR_DATA);
+    assert_int_equal(parke_fit_global(&s->m, lm, &set, 0, 0, &g), PARKE_ERR_DATA);
+    for (int k = 0; k < 68; k++)
+        lm[k][0] = 50, lm[k][1] = 60;                                  /* identical */
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), PARKE_ERR_DATA);
+    assert_int_equal(synth_landmarks(&s->m, true_unit, &true_pose, 0, 1, lm), 0);
+    lm[40][1] = NAN;
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), PARKE_ERR(EINVAL));
+    assert_int_equal(parke_fit_global(&s->m, lm, &set, 0, 0, &g), PARKE_ERR(EINVAL));
+    fit.pose = true_pose;
+    assert_int_equal(parke_fit_specific_vertices(&s->m, lm, &set, &fit, v, NULL), PARKE_ERR(EINVAL));
+    /* a NaN point left out by the mask is fine */
+    uint8_t use[68];
+    memset(use, 1, sizeof(use));
+    use[40] = 0;
+    set.use = use;
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), 0);
+    assert_int_equal(parke_fit_specific_vertices(&s->m, lm, &set, &fit, v, NULL), 0);
+    for (int i = 0; i < 3 * SNV; i++)
+        assert_true(isfinite(v[i]));
+    set.use = NULL;
+    set.sigma_lm = 0;
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), PARKE_ERR(EINVAL));
+    assert_int_equal(parke_fit_landmarks(NULL, lm, &set, &fit), PARKE_ERR(EINVAL));
+    free(s);
+}
+
+/* The built-in model on the hand-annotated photos of ../shared/data. */
+static void test_fit_annotated_photos(void **state)
+{
+    static const char *names[] = {"breakingbad", "einstein", "takeo"};
+    const char *dir = getenv("PARKE_SHARED_DATA");
+    const ParkeModel *m = parke_model_builtin();
+    char path[1024], err[256];
+    if (!dir) {
+        print_message("PARKE_SHARED_DATA not set: skipping the annotated photos\n");
+        skip();
+    }
+    if (!m) {
+        print_message("no built-in model: skipping the annotated photos\n");
+        skip();
+    }
+    for (int i = 0; i < 3; i++) {
+        float lm[68][2];
+        ParkeFitSettings set;
+        ParkeFitResult fit;
+        snprintf(path, sizeof(path), "%s/images/%s.pts", dir, names[i]);
+        if (parke_pts_load(path, lm, err, sizeof(err))) {
+            print_message("%s: %s: skipping\n", path, err);
+            skip();
+        }
+        parke_fit_default_settings(&set);
+        assert_int_equal(parke_fit_landmarks(m, lm, &set, &fit), 0);
+        print_message("%s: mean error %.4f of the eye-corner distance (%.2f px rms), "
+                      "yaw %.1f pitch %.1f roll %.1f deg\n", names[i], fit.mean_norm, fit.rms_px,
+                      fit.pose.yaw * 180 / PI, fit.pose.pitch * 180 / PI, fit.pose.roll * 180 / PI);
+        assert_true(fit.mean_norm < 0.12);
+        ParkeModel *sp = NULL;
+        assert_int_equal(parke_fit_specific(m, lm, &set, &fit, &sp, NULL), 0);
+        parke_model_free(&sp);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_projection_matches_renderer),
+        cmocka_unit_test(test_global_fit_recovers_affine),
+        cmocka_unit_test(test_fit_synthetic),
+        cmocka_unit_test(test_specific_model),
+        cmocka_unit_test(test_to_fixed),
+        cmocka_unit_test(test_degenerate_landmarks),
+        cmocka_unit_test(test_fit_annotated_photos),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
