@@ -71,7 +71,8 @@ static int seen(const ParkeHeadSpan *c, int64_t tx, int64_t ty, int64_t zk)
 
 static uint8_t fill_at(const ParkePlane *p, int x, int y)
 {
-    return parke_clip_u8((int32_t)parke_rshift_round(parke_plane_at(p, x, y), PARKE_FILL_FRAC));
+    int64_t v = parke_rshift_round(parke_plane_at(p, x, y), PARKE_FILL_FRAC);
+    return (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v);
 }
 
 static void head_span_luma(void *vc, int y, int x0, int x1)

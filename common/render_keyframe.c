@@ -26,8 +26,9 @@ static void depth_span(void *vc, int y, int x0, int x1)
     }
 }
 
-/* dmax[(y+1)(w+2) + x+1] = max of map over the 3x3 cells around (x, y)
- * inside the picture; the one-cell border is PARKE_DEPTH_OUTSIDE. */
+/* dmax[(y+1)(w+2) + x+1] = max of map over the non-empty 3x3 cells around
+ * (x, y) inside the picture, PARKE_DEPTH_OUTSIDE when there is none (no
+ * surface there: not seen); the one-cell border is PARKE_DEPTH_OUTSIDE. */
 static void max3x3(const int32_t *map, int w, int h, int32_t *dmax)
 {
     ptrdiff_t ds = w + 2;
@@ -38,7 +39,8 @@ static void max3x3(const int32_t *map, int w, int h, int32_t *dmax)
             int32_t m = INT32_MIN;
             for (int j = y - 1; j <= y + 1; j++)
                 for (int i = x - 1; i <= x + 1; i++)
-                    if (j >= 0 && j < h && i >= 0 && i < w && map[j * w + i] > m)
+                    if (j >= 0 && j < h && i >= 0 && i < w && map[j * w + i] > m &&
+                        map[j * w + i] != PARKE_DEPTH_EMPTY)
                         m = map[j * w + i];
             dmax[(y + 1) * ds + x + 1] = m;
         }

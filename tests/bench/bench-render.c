@@ -1,6 +1,7 @@
 /*
  * Renderer speed: frames per second at 360x288 and 640x480 with the head
- * about a third of the picture height, a Markdown table on stdout.
+ * about a third of the picture height, a Markdown table on stdout; the
+ * built-in generic model (when the library has one) and a synthetic head.
  * Usage: bench-render [frames]   (default 1000; best of 3 runs)
  */
 #include <stdio.h>
@@ -8,6 +9,7 @@
 #include <time.h>
 
 #include "../unit/synth_head.h"
+#include "model.h"
 #include "render.h"
 
 static double now(void)
@@ -42,23 +44,29 @@ static double run(ParkeRenderer *r, const ParkePose *kp, int n, ParkePicture *ou
     return best;
 }
 
-int main(int argc, char **argv)
+/* Head height in mm (for the scale that makes it a third of the picture). */
+static double model_height(const ParkeModel *m)
 {
-    int n = argc > 1 ? atoi(argv[1]) : 1000;
+    int32_t lo = INT32_MAX, hi = INT32_MIN;
+    for (uint32_t v = 0; v < m->nverts; v++) {
+        lo = m->verts[v].y < lo ? m->verts[v].y : lo;
+        hi = m->verts[v].y > hi ? m->verts[v].y : hi;
+    }
+    return (hi - lo) / 65536.0;
+}
+
+static int bench_model(const ParkeModel *m, const char *mname, int n)
+{
     static const int sizes[2][2] = { { 360, 288 }, { 640, 480 } };
-    ParkeModel *m = synth_head();
-    printf("model: synthetic head, %u vertices, %u triangles; %d frames, best of 3\n\n",
-           m->nverts, m->ntris, n);
-    printf("| size | passes | ms/frame | frames/s |\n|---|---|---|---|\n");
+    static const char *name[3] = { "all", "warp only", "head only" };
+    double mh = model_height(m);
     for (int s = 0; s < 2; s++) {
         int w = sizes[s][0], h = sizes[s][1];
         ParkePicture key, out;
         if (parke_picture_alloc(&key, w, h) || parke_picture_alloc(&out, w, h))
             return 1;
         synth_texture(&key);
-        /* head (180 mm tall) a third of the picture height */
-        ParkePose kp = { 0, 0, 0, (w / 2) << 16, (h / 2) << 16, (int32_t)(h / 3.0 / 180 * 65536) };
-        static const char *name[3] = { "all", "warp only", "head only" };
+        ParkePose kp = { 0, 0, 0, (w / 2) << 16, (h / 2) << 16, (int32_t)(h / 3.0 / mh * 65536) };
         for (int mode = 0; mode < 3; mode++) {
             ParkeRenderSettings st;
             parke_render_default_settings(&st);
@@ -69,12 +77,25 @@ int main(int argc, char **argv)
                 parke_renderer_set_keyframe(r, m, &key, &kp, NULL, 0, 600 << 16))
                 return 1;
             double t = run(r, &kp, n, &out);
-            printf("| %dx%d | %s | %.3f | %.0f |\n", w, h, name[mode], t * 1e3, 1 / t);
+            printf("| %s (%u tris) | %dx%d | %s | %.3f | %.0f |\n", mname, m->ntris, w, h,
+                   name[mode], t * 1e3, 1 / t);
             parke_renderer_free(&r);
         }
         parke_picture_free(&key);
         parke_picture_free(&out);
     }
-    synth_head_free(m);
     return 0;
+}
+
+int main(int argc, char **argv)
+{
+    int n = argc > 1 ? atoi(argv[1]) : 1000;
+    ParkeModel *m = synth_head();
+    const ParkeModel *b = parke_model_builtin();
+    printf("%d frames of a moving head (yaw +-20 deg, pitch, roll, jaw), best of 3;\n"
+           "head a third of the picture height, perspective f = 600 px\n\n", n);
+    printf("| model | size | passes | ms/frame | frames/s |\n|---|---|---|---|---|\n");
+    int err = (b && bench_model(b, "built-in", n)) || bench_model(m, "synthetic", n);
+    synth_head_free(m);
+    return err;
 }

@@ -18,6 +18,7 @@
 #include "metrics.h"
 #include "project.h"
 #include "render.h"
+#include "render_internal.h"
 #include "synth_head.h"
 
 #define W 360
@@ -120,7 +121,7 @@ static void test_pinned_md5(void **state)
         printf("synthetic model differs from the pinned one (libm?): skipped\n");
         skip();
     }
-    static const char *want[2] = { "04e5980c26dfd08f236c73df060a5a3d", "aabba6d4cd91f91a46c5712c3700a0ad" };
+    static const char *want[2] = { "3f56019a2d3a25e4112d597e8aca3d1b", "4e1925fca975ad856301f21d53ce3748" };
     int32_t focal[2] = { 0, 500 << 16 };
     for (int i = 0; i < 2; i++) {
         assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, focal[i]), 0);
@@ -274,10 +275,61 @@ static void test_unseen_gets_fill(void **state)
     }
     printf("mouth triangles checked: %d\n", checked);
     assert_true(checked >= 2);
-    /* skin the keyframe never saw is not the texture's checker: its fill is
-     * Gouraud-smooth, so a row of it has no jumps of the checker's size */
+    /* skin the keyframe never saw: Gouraud between its corner fill colours */
+    int skin = 0;
+    for (uint32_t t = 0; t < f->m->ntris; t++) {
+        const ParkeTriangle *tr = &f->m->tris[t];
+        if (tr->material != PARKE_MAT_SKIN || f->r->key_front[t])
+            continue;
+        const ParkeScreenVertex *a = &sv[tr->v[0]], *b = &sv[tr->v[1]], *c = &sv[tr->v[2]];
+        int64_t area = (int64_t)(b->x - a->x) * (c->y - a->y) - (int64_t)(c->x - a->x) * (b->y - a->y);
+        if (area < 16 * 256 * 4)
+            continue;
+        const uint8_t *cf = &f->r->corner_fill[9 * t];
+        int lo = 255, hi = 0;
+        for (int k = 0; k < 3; k++) {
+            lo = cf[3 * k] < lo ? cf[3 * k] : lo;
+            hi = cf[3 * k] > hi ? cf[3 * k] : hi;
+        }
+        int x = (a->x + b->x + c->x) / 48, y = (a->y + b->y + c->y) / 48;
+        int px = f->out.data[0][y * f->out.stride[0] + x];
+        assert_true(px >= lo && px <= hi);
+        skin++;
+    }
+    printf("unseen skin triangles checked: %d\n", skin);
+    assert_true(skin >= 10);
     free(def);
     free(sv);
+}
+
+/* Poses far outside any sensible range are drawn without overflow or
+ * crash (run under the sanitizers). */
+static void test_extreme_poses(void **state)
+{
+    Fixture *f = *state;
+    unsigned st = 99;
+    for (int persp = 0; persp < 2; persp++) {
+        assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0,
+                                                     persp ? INT32_MAX : 0), 0);
+        for (int i = 0; i < 200; i++) {
+            ParkePose p;
+            int32_t v[6];
+            for (int k = 0; k < 6; k++) {
+                st = st * 1103515245u + 12345u;
+                v[k] = (int32_t)(st ^ (st << 13));
+            }
+            p.yaw = v[0], p.pitch = v[1], p.roll = v[2], p.tx = v[3], p.ty = v[4];
+            p.scale = v[5] == INT32_MIN ? 1 : (v[5] < 0 ? -v[5] : v[5]);
+            if (!p.scale)
+                p.scale = 1;
+            if (i & 1) {                 /* plausible position, huge scale */
+                p.tx = f->kp.tx + (v[3] >> 8);
+                p.ty = f->kp.ty + (v[4] >> 8);
+            }
+            int32_t au = v[0];
+            assert_int_equal(parke_renderer_draw(f->r, &p, &au, 1, &f->out), 0);
+        }
+    }
 }
 
 static void test_errors(void **state)
@@ -314,6 +366,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_yaw_moves_nose, setup, teardown),
         cmocka_unit_test_setup_teardown(test_border_pinned, setup, teardown),
         cmocka_unit_test_setup_teardown(test_unseen_gets_fill, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_extreme_poses, setup, teardown),
         cmocka_unit_test_setup_teardown(test_errors, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
