@@ -366,6 +366,11 @@ int parke_cascade_load(ParkeCascade **out, const char *path, char *err, size_t e
                !(ret = read_features(r, cas))) {
         ret = flatten_stumps(r->c) ? fail(r, PARKE_ERR(ENOMEM), "cascade: out of memory") : 0;
     }
+    if (ret && buf && err && errlen && strncmp(err, path, strlen(path))) {
+        char msg[512];
+        snprintf(msg, sizeof(msg), "%s", err);
+        snprintf(err, errlen, "%s: %s", path, msg);
+    }
 done:
     xmlFreeDoc(doc);
     free(buf);

@@ -23,7 +23,8 @@ static const char usage[] =
     "\n"
     "  --json              one JSON object per image/frame on stdout:\n"
     "                      {\"input\", \"frame\", \"width\", \"height\", \"face_count\",\n"
-    "                       \"detected\", \"faces\": [{\"box\": [x,y,w,h],\n"
+    "                       \"detected\", [with --track: \"lost\", \"drift\", \"follow\"],\n"
+    "                       \"faces\": [{\"box\": [x,y,w,h],\n"
     "                       \"fit_box\": [l,t,r,b], \"points\": [[x,y] x 68]}]}\n"
     "                      points: pixels, (0,0) = centre of the top-left pixel\n"
     "                      (dlib); fit_box: the dlib-style inclusive box of the fit;\n"
@@ -49,6 +50,8 @@ static const char usage[] =
 
 typedef struct Opts {
     int json, pts, haar, track, filter, have_box, min_face;
+    int ninputs;
+    char **inputs;          /* the non-option arguments, in order (points into argv) */
     long max_frames;
     float box[4];
     const char *overlay, *cascade, *model, *rate;
@@ -105,17 +108,43 @@ static long parse_long(const char *s, long lo, long hi, const char *what)
     return v;
 }
 
-static int parse_args(int argc, char **argv, Opts *o)
+static void value_option(Opts *o, const char *a, const char *v)
 {
-    int i;
+    if (!strcmp(a, "--overlay")) {
+        o->overlay = v;
+    } else if (!strcmp(a, "--box")) {
+        if (parse_box(v, o->box))
+            die("--box wants L,T,R,B with R > L and B > T");
+        o->have_box = 1;
+    } else if (!strcmp(a, "--cascade")) {
+        o->cascade = v;
+    } else if (!strcmp(a, "--landmark-model")) {
+        o->model = v;
+    } else if (!strcmp(a, "--min-face")) {
+        o->min_face = (int)parse_long(v, 0, 16384, "--min-face");
+    } else if (!strcmp(a, "--rate")) {
+        o->rate = v;
+    } else {
+        o->max_frames = parse_long(v, 1, 1L << 30, "--frames");
+    }
+}
+
+/* Options may come before, between and after the inputs; "--" ends them. */
+static void parse_args(int argc, char **argv, Opts *o)
+{
+    int i, dashdash = 0;
     memset(o, 0, sizeof(*o));
-    for (i = 1; i < argc && argv[i][0] == '-' && argv[i][1]; i++) {
+    o->inputs = argv; /* compacted in place: argv[0..ninputs) */
+    for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         int takes = 1;
-        if (!strcmp(a, "--")) {
-            i++;
-            break;
+        if (dashdash || a[0] != '-' || !a[1]) {
+            o->inputs[o->ninputs++] = argv[i];
+            continue;
+        } else if (!strcmp(a, "--")) {
+            dashdash = 1;
+            continue;
         } else if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
             fputs(usage, stdout);
             exit(0);
@@ -129,34 +158,22 @@ static int parse_args(int argc, char **argv, Opts *o)
             o->track = 1, takes = 0;
         } else if (!strcmp(a, "--filter")) {
             o->filter = o->track = 1, takes = 0;
-        } else if (!v) {
-            fprintf(stderr, "parke-landmarks: %s needs a value (see --help)\n", a);
-            exit(1);
-        } else if (!strcmp(a, "--overlay")) {
-            o->overlay = v;
-        } else if (!strcmp(a, "--box")) {
-            if (parse_box(v, o->box))
-                die("--box wants L,T,R,B with R > L and B > T");
-            o->have_box = 1;
-        } else if (!strcmp(a, "--cascade")) {
-            o->cascade = v;
-        } else if (!strcmp(a, "--landmark-model")) {
-            o->model = v;
-        } else if (!strcmp(a, "--min-face")) {
-            o->min_face = (int)parse_long(v, 0, 16384, "--min-face");
-        } else if (!strcmp(a, "--rate")) {
-            o->rate = v;
-        } else if (!strcmp(a, "--frames")) {
-            o->max_frames = parse_long(v, 1, 1L << 30, "--frames");
+        } else if (!strcmp(a, "--overlay") || !strcmp(a, "--box") || !strcmp(a, "--cascade") ||
+                   !strcmp(a, "--landmark-model") || !strcmp(a, "--min-face") ||
+                   !strcmp(a, "--rate") || !strcmp(a, "--frames")) {
+            if (!v) {
+                fprintf(stderr, "parke-landmarks: %s needs a value (see --help)\n", a);
+                exit(1);
+            }
+            value_option(o, a, v);
         } else {
             fprintf(stderr, "parke-landmarks: unknown option %s (see --help)\n", a);
             exit(1);
         }
         i += takes;
     }
-    if (i >= argc)
+    if (!o->ninputs)
         die("no INPUT (see --help)");
-    return i;
 }
 
 /* ---- outputs ---------------------------------------------------------- */
@@ -200,8 +217,11 @@ static void print_frame(const Ctx *c, const Frame *f)
     printf("{\"input\": ");
     json_string(f->input);
     printf(", \"frame\": %ld, \"width\": %d, \"height\": %d, \"face_count\": %d, "
-           "\"detected\": %s, \"drift\": %.4f, \"follow\": %.4f, \"faces\": [", f->index, f->w, f->h, r->faces,
-           r->detected ? "true" : "false", r->drift, r->follow);
+           "\"detected\": %s, ", f->index, f->w, f->h, r->faces, r->detected ? "true" : "false");
+    if (c->tracker)
+        printf("\"lost\": %s, \"drift\": %.4f, \"follow\": %.4f, ", r->lost ? "true" : "false",
+               r->drift, r->follow);
+    printf("\"faces\": [");
     if (r->found) {
         printf("{\"box\": [%d, %d, %d, %d], \"fit_box\": [%.3f, %.3f, %.3f, %.3f], \"points\": [",
                b.x, b.y, b.w, b.h, r->fit_box[0], r->fit_box[1], r->fit_box[2], r->fit_box[3]);
@@ -432,15 +452,17 @@ int main(int argc, char **argv)
 {
     Ctx c;
     memset(&c, 0, sizeof(c));
-    int first = parse_args(argc, argv, &c.o);
+    parse_args(argc, argv, &c.o);
     setup(&c);
     int status = 0;
-    for (int i = first; i < argc && status != 1; i++) {
+    for (int i = 0; i < c.o.ninputs && status != 1; i++) {
         int any = 0;
-        if (process_input(&c, argv[i], &any) < 0)
+        fflush(stdout);
+        if (process_input(&c, c.o.inputs[i], &any) < 0)
             status = 1;
         else if (!any) {
-            fprintf(stderr, "parke-landmarks: %s: no face found\n", argv[i]);
+            fflush(stdout);
+            fprintf(stderr, "parke-landmarks: %s: no face found\n", c.o.inputs[i]);
             status = 2;
         }
     }

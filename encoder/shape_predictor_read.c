@@ -334,6 +334,11 @@ int parke_shape_predictor_load(ParkeShapePredictor **out, const char *path, char
     posix_madvise(map, size, POSIX_MADV_SEQUENTIAL);
     int ret = parke_shape_predictor_load_memory(out, map, size, err, errlen);
     munmap(map, size);
+    if (ret && err && errlen) {
+        char msg[512];
+        snprintf(msg, sizeof(msg), "%s", err);
+        snprintf(err, errlen, "%s: %s", path, msg);
+    }
     return ret;
 }
 
