@@ -332,6 +332,41 @@ static void test_extreme_poses(void **state)
     }
 }
 
+/* The built-in generic model: identity pose gives the keyframe back, a turn
+ * changes the picture, the same frame twice gives the same MD5 (not pinned:
+ * the model may still change). */
+static void test_builtin_model(void **state)
+{
+    Fixture *f = *state;
+    const ParkeModel *b = parke_model_builtin();
+    if (!b) {
+        printf("no built-in model in this build: skipped\n");
+        skip();
+    }
+    int32_t lo = INT32_MAX, hi = INT32_MIN;
+    for (uint32_t v = 0; v < b->nverts; v++) {
+        lo = b->verts[v].y < lo ? b->verts[v].y : lo;
+        hi = b->verts[v].y > hi ? b->verts[v].y : hi;
+    }
+    ParkePose kp = f->kp;
+    kp.scale = (int32_t)((int64_t)(H / 3) * 65536 * 65536 / (hi - lo));
+    assert_int_equal(parke_renderer_set_keyframe(f->r, b, &f->key, &kp, NULL, 0, 600 << 16), 0);
+    assert_int_equal(parke_renderer_draw(f->r, &kp, NULL, 0, &f->out), 0);
+    double psnr = parke_picture_psnr_y(&f->key, &f->out);
+    printf("built-in model (%u triangles), identity pose: Y-PSNR %.2f dB\n", b->ntris, psnr);
+    assert_true(psnr >= 40);
+    ParkePose p = kp;
+    p.yaw = 3641;
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &f->out), 0);
+    assert_true(parke_picture_psnr_y(&f->key, &f->out) < 35);
+    char h1[33], h2[33];
+    md5_of(&f->out, h1);
+    assert_int_equal(parke_renderer_draw(f->r, &kp, NULL, 0, &f->out), 0);
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &f->out), 0);
+    md5_of(&f->out, h2);
+    assert_string_equal(h1, h2);
+}
+
 static void test_errors(void **state)
 {
     Fixture *f = *state;
@@ -367,6 +402,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_border_pinned, setup, teardown),
         cmocka_unit_test_setup_teardown(test_unseen_gets_fill, setup, teardown),
         cmocka_unit_test_setup_teardown(test_extreme_poses, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_builtin_model, setup, teardown),
         cmocka_unit_test_setup_teardown(test_errors, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
