@@ -444,9 +444,10 @@ static double rhs_norm(const ParkeSpring *s)
 }
 
 /* Hessians of E/2 per edge for the Hooke law: (1 - L/l) I + L/l^3 u u^T
- * (u the in-plane edge vector, l its 3-D length), with both eigenvalues
- * clamped to >= HMIN so that the Newton system stays SPD under compression.
- * The diagonal of the assembled matrix goes to b[0], b[1] (Jacobi). */
+ * (u the in-plane edge vector, l its 3-D length); indefinite where springs
+ * are compressed, which the truncated CG of newton_cg() handles.  The
+ * Jacobi preconditioner (into b[0], b[1]) uses the same blocks with their
+ * eigenvalues clamped to >= HMIN, so that it stays positive. */
 #define HMIN 1e-2
 static void edge_hessians(ParkeSpring *s)
 {
@@ -462,16 +463,16 @@ static void edge_hessians(ParkeSpring *s)
             lp = 1 - L / l;
             lu = lp + L * u2 / (l * l * l);
         }
-        lp = fmax(lp, HMIN), lu = fmax(lu, HMIN);
         if (u2 > 0)
             nx = ux / sqrt(u2), ny = uy / sqrt(u2);
         h[0] = lp + (lu - lp) * nx * nx;
         h[1] = (lu - lp) * nx * ny;
         h[2] = lp + (lu - lp) * ny * ny;
+        double cp = fmax(lp, HMIN), cu = fmax(lu, HMIN);
         for (int k = 0; k < 2; k++) {
             int v = k ? j : i;
             if (s->state[v] == FREE)
-                s->b[0][v] += h[0], s->b[1][v] += h[2];
+                s->b[0][v] += cp + (cu - cp) * nx * nx, s->b[1][v] += cp + (cu - cp) * ny * ny;
         }
     }
 }
@@ -506,7 +507,10 @@ static double dot2(const ParkeSpring *s, const double *a, const double *b)
     return sum;
 }
 
-/* Jacobi-PCG on H dv = r (r holds the force on entry); returns iterations. */
+/* Newton-CG (truncated): Jacobi-PCG on H dv = r (r holds the force on
+ * entry) stopped at a relative residual rtol or at the first direction of
+ * non-positive curvature, the iterate so far being a descent direction (the
+ * preconditioned force when that happens at once).  Returns iterations. */
 static int newton_cg(ParkeSpring *s, double rtol, int max_iter)
 {
     double lim = rtol * sqrt(dot2(s, s->r, s->r)), rz = 0;
@@ -522,8 +526,11 @@ static int newton_cg(ParkeSpring *s, double rtol, int max_iter)
     for (; it < max_iter && sqrt(dot2(s, s->r, s->r)) > lim; it++) {
         hessian_apply(s, s->p, s->q);
         double pq = dot2(s, s->p, s->q), alpha, rz1;
-        if (!(pq > 0))
+        if (!(pq > 0)) {
+            if (it == 0)      /* negative curvature at once: steepest descent */
+                memcpy(s->dv, s->p, sizeof(double) * 2 * (size_t)s->n);
             break;
+        }
         alpha = rz / pq;
         for (int m = 0; m < s->nfree; m++)
             for (int a = 0, i = s->order[m]; a < 2; a++) {
@@ -570,7 +577,8 @@ static int line_search(ParkeSpring *s, double e0, double f0)
     return -1;
 }
 
-/* Newton on the Hooke energy from the current state, each step by CG. */
+/* Newton on the Hooke energy from the current state, each step by
+ * truncated CG, then a line search. */
 static int solve_newton(ParkeSpring *s, const ParkeSpringSettings *set,
                         ParkeSpringStats *st, double lim)
 {

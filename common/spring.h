@@ -13,11 +13,13 @@
  *    to the free vertices, the held vertices moved to b).
  *  - PARKE_SPRING_HOOKE: the thesis's Hooke springs with rest *lengths*
  *    L_ij = |r_i - r_j| (3-D, with the fixed depth), energy
- *    E = sum (|x_i - x_j| - L_ij)^2, minimised by local/global fixed-point
- *    iterations: each outer step projects every edge onto its rest length and
- *    solves the same Laplacian system.  The energy never increases.
+ *    E = sum (|x_i - x_j| - L_ij)^2, minimised from the linear solution by
+ *    Newton's method: exact Hessian, each step by truncated preconditioned
+ *    CG (stopped at negative curvature, as compressed springs make the
+ *    Hessian indefinite), Armijo backtracking.  The energy never increases.
  *
- * Solvers: conjugate gradient with a Jacobi preconditioner (default) or the
+ * Solvers: conjugate gradient with a Jacobi preconditioner (default; for
+ * HOOKE, Newton-CG as above) or the
  * thesis's plain Gauss-Seidel sweeps (the baseline), in the thesis's order
  * (breadth first from the held vertices).
  *
@@ -53,7 +55,7 @@ typedef struct ParkeSpringSettings {
                         * exactly rigidly under both laws; 0: use rest as is */
     int max_iter;      /* CG iterations per linear solve, or Gauss-Seidel
                         * sweeps in all; default 20000, 1..10^7 */
-    int max_outer;     /* HOOKE + CG: outer iterations; default 50, 1..10^5 */
+    int max_outer;     /* HOOKE + CG: Newton iterations; default 50, 1..10^5 */
     double tol;        /* stop when the net force norm is below tol times its
                         * value at the start (CG: per linear solve against its
                         * right-hand side); default 1e-10, > 0 */
@@ -63,7 +65,7 @@ typedef struct ParkeSpringSettings {
 
 typedef struct ParkeSpringStats {
     int iterations;    /* CG iterations (all solves) or Gauss-Seidel sweeps */
-    int outer;         /* HOOKE + CG: outer iterations; else 0 */
+    int outer;         /* HOOKE + CG: Newton iterations; else 0 */
     double residual0;  /* L2 norm of the net spring force on the free
                         * vertices at the start (rest positions, aligned) */
     double residual;   /* the same at the end */

@@ -47,7 +47,8 @@ typedef struct ParkeFitSettings {
     double sigma_lm;       /* landmark noise, a fraction of the outer-eye-corner
                             * distance (points 36, 45); default 0.025 */
     double sigma_su;       /* prior standard deviation of an SU intensity
-                            * (1.0 = the unit's full displacement); default 0.7 */
+                            * (1.0 = the unit's full displacement; the built-in
+                            * SUs are in standard deviations); default 1.0 */
     double sigma_au;       /* prior standard deviation of an AU; default 0.5 */
     int contour;           /* enum ParkeFitContour; default SLIDING */
     double contour_normal; /* jaw weight across the contour (SLIDING) or of

@@ -13,7 +13,7 @@ void parke_fit_default_settings(ParkeFitSettings *s)
     s->fit_su = 1;
     s->fit_au = 1;
     s->sigma_lm = 0.025;
-    s->sigma_su = 0.7;
+    s->sigma_su = 1.0;
     s->sigma_au = 0.5;
     s->contour = PARKE_FIT_CONTOUR_SLIDING;
     s->contour_normal = 1.0;

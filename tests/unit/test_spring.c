@@ -171,7 +171,7 @@ static void test_hooke_lowers_its_energy(void **state)
     deform_targets(&m, hk);
     solve(&m, PARKE_SPRING_CG, PARKE_SPRING_LINEAR, 0, lin, &sl);
     solve(&m, PARKE_SPRING_CG, PARKE_SPRING_HOOKE, 0, hk, &sh);
-    assert_true(sh.outer > 1);
+    assert_true(sh.outer > 1 && sh.outer <= 30);     /* Newton: a few steps */
     assert_true(sh.residual <= 1e-9 * sh.residual0 * 1.0001);
     /* Hooke energy of the linear solution, measured by a zero-step solve */
     ParkeSpring *s = NULL;
