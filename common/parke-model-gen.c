@@ -41,8 +41,7 @@
 #define MAXT 8192
 #define Y_CAP (-105.0)         /* top row of the chart; the crown is a fan */
 #define Y_BOTTOM 195.0         /* the neck cut */
-#define ROW_STEP 15.0
-#define NROWS 21               /* Y_CAP + k * ROW_STEP, k < NROWS */
+#define NROWS 23               /* rows of the frame columns and of the back */
 #define COL_STEP 15.0          /* degrees, for the back and the caps */
 
 /* dlib's mean shape (box-normalised), x0 y0 ... x67 y67. */
@@ -224,7 +223,7 @@ static double table(const double *t, int n, double y)
 /*            y = -110 -90 -70 -50 -30 -10  10  30  50  70  90 110 130 150 170 190 210 */
 static const double head_a[] = { 47, 61, 69, 73, 75, 75, 73, 71, 69, 67, 65, 63, 62, 62, 62, 62, 62 };
 static const double head_f[] = { 50, 70, 84, 92, 95, 95, 94, 93, 92, 90, 88, 85, 80, 80, 80, 80, 80 };
-static const double head_k[] = { 55, 76, 91, 100, 103, 100, 94, 84, 72, 64, 60, 58, 58, 58, 58, 60, 62 };
+static const double head_k[] = { 55, 76, 91, 100, 103, 100, 93, 82, 70, 63, 59, 58, 58, 58, 58, 60, 62 };
 static const double neck_a[] = { 56, 56, 56, 56, 56, 56, 56, 56, 56, 56, 55, 54, 54, 56, 60, 66, 70 };
 static const double neck_f[] = { 52, 52, 52, 52, 52, 52, 52, 52, 53, 53, 52, 50, 50, 52, 56, 62, 66 };
 static const double neck_k[] = { 58, 58, 58, 58, 58, 58, 58, 58, 58, 58, 57, 56, 56, 57, 60, 63, 66 };
@@ -251,7 +250,7 @@ static double jaw_line(double th)
 static double neck_blend(double th, double y)
 {
     const double a = fabs(th);
-    const double band = a <= 90 * DEG ? 1.5 : 1.5 + 18.0 * (a - 90 * DEG) / (90 * DEG);
+    const double band = a <= 90 * DEG ? 1.5 : 1.5 + 26.0 * (a - 90 * DEG) / (90 * DEG);
     const double yt = jaw_line(th) + (a <= 90 * DEG ? 1.5 : 0.0);
     return smooth(yt - band, yt + band, y);
 }
@@ -595,6 +594,13 @@ static void build_jaw(void)
         if (i >= 8 && i <= 24)
             add_vert(V[v].th, c[i][1] + 3.0, F_CHART | F_NECK);
     }
+    for (int k = 1; k <= 3; k++) {   /* on to the ear: the jaw line and under it */
+        const double th = jaw_th[njaw - 2] + k * (90 * DEG - jaw_th[njaw - 2]) / 4;
+        for (int s = -1; s <= 1; s += 2) {
+            add_vert(s * th, jaw_line(th), F_CHART);
+            add_vert(s * th, jaw_line(th) + 3.0, F_CHART | F_NECK);
+        }
+    }
     for (int i = 0; i < n; i++) {   /* inward row, towards the centre of the face */
         const double cx = 0, cy = 20;
         const double dx = cx - c[i][0], dy = cy - c[i][1], l = sqrt(dx * dx + dy * dy);
@@ -604,16 +610,22 @@ static void build_jaw(void)
         add_front(in[i][0], in[i][1], 0);
 }
 
+/* Rows from the top of the chart to the neck cut; 68 and 71 bracket the
+ * step from the jaw to the neck under the ear (jaw_line(90 degrees) = 68). */
 static double row_y(int k)
 {
-    return Y_CAP + k * ROW_STEP;
+    static const double rows[NROWS] = {
+        Y_CAP, -90, -75, -60, -45, -30, -15, 0, 15, 30, 45, 57, 68, 71, 83, 97, 111, 125,
+        140, 155, 167, 181, Y_BOTTOM,
+    };
+    return rows[k];
 }
 
 /* The chart's frame: the theta = +-90 columns, the top and bottom rows. */
 static void build_frame(void)
 {
     for (int k = 0; k < NROWS; k++) {
-        const int flags = F_CHART | (row_y(k) > 68 ? F_NECK : 0);
+        const int flags = F_CHART | (row_y(k) > 69 ? F_NECK : 0);
         col_right[k] = add_vert(-90 * DEG, row_y(k), flags);
         col_left[k] = add_vert(90 * DEG, row_y(k), flags);
     }
@@ -748,7 +760,7 @@ static void build_back(void)
     }
     for (int k = 0; k + 1 < NROWS; k++)
         for (int j = 0; j < 12; j++) {
-            const double th = (90 + COL_STEP * (j + 0.5)) * DEG, y = row_y(k) + ROW_STEP / 2;
+            const double th = (90 + COL_STEP * (j + 0.5)) * DEG, y = (row_y(k) + row_y(k + 1)) / 2;
             const int mat = y < jaw_line(th) - 10 ? PARKE_MAT_HAIR : PARKE_MAT_SKIN;
             add_tri(back[k][j], back[k][j + 1], back[k + 1][j + 1], mat);
             add_tri(back[k][j], back[k + 1][j + 1], back[k + 1][j], mat);
@@ -771,17 +783,53 @@ static int ring_row(double y, int *out)
     return n;
 }
 
+/* The crown: two rings of a dome over the top row, then a fan; the neck cut:
+ * a fan.  Dome rings are placed later, from the top row's 3-D positions. */
+#define DOME_RINGS 2
+static int dome[DOME_RINGS][32], dome_base[32], ndome;
+
 static void build_caps(void)
 {
     int r[32];
-    crown = add_vert(0, -130, 0);
     int n = ring_row(Y_CAP, r);
+    ndome = n;
     for (int i = 0; i < n; i++)
-        add_tri(r[(i + 1) % n], r[i], crown, PARKE_MAT_HAIR);
+        dome_base[i] = r[i];
+    for (int k = 0; k < DOME_RINGS; k++)
+        for (int i = 0; i < n; i++)
+            dome[k][i] = add_vert(0, Y_CAP, 0);
+    crown = add_vert(0, -128, 0);
+    const int *lo = r;
+    for (int k = 0; k < DOME_RINGS; k++) {
+        for (int i = 0; i < n; i++) {
+            const int j = (i + 1) % n;
+            add_tri(lo[j], lo[i], dome[k][i], PARKE_MAT_HAIR);
+            add_tri(lo[j], dome[k][i], dome[k][j], PARKE_MAT_HAIR);
+        }
+        lo = dome[k];
+    }
+    for (int i = 0; i < n; i++)
+        add_tri(lo[(i + 1) % n], lo[i], crown, PARKE_MAT_HAIR);
     neck_centre = add_vert(0, Y_BOTTOM, 0);
     n = ring_row(Y_BOTTOM, r);
     for (int i = 0; i < n; i++)
         add_tri(r[i], r[(i + 1) % n], neck_centre, PARKE_MAT_SKIN);
+}
+
+/* An ellipsoidal dome from the top row (y = Y_CAP) to the crown. */
+static void place_dome(void)
+{
+    const double *c = V[crown].p;
+    for (int k = 0; k < DOME_RINGS; k++) {
+        const double phi = (k + 1) * 90.0 / (DOME_RINGS + 1) * DEG;
+        for (int i = 0; i < ndome; i++) {
+            const double *b = V[dome_base[i]].p;
+            double *p = V[dome[k][i]].p;
+            p[0] = c[0] + (b[0] - c[0]) * cos(phi);
+            p[2] = c[2] + (b[2] - c[2]) * cos(phi);
+            p[1] = Y_CAP + (c[1] - Y_CAP) * sin(phi);
+        }
+    }
 }
 
 static void cross3(const double *a, const double *b, const double *c, double *n)
@@ -839,9 +887,10 @@ static void place_chart(void)
         }
     }
     for (int i = 0; i < nv; i++)
-        if (!(V[i].flags & F_CHART) && i != crown && i != neck_centre && V[i].th != 0)
+        if (!(V[i].flags & F_CHART) && V[i].th != 0)
             base_point(V[i].th, V[i].y, V[i].p);
-    V[crown].p[0] = 0, V[crown].p[1] = -130, V[crown].p[2] = 8;
+    V[crown].p[0] = 0, V[crown].p[1] = -128, V[crown].p[2] = 6;
+    place_dome();
     V[neck_centre].p[0] = 0, V[neck_centre].p[1] = Y_BOTTOM, V[neck_centre].p[2] = 2;
 }
 
@@ -999,7 +1048,7 @@ static double gauss(double dx, double dy, double s)
 
 static int is_face(int i)   /* skin and inner parts of the front */
 {
-    return (V[i].flags & F_CHART) || (!V[i].th && i != crown && i != neck_centre);
+    return (V[i].flags & (F_CHART | F_EYEBALL | F_CAVITY | F_TEETH_UP | F_TEETH_LO)) != 0;
 }
 
 /* Lower lid point under an upper lid point, for the eye closure. */
