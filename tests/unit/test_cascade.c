@@ -234,6 +234,43 @@ static void test_malformed_xml(void **state)
     assert_null(c);
 }
 
+/* Random byte changes of a small valid cascade: loads or fails cleanly, detection runs. */
+static void test_random_xml_corruptions(void **state)
+{
+    static const char good[] = HEAD STAGE("0 -1 0 -1 -1 -1 -1 -1 -1 -1 -1") FEAT("0 0 8 8");
+    static const char alphabet[] = "0123456789-. <>/_e";
+    char text[sizeof(good)], err[512], path[512];
+    unsigned seed = 4242;
+    uint8_t img[48 * 48];
+    memset(img, 77, sizeof(img));
+    snprintf(path, sizeof(path), "%s/parke_test_cascade_fuzz_%d.xml", tmpdir(), (int)getpid());
+    print_message("seed %u\n", seed);
+    for (int iter = 0; iter < 300; iter++) {
+        memcpy(text, good, sizeof(good));
+        for (int k = 0; k < 1 + iter % 4; k++) {
+            seed = seed * 1103515245u + 12345u;
+            size_t at = (seed >> 8) % (sizeof(good) - 1);
+            seed = seed * 1103515245u + 12345u;
+            text[at] = alphabet[(seed >> 16) % (sizeof(alphabet) - 1)];
+        }
+        FILE *f = fopen(path, "wb");
+        assert_non_null(f);
+        fputs(text, f);
+        fclose(f);
+        ParkeCascade *c = NULL;
+        int ret = parke_cascade_load(&c, path, err, sizeof(err));
+        if (ret == 0) {
+            ParkeRect r[2];
+            int n;
+            assert_int_equal(parke_cascade_detect(c, img, 48, 48, 48, NULL, r, 2, &n), 0);
+        } else {
+            assert_null(c);
+        }
+        parke_cascade_free(&c);
+    }
+    unlink(path);
+}
+
 /* The real file cut in half is an error, never a crash. */
 static void test_truncated_xml(void **state)
 {
@@ -263,6 +300,7 @@ int main(void)
         cmocka_unit_test(test_group_rectangles),
         cmocka_unit_test(test_malformed_xml),
         cmocka_unit_test(test_truncated_xml),
+        cmocka_unit_test(test_random_xml_corruptions),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -255,6 +255,43 @@ static void test_corrupt_counts(void **state)
     assert_non_null(strstr(err, "non-finite"));
 }
 
+/* Random byte changes (fixed seed): every load ends in success or a clean error. */
+static void test_random_corruptions(void **state)
+{
+    Layout lay;
+    char err[256];
+    unsigned seed = 777;
+    uint8_t img[32 * 32];
+    memset(img, 60, sizeof(img));
+    synth_model(&buf, 0.5f, &lay);
+    print_message("seed %u\n", seed);
+    int ok = 0;
+    for (int iter = 0; iter < 3000; iter++) {
+        memcpy(buf2.d, buf.d, buf.n);
+        buf2.n = buf.n;
+        int flips = 1 + iter % 3;
+        for (int k = 0; k < flips; k++) {
+            seed = seed * 1103515245u + 12345u;
+            size_t at = (seed >> 8) % buf.n;
+            seed = seed * 1103515245u + 12345u;
+            buf2.d[at] = (uint8_t)(seed >> 16);
+        }
+        ParkeShapePredictor *sp = NULL;
+        int ret = parke_shape_predictor_load_memory(&sp, buf2.d, buf2.n, err, sizeof(err));
+        if (ret == 0) {
+            float pts[68][2], box[4] = { 2, 3, 20, 21 };
+            assert_int_equal(parke_shape_predictor_fit(sp, img, 32, 32, 32, box, pts), 0);
+            ok++;
+        } else {
+            assert_true(ret == PARKE_ERR_DATA || ret == PARKE_ERR_UNSUPPORTED);
+            assert_null(sp);
+            assert_true(strlen(err) > 0);
+        }
+        parke_shape_predictor_free(&sp);
+    }
+    print_message("%d of 3000 corrupted models still loaded\n", ok);
+}
+
 static void test_bad_arguments(void **state)
 {
     Layout lay;
@@ -455,6 +492,7 @@ int main(void)
         cmocka_unit_test(test_synthetic_model),
         cmocka_unit_test(test_truncated_synthetic),
         cmocka_unit_test(test_corrupt_counts),
+        cmocka_unit_test(test_random_corruptions),
         cmocka_unit_test(test_bad_arguments),
         cmocka_unit_test(test_real_model_truncated),
         cmocka_unit_test(test_reference_fits),
