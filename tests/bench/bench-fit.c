@@ -155,11 +155,12 @@ static void bench_local(const ParkeModel *m, const char *dir)
            "out (17 points): `held-out` is their mean error / eye distance on the specific "
            "model (with the fitted AUs) against the annotation; `fitted` the same on the fitted "
            "model before the local fit.  Residual: L2 norm of the net spring force on the free "
-           "vertices (start -> end, mm), tolerance 1e-10 relative (linear) or 1e-6 (Hooke).  "
+           "vertices (start -> end, mm), tolerance 1e-10 relative (linear) or 1e-6 (Hooke); "
+           "floating: vertices with no edge path to a held one, moved rigidly.  "
            "Folds: front-facing triangles turned over.  Time: the whole "
            "parke_fit_specific_vertices(), minimum of 5 runs.\n\n");
-    printf("| photo | method | iterations (outer) | residual | energy | time | folds | "
-           "held-out | fitted |\n|---|---|---|---|---|---|---|---|---|\n");
+    printf("| photo | method | iterations (outer) | residual | energy | floating | time | folds | "
+           "held-out | fitted |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < NPHOTOS; i++) {
         float lm[68][2];
         uint8_t use[68];
@@ -218,12 +219,13 @@ static void bench_local(const ParkeModel *m, const char *dir)
                 free(g);
             }
             if (methods[mi].interp == PARKE_FIT_INTERP_SPRING)
-                printf("| %s | %s | %d (%d) | %.2g -> %.2g | %.3g | %.2f ms | %d | %.4f | %.4f |\n",
+                printf("| %s | %s | %d (%d) | %.2g -> %.2g | %.3g | %d | %.2f ms | %d | %.4f | %.4f |\n",
                        photos[i], methods[mi].name, st.spring.iterations, st.spring.outer,
-                       st.spring.residual0, st.spring.residual, st.spring.energy, t * 1e3,
+                       st.spring.residual0, st.spring.residual, st.spring.energy,
+                       st.spring.floating, t * 1e3,
                        st.flipped, err / nh / scale, fitted / nh / scale);
             else
-                printf("| %s | %s | - | - | - | %.2f ms | %d | %.4f | %.4f |\n", photos[i],
+                printf("| %s | %s | - | - | - | - | %.2f ms | %d | %.4f | %.4f |\n", photos[i],
                        methods[mi].name, t * 1e3, st.flipped, err / nh / scale,
                        fitted / nh / scale);
         }
