@@ -379,6 +379,21 @@ static int output(Ctx *c, Frame *f)
     return ret;
 }
 
+/* A fresh tracker per input, its filter at the input's frame rate. */
+static int new_tracker(Ctx *c, const ParkeMediaInfo *info)
+{
+    ParkeFaceTrackerSettings s;
+    parke_face_tracker_free(&c->tracker);
+    if (!c->o.track || c->o.have_box)
+        return 0;
+    parke_face_tracker_default_settings(&s);
+    s.detect = c->detect;
+    s.filter = c->o.filter;
+    if (info && info->rate_num > 0 && info->rate_den > 0)
+        s.filter_settings.rate = (double)info->rate_num / info->rate_den;
+    return parke_face_tracker_new(&c->tracker, c->cascade, c->sp, &s);
+}
+
 /* Frames are converted to grey one ahead, so that we know whether there are more. */
 static int process_input(Ctx *c, const char *input, int *any_face)
 {
@@ -389,8 +404,8 @@ static int process_input(Ctx *c, const char *input, int *any_face)
     int ret = parke_media_open(&m, input, c->o.rate, err, sizeof(err));
     if (!ret && (ret = parke_media_read(m, &pic, err, sizeof(err))) == PARKE_ERR_EOF)
         snprintf(err, sizeof(err), "%s: no picture in the file", input);
-    if (c->tracker)
-        parke_face_tracker_reset(c->tracker);
+    if (!ret && (ret = new_tracker(c, parke_media_info(m))))
+        snprintf(err, sizeof(err), "%s: cannot set up the tracker: %s", input, parke_strerror(ret));
     for (; !ret; f.index++) {
         if ((ret = grey_frame(c, pic)) < 0)
             break;
@@ -438,14 +453,6 @@ static void setup(Ctx *c)
         parke_cascade_window(c->cascade, &ww, &wh, &c->is_lbp);
     else
         c->is_lbp = !c->o.haar;
-    if (c->o.track && !c->o.have_box) {
-        ParkeFaceTrackerSettings s;
-        parke_face_tracker_default_settings(&s);
-        s.detect = c->detect;
-        s.filter = c->o.filter;
-        if (parke_face_tracker_new(&c->tracker, c->cascade, c->sp, &s))
-            die("cannot create the tracker");
-    }
 }
 
 int main(int argc, char **argv)
