@@ -89,12 +89,13 @@ static int track_clip(const ParkeCascade *c, const ParkeShapePredictor *sp, cons
     snprintf(path, sizeof(path), "%s/video/%s", data_dir, name);
     parke_face_tracker_default_settings(&s);
     s.filter_settings = fset;
-    if (rate)
-        s.filter_settings.rate = 30000.0 / 1001;
     if (parke_media_open(&m, path, rate, err, sizeof(err))) {
         fprintf(stderr, "bench-face: %s\n", err);
         return -1;
     }
+    const ParkeMediaInfo *info = parke_media_info(m);
+    if (info->rate_num > 0 && info->rate_den > 0)
+        s.filter_settings.rate = (double)info->rate_num / info->rate_den;
     if (parke_face_tracker_new(&tr, c, sp, &s)) {
         parke_media_close(&m);
         return -1;
