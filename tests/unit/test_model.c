@@ -160,6 +160,80 @@ static void test_builtin_lips_and_lids(void **state)
     }
 }
 
+/* The loop of boundary edges (edges of one triangle only) through vertex v:
+ * its vertices in order, or 0 when v is on no boundary. */
+static int boundary_loop(const ParkeModel *m, int v, int *loop, int max)
+{
+    int *next = malloc(sizeof(int) * m->nverts);
+    assert_non_null(next);
+    for (uint32_t i = 0; i < m->nverts; i++)
+        next[i] = -1;
+    for (uint32_t i = 0; i < m->ntris; i++)
+        for (int k = 0; k < 3; k++) {
+            const int a = m->tris[i].v[k], b = m->tris[i].v[(k + 1) % 3];
+            int twin = 0;
+            for (uint32_t j = 0; j < m->ntris && !twin; j++)
+                for (int l = 0; l < 3; l++)
+                    twin |= m->tris[j].v[l] == b && m->tris[j].v[(l + 1) % 3] == a;
+            if (!twin)
+                next[a] = b;
+        }
+    int n = 0;
+    for (int c = v; next[c] >= 0 && n < max; c = next[c]) {
+        loop[n++] = c;
+        if (next[c] == v)
+            break;
+    }
+    free(next);
+    return n;
+}
+
+/* AU45L closes the left eye's opening completely; AU26 moves the lower teeth
+ * and not the upper ones. */
+static void test_builtin_eye_closes(void **state)
+{
+    (void)state;
+    const ParkeModel *m = builtin();
+    int loop[64];
+    const int n = boundary_loop(m, m->landmarks[43].v[0], loop, 64);
+    assert_true(n >= 6);
+    const int u = parke_model_find_unit(m, "AU45L");
+    double open = 0, closed = 0;
+    for (int i = 0; i < n; i++) {
+        double a[3], b[3];
+        const int p = loop[i], q = loop[(i + 1) % n];
+        open += vmm(m, p, 0) * vmm(m, q, 1) - vmm(m, q, 0) * vmm(m, p, 1);
+        moved(m, u, p, a);
+        moved(m, u, q, b);
+        closed += a[0] * b[1] - b[0] * a[1];
+    }
+    printf("left eye opening: %.1f mm^2, closed by AU45L: %.4f mm^2\n", fabs(open) / 2,
+           fabs(closed) / 2);
+    assert_true(fabs(open) / 2 > 50);
+    assert_true(fabs(closed) / 2 < 0.05);
+    const int au26 = parke_model_find_unit(m, "AU26");
+    const double ym = vmm(m, m->landmarks[62].v[0], 1);
+    int upper = 0, lower = 0;
+    for (uint32_t i = 0; i < m->ntris; i++) {
+        if (m->tris[i].material != PARKE_MAT_TEETH)
+            continue;
+        for (int k = 0; k < 3; k++) {
+            double p[3];
+            const int v = m->tris[i].v[k];
+            moved(m, au26, v, p);
+            const double d = fabs(p[1] - vmm(m, v, 1)) + fabs(p[2] - vmm(m, v, 2));
+            if (d == 0) {   /* the upper row: fixed, above the lip line */
+                assert_true(vmm(m, v, 1) < ym + 1);
+                upper++;
+            } else {        /* the lower row: moves with the jaw */
+                assert_true(d > 8 && vmm(m, v, 1) > ym);
+                lower++;
+            }
+        }
+    }
+    assert_true(upper > 0 && lower > 0);
+}
+
 typedef struct Edge {
     uint32_t a, b;   /* a < b */
     int dir;         /* +1 if used as a -> b */
@@ -474,6 +548,7 @@ int main(void)
         cmocka_unit_test(test_builtin_units),
         cmocka_unit_test(test_builtin_lips_and_lids),
         cmocka_unit_test(test_builtin_manifold),
+        cmocka_unit_test(test_builtin_eye_closes),
         cmocka_unit_test(test_builtin_winding),
         cmocka_unit_test(test_clone),
         cmocka_unit_test(test_parse_good),
