@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -367,6 +368,92 @@ static void test_builtin_model(void **state)
     assert_string_equal(h1, h2);
 }
 
+static void dump_plane(FILE *f, const char *name, const uint8_t *d, ptrdiff_t s, int w, int h)
+{
+    fprintf(f, "\"%s\": [", name);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            fprintf(f, "%s%d", x || y ? "," : "", d[y * s + x]);
+    fprintf(f, "],\n");
+}
+
+/* Everything tests/conformance/renderer_ref.py needs to redo one frame. */
+static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, const ParkePicture *key,
+                       const ParkePicture *out, const ParkePose *kp, const ParkePose *p,
+                       int32_t kau, int32_t au, int32_t focal)
+{
+    fprintf(f, "{\"W\": %d, \"H\": %d, \"focal\": %d, \"kau\": %d, \"au\": %d,\n",
+            key->w, key->h, focal, kau, au);
+    fprintf(f, "\"kp\": [%d,%d,%d,%d,%d,%d], \"p\": [%d,%d,%d,%d,%d,%d],\n", kp->yaw, kp->pitch,
+            kp->roll, kp->tx, kp->ty, kp->scale, p->yaw, p->pitch, p->roll, p->tx, p->ty, p->scale);
+    fprintf(f, "\"verts\": [");
+    for (uint32_t i = 0; i < m->nverts; i++)
+        fprintf(f, "%s[%d,%d,%d]", i ? "," : "", m->verts[i].x, m->verts[i].y, m->verts[i].z);
+    fprintf(f, "],\n\"tris\": [");
+    for (uint32_t i = 0; i < m->ntris; i++)
+        fprintf(f, "%s[%d,%d,%d,%d]", i ? "," : "", m->tris[i].v[0], m->tris[i].v[1],
+                m->tris[i].v[2], m->tris[i].material);
+    fprintf(f, "],\n\"ring\": [");
+    for (uint32_t i = 0; i < m->nring; i++)
+        fprintf(f, "%s%d", i ? "," : "", m->ring[i]);
+    const ParkeUnit *u = &m->units[0];
+    fprintf(f, "],\n\"umin\": %d, \"umax\": %d, \"disp\": [", u->min, u->max);
+    for (uint32_t i = 0; i < u->count; i++)
+        fprintf(f, "%s[%d,%d,%d,%d]", i ? "," : "", u->d[i].vertex, u->d[i].dx, u->d[i].dy, u->d[i].dz);
+    fprintf(f, "],\n\"wtri\": [");
+    for (int i = 0; i < r->nwtri; i++)
+        fprintf(f, "%s[%d,%d,%d]", i ? "," : "", r->wtri[3 * i], r->wtri[3 * i + 1], r->wtri[3 * i + 2]);
+    fprintf(f, "],\n");
+    int cw = (key->w + 1) / 2, ch = (key->h + 1) / 2;
+    static const char *kn[3] = { "kY", "kU", "kV" }, *on[3] = { "oY", "oU", "oV" };
+    for (int pl = 0; pl < 3; pl++)
+        dump_plane(f, kn[pl], key->data[pl], key->stride[pl], pl ? cw : key->w, pl ? ch : key->h);
+    for (int pl = 0; pl < 3; pl++)
+        dump_plane(f, on[pl], out->data[pl], out->stride[pl], pl ? cw : key->w, pl ? ch : key->h);
+    fprintf(f, "\"end\": 0}\n");
+}
+
+/* docs/renderer.md is enough to redo a frame: an independent Python
+ * implementation of it matches the C renderer byte for byte. */
+static void test_matches_doc_reference(void **state)
+{
+    Fixture *f = *state;
+    if (system("python3 -c 'import json' >/dev/null 2>&1") != 0) {
+        printf("no python3: skipped\n");
+        skip();
+    }
+    const int w = 97, h = 75;          /* odd sizes on purpose */
+    ParkePicture key, out;
+    assert_int_equal(parke_picture_alloc(&key, w, h), 0);
+    assert_int_equal(parke_picture_alloc(&out, w, h), 0);
+    synth_texture(&key);
+    ParkePose kp = { 0, 300, -200, (w / 2) << 16, (h / 2) << 16, 16384 };
+    static const int32_t focal[3] = { 0, 300 << 16, 300 << 16 }, yaw[3] = { 9000, 9000, -12000 };
+    char path[] = "/tmp/parke-render-ref-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+    for (int i = 0; i < 3; i++) {
+        int32_t kau = 700, au = 3000;
+        assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &key, &kp, &kau, 1, focal[i]), 0);
+        ParkePose p = kp;
+        p.yaw = yaw[i], p.pitch = -1200, p.roll = 900;
+        p.tx += 7 << 16, p.ty -= 3 << 16, p.scale += 2000;
+        assert_int_equal(parke_renderer_draw(f->r, &p, &au, 1, &out), 0);
+        FILE *df = fopen(path, "w");
+        assert_non_null(df);
+        dump_frame(df, f->m, f->r, &key, &out, &kp, &p, kau, au, focal[i]);
+        fclose(df);
+        char cmd[512];
+        snprintf(cmd, sizeof(cmd), "python3 %s/tests/conformance/renderer_ref.py %s",
+                 PARKE_SOURCE_DIR, path);
+        assert_int_equal(system(cmd), 0);
+    }
+    remove(path);
+    parke_picture_free(&key);
+    parke_picture_free(&out);
+}
+
 static void test_errors(void **state)
 {
     Fixture *f = *state;
@@ -403,6 +490,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_unseen_gets_fill, setup, teardown),
         cmocka_unit_test_setup_teardown(test_extreme_poses, setup, teardown),
         cmocka_unit_test_setup_teardown(test_builtin_model, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_matches_doc_reference, setup, teardown),
         cmocka_unit_test_setup_teardown(test_errors, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
