@@ -61,6 +61,10 @@ typedef struct ParkeFitSettings {
     int max_iter;          /* Levenberg-Marquardt iterations; default 60, 1..10000 */
     int interp;            /* enum ParkeFitInterp; default SPRING */
     ParkeSpringSettings spring;   /* default parke_spring_default_settings() */
+    const struct ParkeFitResult *init; /* NULL (default): estimate the head
+                            * direction from scratch (three starts); else start
+                            * from this fit, e.g. the previous frame's (one
+                            * marching round: about 3x faster) */
     const uint8_t *use;    /* NULL (default): all 68 landmarks; else use[k] == 0
                             * leaves landmark k out of the fit and the model
                             * (e.g. to measure the error on held-out points) */

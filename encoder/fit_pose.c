@@ -239,13 +239,13 @@ static void pack_pose(const ParkePosef *p, double *x)
 }
 
 /* Rigid fits from the affine start, its mirror in yaw, and the frontal
- * start; the best one is refined with the units. */
-static double fit_all(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][2],
+ * start; the best pose goes to x[0..5].  Returns 0, or -1 when none works. */
+static int start_pose(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][2],
                       double *x, int *iters)
 {
     ParkePosef st[3];
     int ns = 0, nact = pb->nact, best = -1;
-    double xb[MAXP], bc = HUGE_VAL;
+    double bc = HUGE_VAL;
     if (!parke_fit_affine_pose(pb->lmm, lm, pb->set->use, &st[0])) {
         st[1] = st[0];
         st[1].yaw = -st[1].yaw;
@@ -258,27 +258,46 @@ static double fit_all(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][
         pack_pose(&st[i], xs);
         double c = lm_run(pb, w, xs, NPOSE, 30, iters);
         if (c < bc)
-            bc = c, best = i, memcpy(xb, xs, sizeof(double) * NPOSE);
+            bc = c, best = i, memcpy(x, xs, sizeof(double) * NPOSE);
     }
     pb->nact = nact;
-    if (best < 0)
-        return HUGE_VAL;
-    memcpy(x, xb, sizeof(double) * NPOSE);
-    for (int i = 0; i < nact; i++)
-        x[NPOSE + i] = fmin(fmax(0, pb->lo[NPOSE + i]), pb->hi[NPOSE + i]);
+    return best < 0 ? -1 : 0;
+}
+
+/* The full fit from x; with marching, the silhouette vertices are picked
+ * at the current estimate before each of `rounds` refits (the silhouette
+ * moves with the pose). */
+static double refine(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][2], double *x,
+                     int rounds, int *iters)
+{
     double cost = HUGE_VAL;
-    /* with marching: pick the silhouette vertices at the current estimate,
-     * refit, and once more (the silhouette moves with the pose) */
-    for (int round = 0; round < (pb->cs ? 3 : 1); round++) {
+    for (int round = 0; round < (pb->cs ? rounds : 1); round++) {
         if (pb->cs) {
             ParkePosef pose;
             unpack(pb, x, &pose);
             parke_fit_contour_update(pb->cs, pb->lmm, &pose, pb->set->focal, pb->unit, lm,
                                      pb->set->use, pb->contour);
         }
-        cost = lm_run(pb, w, x, NPOSE + nact, pb->set->max_iter, iters);
+        cost = lm_run(pb, w, x, NPOSE + pb->nact, pb->set->max_iter, iters);
     }
     return cost;
+}
+
+static double fit_all(Problem *pb, Work *w, const float lm[PARKE_NUM_LANDMARKS][2],
+                      double *x, int *iters)
+{
+    const ParkeFitResult *init = pb->set->init;
+    if (init) {               /* tracking: start from the previous fit */
+        pack_pose(&init->pose, x);
+        for (int i = 0; i < pb->nact; i++)
+            x[NPOSE + i] = fmin(fmax(init->unit[pb->act[i]], pb->lo[NPOSE + i]), pb->hi[NPOSE + i]);
+        return refine(pb, w, lm, x, 1, iters);
+    }
+    if (start_pose(pb, w, lm, x, iters))
+        return HUGE_VAL;
+    for (int i = 0; i < pb->nact; i++)
+        x[NPOSE + i] = fmin(fmax(0, pb->lo[NPOSE + i]), pb->hi[NPOSE + i]);
+    return refine(pb, w, lm, x, 3, iters);
 }
 
 static int check_settings(const ParkeFitSettings *s)
@@ -289,6 +308,15 @@ static int check_settings(const ParkeFitSettings *s)
         (unsigned)s->contour > PARKE_FIT_CONTOUR_WEIGHTED ||
         (unsigned)s->interp > PARKE_FIT_INTERP_DELAUNAY)
         return PARKE_ERR(EINVAL);
+    if (s->init) {
+        const ParkePosef *p = &s->init->pose;
+        if (!isfinite(p->yaw) || !isfinite(p->pitch) || !isfinite(p->roll) ||
+            !isfinite(p->tx) || !isfinite(p->ty) || !(p->scale > 0) || !isfinite(p->scale))
+            return PARKE_ERR(EINVAL);
+        for (int u = 0; u < PARKE_MAX_UNITS; u++)
+            if (!isfinite(s->init->unit[u]))
+                return PARKE_ERR(EINVAL);
+    }
     return 0;
 }
 

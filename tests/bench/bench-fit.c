@@ -242,8 +242,9 @@ static void bench_clip(const ParkeModel *m, ParkeFaceTracker *tr, const char *di
     ParkeMediaIn *in = NULL;
     const ParkePicture *pic;
     uint8_t *grey = NULL;
-    double sum = 0, sumg = 0, tf = 0, worst = 0;
-    int frames = 0, found = 0, fitted = 0;
+    double sum = 0, sumg = 0, tf = 0, worst = 0, tw = 0, sumw = 0;
+    int frames = 0, found = 0, fitted = 0, nw = 0, have_prev = 0;
+    ParkeFitResult prev;
     snprintf(path, sizeof(path), "%s/video/%s", dir, name);
     if (parke_media_open(&in, path, NULL, err, sizeof(err))) {
         printf("| %s | (cannot open: %s) | | | | |\n", name, err);
@@ -260,8 +261,10 @@ static void bench_clip(const ParkeModel *m, ParkeFaceTracker *tr, const char *di
         if (!grey && !(grey = malloc((size_t)pic->w * pic->h)))
             break;
         parke_face_grey_from_luma(pic->data[0], pic->stride[0], pic->w, pic->h, grey, pic->w);
-        if (parke_face_tracker_process(tr, grey, pic->w, pic->h, pic->w, &res) || !res.found)
+        if (parke_face_tracker_process(tr, grey, pic->w, pic->h, pic->w, &res) || !res.found) {
+            have_prev = 0;
             continue;
+        }
         found++;
         for (int k = 0; k < 68; k++)       /* dlib: (0, 0) is the top-left pixel centre */
             lm[k][0] = res.raw[k][0] + 0.5f, lm[k][1] = res.raw[k][1] + 0.5f;
@@ -270,6 +273,15 @@ static void bench_clip(const ParkeModel *m, ParkeFaceTracker *tr, const char *di
         if (parke_fit_landmarks(m, lm, &set, &fit))
             continue;
         tf += now() - t0;
+        /* tracking: warm start from the previous frame's warm fit */
+        ParkeFitResult wf;
+        set.init = have_prev ? &prev : NULL;
+        t0 = now();
+        if (!parke_fit_landmarks(m, lm, &set, &wf)) {
+            tw += now() - t0, sumw += wf.mean_norm, nw++;
+            prev = wf, have_prev = 1;
+        }
+        set.init = NULL;
         if (!parke_fit_global(m, lm, &set, fit.pose.yaw, fit.pose.pitch, &g))
             sumg += global_error(m, lm, &g);
         sum += fit.mean_norm, worst = fmax(worst, fit.mean_norm);
@@ -278,11 +290,12 @@ static void bench_clip(const ParkeModel *m, ParkeFaceTracker *tr, const char *di
     free(grey);
     parke_media_close(&in);
     if (!fitted) {
-        printf("| %s | %d | %d | - | - | - | - |\n", name, frames, found);
+        printf("| %s | %d | %d | - | - | - | - | - | - |\n", name, frames, found);
         return;
     }
-    printf("| %s | %d | %d | %.4f | %.4f | %.4f | %.2f ms |\n", name, frames, found,
-           sumg / fitted, sum / fitted, worst, tf / fitted * 1e3);
+    printf("| %s | %d | %d | %.4f | %.4f | %.4f | %.2f ms | %.4f | %.2f ms |\n", name, frames,
+           found, sumg / fitted, sum / fitted, worst, tf / fitted * 1e3, nw ? sumw / nw : 0,
+           nw ? tw / nw * 1e3 : 0);
 }
 
 static void bench_video(const ParkeModel *m, const char *dir, int max_frames)
@@ -301,9 +314,11 @@ static void bench_video(const ParkeModel *m, const char *dir, int max_frames)
     }
     printf("Landmarks from the cascade detector + dlib shape predictor (unfiltered), the "
            "first %d frames; error = mean landmark error of the fit / eye distance, averaged "
-           "over the frames with a face (worst frame too).\n\n", max_frames);
+           "over the frames with a face (worst frame too); warm start: each frame's fit "
+           "starts from the previous frame's (settings.init), as a tracker would.\n\n", max_frames);
     printf("| clip | frames | faces | error global | error full fit | worst frame | "
-           "fit time / frame |\n|---|---|---|---|---|---|---|\n");
+           "fit time / frame | error, warm start | time, warm start |\n"
+           "|---|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < 2; i++)
         bench_clip(m, tr, dir, clips[i], max_frames);
     printf("\n");

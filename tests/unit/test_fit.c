@@ -136,6 +136,58 @@ static void test_fit_synthetic(void **state)
     free(s);
 }
 
+/* Tracking: from the previous frame's fit, and with a perspective camera. */
+static void test_fit_warm_start_and_perspective(void **state)
+{
+    Synth *s = malloc(sizeof(*s));
+    float lm[68][2];
+    ParkeFitSettings set;
+    ParkeFitResult fit, prev;
+    assert_non_null(s);
+    make_synth(s);
+    parke_fit_default_settings(&set);
+    set.contour_march = 0;
+    assert_int_equal(synth_landmarks(&s->m, true_unit, &true_pose, 0.5, 11, lm), 0);
+    memset(&prev, 0, sizeof(prev));
+    prev.pose = true_pose;
+    prev.pose.yaw += 0.1, prev.pose.roll -= 0.05, prev.pose.tx += 4;
+    set.init = &prev;
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), 0);
+    check_fit(&s->m, &fit, 0.06);
+    prev.pose.scale = 0;
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), PARKE_ERR(EINVAL));
+    set.init = NULL;
+    /* perspective: landmarks projected with f = 400 px, fitted with it */
+    double *v = malloc(sizeof(double) * 3 * SNV);
+    assert_non_null(v);
+    for (int k = 0; k < 68; k++) {
+        const ParkeBinding *b = &s->m.landmarks[k];
+        double p[3] = {0, 0, 0}, out[3];
+        for (int j = 0; j < 3; j++) {
+            int vi = b->v[j];
+            double q[3] = {s->verts[vi].x / 65536.0, s->verts[vi].y / 65536.0, s->verts[vi].z / 65536.0};
+            for (int u = 0; u < 4; u++) {
+                q[0] += true_unit[u] * s->disp[u][vi].dx / 65536.0;
+                q[1] += true_unit[u] * s->disp[u][vi].dy / 65536.0;
+                q[2] += true_unit[u] * s->disp[u][vi].dz / 65536.0;
+            }
+            for (int a = 0; a < 3; a++)
+                p[a] += b->w[j] / 65536.0 * q[a];
+        }
+        parke_project_point_ref(p, &true_pose, 400, out);
+        lm[k][0] = (float)out[0], lm[k][1] = (float)out[1];
+    }
+    set.focal = 400;
+    assert_int_equal(parke_fit_landmarks(&s->m, lm, &set, &fit), 0);
+    print_message("perspective: yaw %.4f pitch %.4f scale %.4f rms %.3f px\n", fit.pose.yaw,
+                  fit.pose.pitch, fit.pose.scale, fit.rms_px);
+    check_fit(&s->m, &fit, 0.03);
+    assert_true(fit.rms_px < 0.5);
+    assert_int_equal(parke_fit_specific_vertices(&s->m, lm, &set, &fit, v, NULL), 0);
+    free(v);
+    free(s);
+}
+
 /* The specific model puts the landmarks on the photo at the fitted pose and
  * AUs, and is neutral. */
 static void test_specific_model(void **state)
@@ -311,6 +363,7 @@ int main(void)
         cmocka_unit_test(test_projection_matches_renderer),
         cmocka_unit_test(test_global_fit_recovers_affine),
         cmocka_unit_test(test_fit_synthetic),
+        cmocka_unit_test(test_fit_warm_start_and_perspective),
         cmocka_unit_test(test_specific_model),
         cmocka_unit_test(test_to_fixed),
         cmocka_unit_test(test_degenerate_landmarks),
