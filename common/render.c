@@ -109,6 +109,11 @@ static int check_model(const ParkeModel *m)
     for (uint32_t k = 0; k < m->nring; k++)
         if (m->ring[k] >= m->nverts)
             return PARKE_ERR_DATA;
+    if (m->nunits > PARKE_MAX_UNITS || (m->nunits && !m->units))
+        return PARKE_ERR_DATA;
+    for (uint32_t u = 0; u < m->nunits; u++)
+        if (m->units[u].count && !m->units[u].d)
+            return PARKE_ERR_DATA;
     return 0;
 }
 
