@@ -1085,15 +1085,13 @@ static double brow_band(double y)   /* 1 over the brows, fading to the lids and 
     return smooth(-9, -24, y) * smooth(-110, -55, y);
 }
 
-static void unit_disp(int u, int i, double *d)
+/* AU1, AU2, AU4, AU5: brows and upper lids. */
+static void upper_face_disp(int u, int i, double *d)
 {
     double x, y;
     anchor(i, &x, &y);
-    const double ax = fabs(x), sx = x < 0 ? -1 : 1, ym = y_mouth_mid(), xc = lm[64][0];
-    const int face = is_face(i), eyeball = V[i].flags & F_EYEBALL;
-    const int chart_front = face && !eyeball && !(V[i].flags & (F_TEETH_UP | F_TEETH_LO));
-    const double lips = ellipse_bump(x, y, 0, ym, xc + 12, 20);
-    d[0] = d[1] = d[2] = 0;
+    const double ax = fabs(x), sx = x < 0 ? -1 : 1;
+    const int chart_front = (V[i].flags & F_CHART) != 0;
     switch (u) {
     case 0:   /* AU1 inner brow raiser */
         if (chart_front)
@@ -1114,6 +1112,18 @@ static void unit_disp(int u, int i, double *d)
             d[1] = -2.5 * s, d[2] = 0.6 * s;
         }
         break;
+    }
+}
+
+/* AU10 ... AU27: lips, mouth and jaw. */
+static void lower_face_disp(int u, int i, double *d)
+{
+    double x, y;
+    anchor(i, &x, &y);
+    const double ax = fabs(x), sx = x < 0 ? -1 : 1, ym = y_mouth_mid(), xc = lm[64][0];
+    const int face = is_face(i), eyeball = V[i].flags & F_EYEBALL;
+    const double lips = ellipse_bump(x, y, 0, ym, xc + 12, 20);
+    switch (u) {
     case 4:   /* AU10 upper lip raiser */
         if (face && !eyeball && !lower_side(i) && !(V[i].flags & F_TEETH_UP))
             d[1] = -4.0 * bump(x / 30) * bump((y - (lip_cut(x) - 6)) / 16), d[2] = 0.3 * d[1];
@@ -1174,10 +1184,18 @@ static void unit_disp(int u, int i, double *d)
         if (face && !eyeball && !(V[i].flags & (F_TEETH_UP | F_TEETH_LO)))
             d[0] += -0.12 * x * lips;
         break;
-    case 15: case 16: /* AU45L, AU45R eye closure */
-        lid_close(i, u == 15 ? 1 : -1, d);
-        break;
     }
+}
+
+static void unit_disp(int u, int i, double *d)
+{
+    d[0] = d[1] = d[2] = 0;
+    if (u <= 3)
+        upper_face_disp(u, i, d);
+    else if (u <= 14)
+        lower_face_disp(u, i, d);
+    else
+        lid_close(i, u == 15 ? 1 : -1, d);   /* AU45L (x > 0), AU45R */
 }
 
 static double nose_relief(double x, double y)
@@ -1187,6 +1205,14 @@ static double nose_relief(double x, double y)
         { 29, 18 }, { 33, 12 }, { 37, 6 }, { 39.5, 3 }, { 43, 0 },
     };
     return pwl(nose_p, 11, y) * bump(x / 16.0) + 7.0 * ellipse_bump(fabs(x), y, 14.0, 33.5, 7.5, 6.5);
+}
+
+/* 1 over the eye opening and the lids next to it, falling to 0 at the brow
+ * and the cheek. */
+static double eye_region(double x, double y)
+{
+    const double u = (fabs(x) - 32.0) / 24.0, w = (y + 11.0) / 16.0;
+    return 1.0 - smooth(0.65, 1.15, sqrt(u * u + w * w));
 }
 
 static void shape_disp(int u, int i, double *d)
@@ -1221,11 +1247,11 @@ static void shape_disp(int u, int i, double *d)
         if (V[i].flags & F_CHART)
             d[2] = -0.16 * nose_relief(x, y);
         break;
-    case 7:   /* SU_eye_spacing */
-        d[0] = (x < 0 ? -2.0 : 2.0) * ellipse_bump(fabs(x), y, 32, -11, 24, 16);
+    case 7:   /* SU_eye_spacing: the eye, its lids and its eyeball as one piece */
+        d[0] = (x < 0 ? -2.0 : 2.0) * eye_region(x, y);
         break;
     case 8:   /* SU_eye_height */
-        d[1] = 3.0 * ellipse_bump(fabs(x), y, 32, -11, 24, 16);
+        d[1] = 3.0 * eye_region(x, y);
         break;
     case 9:   /* SU_mouth_width */
         d[0] = 0.08 * x * ellipse_bump(x, y, 0, ym, 45, 22);
