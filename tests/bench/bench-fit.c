@@ -145,6 +145,71 @@ static int held_out(int k)
     return k >= 17 && k % 3 == 0;
 }
 
+/* Summed error of the held-out landmarks for vertices v (mm). */
+static double held_out_error(const ParkeModel *m, const double *v, const ParkeFitResult *fit,
+                             const float lm[68][2])
+{
+    double err = 0, uv[2];
+    for (int k = 0; k < 68; k++)
+        if (held_out(k)) {
+            landmark_uv(m, v, fit, k, uv);
+            err += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]);
+        }
+    return err;
+}
+
+/* The same for the fitted model (generic + SUs) before any local fit. */
+static double fitted_error(const ParkeModel *m, const ParkeFitResult *fit, const float lm[68][2])
+{
+    double *g = malloc(sizeof(double) * 3 * m->nverts), err;
+    if (!g)
+        return NAN;
+    for (uint32_t j = 0; j < 3 * m->nverts; j++)
+        g[j] = (&m->verts[j / 3].x)[j % 3] / 65536.0;
+    for (uint32_t u = 0; u < m->nunits; u++)
+        for (uint32_t j = 0; m->units[u].kind == PARKE_UNIT_SU && j < m->units[u].count; j++) {
+            const ParkeDisplacement *d = &m->units[u].d[j];
+            g[3 * d->vertex] += fit->unit[u] * d->dx / 65536.0;
+            g[3 * d->vertex + 1] += fit->unit[u] * d->dy / 65536.0;
+            g[3 * d->vertex + 2] += fit->unit[u] * d->dz / 65536.0;
+        }
+    err = held_out_error(m, g, fit, lm);
+    free(g);
+    return err;
+}
+
+static void local_methods(const ParkeModel *m, const char *photo, const float lm[68][2],
+                          ParkeFitSettings *set, const ParkeFitResult *fit, double *v)
+{
+    double nh = 0, scale = eye_distance(lm), fitted;
+    for (int k = 0; k < 68; k++)
+        nh += held_out(k);
+    fitted = fitted_error(m, fit, lm) / nh / scale;
+    for (int mi = 0; mi < NMETHODS; mi++) {
+        ParkeFitSpecificStats st;
+        double t = 1e9;
+        set->interp = methods[mi].interp;
+        set->spring.solver = methods[mi].solver;
+        set->spring.law = methods[mi].law;
+        for (int r = 0; r < 5; r++) {
+            double t0 = now();
+            int ret = parke_fit_specific_vertices(m, lm, set, fit, v, &st);
+            t = fmin(t, now() - t0);
+            if (ret)
+                return;
+        }
+        double err = held_out_error(m, v, fit, lm) / nh / scale;
+        if (methods[mi].interp == PARKE_FIT_INTERP_SPRING)
+            printf("| %s | %s | %d (%d) | %.2g -> %.2g | %.3g | %d | %.2f ms | %d | %.4f | %.4f |\n",
+                   photo, methods[mi].name, st.spring.iterations, st.spring.outer,
+                   st.spring.residual0, st.spring.residual, st.spring.energy, st.spring.floating,
+                   t * 1e3, st.flipped, err, fitted);
+        else
+            printf("| %s | %s | - | - | - | - | %.2f ms | %d | %.4f | %.4f |\n", photo,
+                   methods[mi].name, t * 1e3, st.flipped, err, fitted);
+    }
+}
+
 static void bench_local(const ParkeModel *m, const char *dir)
 {
     double *v = malloc(sizeof(double) * 3 * m->nverts);
@@ -172,63 +237,8 @@ static void bench_local(const ParkeModel *m, const char *dir)
             use[k] = !held_out(k);
         parke_fit_default_settings(&set);
         set.use = use;
-        if (parke_fit_landmarks(m, lm, &set, &fit))
-            continue;
-        double fitted = 0, scale = eye_distance(lm);
-        int nh = 0;
-        for (int k = 0; k < 68; k++)
-            nh += held_out(k);
-        for (int mi = 0; mi < NMETHODS; mi++) {
-            ParkeFitSpecificStats st;
-            double t = 1e9, err = 0;
-            set.interp = methods[mi].interp;
-            set.spring.solver = methods[mi].solver;
-            set.spring.law = methods[mi].law;
-            for (int r = 0; r < 5; r++) {
-                double t0 = now();
-                int ret = parke_fit_specific_vertices(m, lm, &set, &fit, v, &st);
-                t = fmin(t, now() - t0);
-                if (ret)
-                    break;
-            }
-            for (int k = 0; k < 68; k++) {
-                double uv[2];
-                if (!held_out(k))
-                    continue;
-                landmark_uv(m, v, &fit, k, uv);
-                err += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]);
-            }
-            if (mi == 0) {
-                double *g = malloc(sizeof(double) * 3 * m->nverts);
-                for (uint32_t j = 0; g && j < 3 * m->nverts; j++)
-                    g[j] = (&m->verts[j / 3].x)[j % 3] / 65536.0;
-                for (uint32_t u = 0; g && u < m->nunits; u++)
-                    for (uint32_t j = 0; m->units[u].kind == PARKE_UNIT_SU && j < m->units[u].count; j++) {
-                        const ParkeDisplacement *d = &m->units[u].d[j];
-                        g[3 * d->vertex] += fit.unit[u] * d->dx / 65536.0;
-                        g[3 * d->vertex + 1] += fit.unit[u] * d->dy / 65536.0;
-                        g[3 * d->vertex + 2] += fit.unit[u] * d->dz / 65536.0;
-                    }
-                for (int k = 0; g && k < 68; k++) {
-                    double uv[2];
-                    if (!held_out(k))
-                        continue;
-                    landmark_uv(m, g, &fit, k, uv);
-                    fitted += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]);
-                }
-                free(g);
-            }
-            if (methods[mi].interp == PARKE_FIT_INTERP_SPRING)
-                printf("| %s | %s | %d (%d) | %.2g -> %.2g | %.3g | %d | %.2f ms | %d | %.4f | %.4f |\n",
-                       photos[i], methods[mi].name, st.spring.iterations, st.spring.outer,
-                       st.spring.residual0, st.spring.residual, st.spring.energy,
-                       st.spring.floating, t * 1e3,
-                       st.flipped, err / nh / scale, fitted / nh / scale);
-            else
-                printf("| %s | %s | - | - | - | - | %.2f ms | %d | %.4f | %.4f |\n", photos[i],
-                       methods[mi].name, t * 1e3, st.flipped, err / nh / scale,
-                       fitted / nh / scale);
-        }
+        if (!parke_fit_landmarks(m, lm, &set, &fit))
+            local_methods(m, photos[i], lm, &set, &fit, v);
     }
     printf("\n");
     free(v);
