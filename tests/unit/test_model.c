@@ -12,6 +12,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <cmocka.h>
 
@@ -525,6 +526,43 @@ static void test_parse_bytes(void **state)
     assert_true(strlen(small) < sizeof(small));
 }
 
+/* Random byte changes in a valid text: every result is a clean success or a
+ * clean error with a message.  PARKE_SEED=N repeats a run. */
+static void test_parse_mutations(void **state)
+{
+    (void)state;
+    const char *env = getenv("PARKE_SEED");
+    uint64_t rng = env ? strtoull(env, NULL, 0) : (uint64_t)time(NULL);
+    printf("mutations: PARKE_SEED=%llu\n", (unsigned long long)rng);
+    static const char alphabet[] = "0123456789.-+ \n#abdeltvrx\t9";
+    size_t len;
+    char *base = text_with(0, NULL, &len);
+    char *t = malloc(len);
+    assert_non_null(t);
+    for (int iter = 0; iter < 3000; iter++) {
+        memcpy(t, base, len);
+        const int changes = 1 + iter % 3;
+        for (int k = 0; k < changes; k++) {
+            rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+            const size_t at = (size_t)(rng >> 33) % len;
+            t[at] = alphabet[(rng >> 20) % (sizeof(alphabet) - 1)];
+        }
+        char err[256];
+        ParkeModel *m = NULL;
+        const int ret = parke_model_parse(t, len, "mut.pmodel", &m, err, sizeof(err));
+        if (ret == 0) {
+            assert_non_null(m);
+            parke_model_free(&m);
+        } else {
+            assert_true(ret < 0);
+            assert_null(m);
+            assert_int_equal(strncmp(err, "mut.pmodel:", 11), 0);
+        }
+    }
+    free(t);
+    free(base);
+}
+
 static void test_load(void **state)
 {
     (void)state;
@@ -555,6 +593,7 @@ int main(void)
         cmocka_unit_test(test_parse_numbers),
         cmocka_unit_test(test_parse_errors),
         cmocka_unit_test(test_parse_bytes),
+        cmocka_unit_test(test_parse_mutations),
         cmocka_unit_test(test_load),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
