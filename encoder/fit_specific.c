@@ -222,7 +222,7 @@ static int relax_springs(Build *b, const ParkeModel *m, const ParkeFitSettings *
 static int interpolate_delaunay(Build *b, const ParkeFitSettings *set, const ParkeFitResult *fit,
                                 int majors, ParkeFitSpecificStats *st)
 {
-    ParkeDelaunayInterpStats ds;
+    ParkeDelaunayInterpStats ds = {0};
     double *ctl = malloc(sizeof(double) * 4 * (size_t)(majors + 1));
     int k = 0, ret;
     if (!ctl)

@@ -321,6 +321,40 @@ static void test_degenerate_landmarks(void **state)
     free(s);
 }
 
+/* Random landmark sets on the built-in model: an error or a finite fit and
+ * a finite specific model, never a crash (seeded, reproducible). */
+static void test_random_landmarks(void **state)
+{
+    const ParkeModel *m = parke_model_builtin();
+    unsigned seed = 12345;
+    if (!m) {
+        print_message("no built-in model: skipping\n");
+        skip();
+    }
+    double *v = malloc(sizeof(double) * 3 * m->nverts);
+    assert_non_null(v);
+    for (int trial = 0; trial < 12; trial++) {
+        float lm[68][2];
+        ParkeFitSettings set;
+        ParkeFitResult fit;
+        for (int k = 0; k < 68; k++)
+            for (int a = 0; a < 2; a++) {
+                seed = seed * 1103515245u + 12345u;
+                lm[k][a] = (float)(((seed >> 8) & 0xffff) / 65536.0 * 300);
+            }
+        parke_fit_default_settings(&set);
+        set.interp = trial & 1;
+        if (parke_fit_landmarks(m, lm, &set, &fit))
+            continue;
+        assert_true(isfinite(fit.pose.yaw) && isfinite(fit.pose.scale) && fit.pose.scale > 0);
+        int ret = parke_fit_specific_vertices(m, lm, &set, &fit, v, NULL);
+        assert_true(ret == 0 || ret == PARKE_ERR_DATA);
+        for (uint32_t i = 0; ret == 0 && i < 3 * m->nverts; i++)
+            assert_true(isfinite(v[i]));
+    }
+    free(v);
+}
+
 /* The built-in model on the hand-annotated photos of ../shared/data. */
 static void test_fit_annotated_photos(void **state)
 {
@@ -367,6 +401,7 @@ int main(void)
         cmocka_unit_test(test_specific_model),
         cmocka_unit_test(test_to_fixed),
         cmocka_unit_test(test_degenerate_landmarks),
+        cmocka_unit_test(test_random_landmarks),
         cmocka_unit_test(test_fit_annotated_photos),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
