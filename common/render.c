@@ -197,5 +197,6 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
         parke_render_warp_draw(r, out);
     if (r->s.draw_head)
         parke_render_head_draw(r, out);
+    r->drawn = 1;
     return 0;
 }

@@ -64,6 +64,12 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
 int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
                         int nau, ParkePicture *out);
 
+/* Where the last parke_renderer_draw drew the head: mask[y * stride + x] =
+ * 1 for luma pixels a head triangle wrote, else 0 (w x h bytes), e.g. to
+ * weigh the encoder's photometric error.  PARKE_ERR(EINVAL) before the
+ * first draw after set_keyframe. */
+int parke_renderer_head_mask(const ParkeRenderer *r, uint8_t *mask, ptrdiff_t stride);
+
 /* 4:2:0 -> packed RGB24 (w*3 bytes per row at rgb_stride): integer BT.601
  * limited range, nearest chroma sample (docs/renderer.md §9). */
 void parke_picture_to_rgb24(const ParkePicture *pic, uint8_t *rgb, ptrdiff_t rgb_stride);

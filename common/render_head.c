@@ -20,9 +20,10 @@ void parke_head_fill_init(ParkeHeadSpan *c)
 }
 
 /* Bounding box of the projected vertices in pixels of a grid with 2^sub
- * sub-pixel units, clipped; clears the z-buffer there. */
+ * sub-pixel units, clipped; clears the z-buffer there and returns the box
+ * (x0, y0, x1, y1 inclusive) in box. */
 static void clear_zbuf(int32_t *zb, int w, int h, const ParkeScreenVertex *sv, uint32_t n,
-                       int sub)
+                       int sub, int box[4])
 {
     int32_t x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
     for (uint32_t i = 0; i < n; i++) {
@@ -40,6 +41,7 @@ static void clear_zbuf(int32_t *zb, int w, int h, const ParkeScreenVertex *sv, u
     for (int64_t y = r0; y <= r1; y++)
         for (int64_t x = c0; x <= c1; x++)
             zb[y * w + x] = INT32_MAX;
+    box[0] = (int)c0, box[1] = (int)r0, box[2] = (int)c1, box[3] = (int)r1;
 }
 
 static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
@@ -101,8 +103,21 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
 void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out)
 {
     const ParkeModel *m = r->model;
-    clear_zbuf(r->zbuf, r->w, r->h, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC);
-    clear_zbuf(r->zbuf_c, r->cw, r->ch, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC + 1);
+    int cbox[4];
+    clear_zbuf(r->zbuf, r->w, r->h, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC, r->head_box);
+    clear_zbuf(r->zbuf_c, r->cw, r->ch, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC + 1, cbox);
     for (uint32_t t = 0; t < m->ntris; t++)
         head_tri(r, t, out);
+}
+
+int parke_renderer_head_mask(const ParkeRenderer *r, uint8_t *mask, ptrdiff_t stride)
+{
+    if (!r || !mask || !r->have_key || !r->drawn || stride < r->w)
+        return PARKE_ERR(EINVAL);
+    const int *b = r->head_box;
+    for (int y = 0; y < r->h; y++)
+        for (int x = 0; x < r->w; x++)
+            mask[y * stride + x] = r->s.draw_head && x >= b[0] && x <= b[2] && y >= b[1] &&
+                                   y <= b[3] && r->zbuf[y * r->w + x] != INT32_MAX;
+    return 0;
 }

@@ -98,6 +98,8 @@ struct ParkeRenderer {
     ParkeVec3i *def;
     ParkeScreenVertex *cur;
     int32_t *zbuf, *zbuf_c;
+    int head_box[4];             /* luma z-buffer area cleared by the last draw */
+    int drawn;                   /* a frame was drawn since set_keyframe */
     /* warp mesh */
     int nborder, nwarp, nwtri;
     int32_t *wkey, *wcur;        /* 2 per point, Q4 luma */

@@ -454,6 +454,44 @@ static void test_matches_doc_reference(void **state)
     parke_picture_free(&out);
 }
 
+/* The head mask covers every pixel the head pass changed. */
+static void test_head_mask(void **state)
+{
+    Fixture *f = *state;
+    ParkeRenderSettings s;
+    parke_render_default_settings(&s);
+    s.draw_head = 0;
+    ParkeRenderer *bg;
+    static uint8_t mask[W * H];
+    assert_int_equal(parke_renderer_create(&s, &bg), 0);
+    assert_int_equal(parke_renderer_set_keyframe(bg, f->m, &f->key, &f->kp, NULL, 0, 0), 0);
+    assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, 0), 0);
+    assert_int_equal(parke_renderer_head_mask(f->r, mask, W), PARKE_ERR(EINVAL));
+    ParkePicture nohead;
+    assert_int_equal(parke_picture_alloc(&nohead, W, H), 0);
+    ParkePose p = f->kp;
+    p.yaw = 2500;
+    p.tx += 9 << 16;
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &f->out), 0);
+    assert_int_equal(parke_renderer_draw(bg, &p, NULL, 0, &nohead), 0);
+    assert_int_equal(parke_renderer_head_mask(f->r, mask, W), 0);
+    int n = 0, changed = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            int d = f->out.data[0][y * f->out.stride[0] + x] != nohead.data[0][y * nohead.stride[0] + x];
+            n += mask[y * W + x];
+            changed += d;
+            if (d)
+                assert_int_equal(mask[y * W + x], 1);
+        }
+    printf("head mask: %d pixels, %d changed by the head pass\n", n, changed);
+    /* the head (about 84 x 108 px) */
+    assert_true(n > 5000 && n < 12000);
+    assert_true(changed > n / 2);
+    parke_picture_free(&nohead);
+    parke_renderer_free(&bg);
+}
+
 static void test_errors(void **state)
 {
     Fixture *f = *state;
@@ -491,6 +529,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_extreme_poses, setup, teardown),
         cmocka_unit_test_setup_teardown(test_builtin_model, setup, teardown),
         cmocka_unit_test_setup_teardown(test_matches_doc_reference, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_head_mask, setup, teardown),
         cmocka_unit_test_setup_teardown(test_errors, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
