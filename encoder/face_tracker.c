@@ -22,6 +22,7 @@ struct ParkeFaceTracker {
     int faces;
     unsigned frame;
     float follow;           /* running mean of ParkeFaceResult.follow */
+    int idle;               /* frames since the last search while no face is tracked */
 };
 
 void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
@@ -34,6 +35,7 @@ void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
     s->min_face = 20;
     s->verify_interval = 25;
     s->verify_misses = 4;
+    s->search_interval = 2;
     s->filter = 1;
     parke_landmark_filter_default_settings(&s->filter_settings);
 }
@@ -47,8 +49,8 @@ int parke_face_tracker_new(ParkeFaceTracker **out, const ParkeCascade *c,
     if (!s)
         parke_face_tracker_default_settings(&def), s = &def;
     if (!c || !sp || s->rebox < 0 || s->rebox > 8 || !(s->rebox_drift > 0) ||
-        !(s->loss_drift >= s->rebox_drift) || !(s->loss_follow >= 0) || !(s->min_face >= 1) || s->verify_interval < 0 ||
-        s->verify_misses < 1)
+        !(s->loss_drift >= s->rebox_drift) || !(s->loss_follow >= 0) || !(s->min_face >= 1) ||
+        s->verify_interval < 0 || s->verify_misses < 1 || s->search_interval < 1)
         return PARKE_ERR(EINVAL);
     ParkeFaceTracker *t = calloc(1, sizeof(*t));
     if (!t)
@@ -77,6 +79,7 @@ void parke_face_tracker_free(ParkeFaceTracker **t)
 void parke_face_tracker_reset(ParkeFaceTracker *t)
 {
     t->tracking = 0;
+    t->idle = 0;
     if (t->filter)
         parke_landmark_filter_reset(t->filter);
 }
@@ -215,12 +218,16 @@ int parke_face_tracker_process(ParkeFaceTracker *t, const uint8_t *grey, int w, 
     if (t->tracking && (ret = follow(t, grey, w, h, stride, res)) < 0)
         return ret;
     if (ret > 0) {
-        res->lost = t->tracking;
-        int lost = res->lost;
+        int lost = t->tracking;
         memset(res, 0, sizeof(*res));
         res->lost = lost;
-        if ((ret = start(t, grey, w, h, stride, res)))
-            return ret;
+        res->faces = t->faces;
+        /* searching: right away after a loss, then every search_interval frames */
+        if (lost || t->idle++ % t->s.search_interval == 0) {
+            if ((ret = start(t, grey, w, h, stride, res)))
+                return ret;
+            t->idle = 1;
+        }
     }
     if (!res->found)
         return 0;

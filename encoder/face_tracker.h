@@ -48,6 +48,8 @@ typedef struct ParkeFaceTrackerSettings {
     float min_face;             /* lost when the box gets smaller (pixels); default 20 */
     int verify_interval;        /* frames between verifications, 0 = never; default 25 */
     int verify_misses;          /* misses in a row that drop the track; default 4 */
+    int search_interval;        /* without a face, run the detector on every n-th frame
+                                   (and right after a loss); default 2 */
     int filter;                 /* 1 (default): temporally filter the points */
     ParkeLandmarkFilterSettings filter_settings; /* landmark_filter.h defaults */
 } ParkeFaceTrackerSettings;

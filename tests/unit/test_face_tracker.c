@@ -110,18 +110,26 @@ static void test_loss_when_face_goes(void **state)
         assert_int_equal(r.detected, k == 0);
         assert_true(r.follow < 0.5f);
     }
-    int lost_at = -1;
+    int lost_at = -1, searches = 0;
     for (int k = 0; k < 10; k++) {
         assert_int_equal(parke_face_tracker_process(t, flat, w, h, w, &r), 0);
         if (r.lost && lost_at < 0)
             lost_at = k;
         if (lost_at >= 0)
             assert_false(r.found);
+        searches += r.detected;
     }
-    print_message("lost %d frames after the face went\n", lost_at + 1);
+    print_message("lost %d frames after the face went; %d searches\n", lost_at + 1, searches);
     assert_true(lost_at >= 0 && lost_at < 5);
-    assert_int_equal(parke_face_tracker_process(t, face, w, h, w, &r), 0);
-    assert_true(r.found && r.detected);
+    /* without a face the detector runs on every 2nd frame (search_interval 2) */
+    assert_true(searches >= (10 - lost_at) / 2 && searches <= (10 - lost_at + 1) / 2 + 1);
+    int found_after = -1;
+    for (int k = 0; k < 2 && found_after < 0; k++) {
+        assert_int_equal(parke_face_tracker_process(t, face, w, h, w, &r), 0);
+        if (r.found && r.detected)
+            found_after = k;
+    }
+    assert_true(found_after >= 0);
     free(face);
     free(flat);
     parke_face_tracker_free(&t);
