@@ -31,7 +31,7 @@
 enum ParkeFitContour {
     PARKE_FIT_CONTOUR_SLIDING = 0,   /* error along the contour normal, and a
                                       * small weight along the tangent */
-    PARKE_FIT_CONTOUR_WEIGHTED = 1,  /* plain point error, lower weight */
+    PARKE_FIT_CONTOUR_WEIGHTED = 1,  /* plain point error at weight contour_normal */
 };
 
 /* How the minor vertices follow the major ones in parke_fit_specific(). */
@@ -52,7 +52,8 @@ typedef struct ParkeFitSettings {
     double sigma_au;       /* prior standard deviation of an AU; default 0.5 */
     int contour;           /* enum ParkeFitContour; default SLIDING */
     double contour_normal; /* jaw weight across the contour (SLIDING) or of
-                            * the whole error (WEIGHTED); default 1.0 / 0.5 */
+                            * the whole error (WEIGHTED; set it below 1 there,
+                            * e.g. 0.5); default 1.0 */
     double contour_tangent;/* SLIDING: jaw weight along the contour; default 0.1 */
     int contour_march;     /* SLIDING: 1 (default) re-picks the mesh vertex of the
                             * side jaw landmarks (0-5, 11-16) on the silhouette of

@@ -63,6 +63,30 @@ static void landmark_uv(const ParkeModel *m, const double *v, const ParkeFitResu
     parke_fit_project(&fit->pose, 0, p, uv, NULL, NULL);
 }
 
+/* Mean error / eye distance of the fitted model over the inner points
+ * 17-67 (the jaw line slides in the fit, so it is left out here). */
+static double inner_error(const ParkeModel *m, const ParkeFitResult *fit, const float lm[68][2])
+{
+    double *g = malloc(sizeof(double) * 3 * m->nverts), err = 0, uv[2];
+    if (!g)
+        return NAN;
+    for (uint32_t j = 0; j < 3 * m->nverts; j++)
+        g[j] = (&m->verts[j / 3].x)[j % 3] / 65536.0;
+    for (uint32_t u = 0; u < m->nunits; u++)
+        for (uint32_t j = 0; m->units[u].kind == PARKE_UNIT_SU && j < m->units[u].count; j++) {
+            const ParkeDisplacement *d = &m->units[u].d[j];
+            g[3 * d->vertex] += fit->unit[u] * d->dx / 65536.0;
+            g[3 * d->vertex + 1] += fit->unit[u] * d->dy / 65536.0;
+            g[3 * d->vertex + 2] += fit->unit[u] * d->dz / 65536.0;
+        }
+    for (int k = 17; k < 68; k++) {
+        landmark_uv(m, g, fit, k, uv);
+        err += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]);
+    }
+    free(g);
+    return err / 51 / eye_distance(lm);
+}
+
 /* Mean error / eye distance of the global fit (eq. 5.3) at (yaw, pitch). */
 static double global_error(const ParkeModel *m, const float lm[68][2], const ParkeFitGlobal *g)
 {
@@ -96,8 +120,8 @@ static void bench_photos(const ParkeModel *m, const char *dir)
     printf("Mean landmark error over the 68 points divided by the outer-eye-corner distance "
            "(points 36-45); times are the minimum of 20 runs.\n\n");
     printf("| photo | global fit (eq. 5.1-5.3) | error global | full fit (LM) | LM iterations | "
-           "error full | rms px | yaw, pitch, roll (deg) |\n");
-    printf("|---|---|---|---|---|---|---|---|\n");
+           "error full | error full, points 17-67 | rms px | yaw, pitch, roll (deg) |\n");
+    printf("|---|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < NPHOTOS; i++) {
         float lm[68][2];
         ParkeFitSettings set;
@@ -115,9 +139,9 @@ static void bench_photos(const ParkeModel *m, const char *dir)
             double t2 = now();
             tf = fmin(tf, t1 - t0), tg = fmin(tg, t2 - t1);
         }
-        printf("| %s | %.1f us | %.4f | %.2f ms | %d | %.4f | %.2f | %.1f, %.1f, %.1f |\n",
+        printf("| %s | %.1f us | %.4f | %.2f ms | %d | %.4f | %.4f | %.2f | %.1f, %.1f, %.1f |\n",
                photos[i], tg * 1e6, global_error(m, lm, &g), tf * 1e3, fit.iterations,
-               fit.mean_norm, fit.rms_px, fit.pose.yaw * 180 / PI, fit.pose.pitch * 180 / PI,
+               fit.mean_norm, inner_error(m, &fit, lm), fit.rms_px, fit.pose.yaw * 180 / PI, fit.pose.pitch * 180 / PI,
                fit.pose.roll * 180 / PI);
     }
     printf("\n");
