@@ -154,6 +154,10 @@ static int follows_box(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, p
 {
     float q[PARKE_SHAPE_POINTS][2], b[4];
     float d = 0.1f * (box[2] - box[0]);
+    if (!(d >= 0.5f)) { /* a degenerate box: nothing to measure, count it as following */
+        *ratio = 1;
+        return 0;
+    }
     float dx = (t->frame & 1) ? d : -d, dy = (t->frame & 2) ? d : -d;
     b[0] = box[0] + dx, b[2] = box[2] + dx, b[1] = box[1] + dy, b[3] = box[3] + dy;
     int ret = parke_shape_predictor_fit(t->sp, grey, w, h, stride, b, q);
@@ -190,9 +194,10 @@ static int follow(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdif
         t->follow = 0.5f * t->follow + 0.5f * res->follow;
     }
     float size = box[2] - box[0], cx = (box[0] + box[2]) / 2, cy = (box[1] + box[3]) / 2;
-    int lost = res->drift > t->s.loss_drift || (t->s.loss_follow > 0 && t->follow > t->s.loss_follow) ||
-               !(size >= t->s.min_face) || cx < 0 || cy < 0 ||
-               cx >= w || cy >= h;
+    int lost = res->drift > t->s.loss_drift ||
+               (t->s.loss_follow > 0 && t->follow > t->s.loss_follow) ||
+               !(size >= t->s.min_face) || size > 4.0f * (w > h ? w : h) ||
+               !(cx >= 0 && cy >= 0 && cx < w && cy < h);
     if (!lost && t->s.verify_interval && ++t->since_verify >= t->s.verify_interval) {
         t->since_verify = 0;
         memcpy(t->box, box, sizeof(box));

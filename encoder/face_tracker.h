@@ -18,7 +18,8 @@
  *    on a non-face they move with the box (follow ~1).  The running mean
  *    (weight 1/2 per frame) above loss_follow is a loss.  This catches a fit
  *    that slid off the face onto background, which drift alone does not;
- *  - a box that shrinks below min_face pixels or leaves the frame;
+ *  - a box that shrinks below min_face pixels, grows past 4 frame sides, or
+ *    whose centre leaves the frame;
  *  - verification: every verify_interval frames the detector looks in a
  *    window around the face; after verify_misses misses in a row the track
  *    is dropped (this catches a fit that sits still on something that is no
