@@ -133,6 +133,7 @@ enum {                          /* vertex roles, for units and overrides */
     F_LOWER = 1 << 13,          /* inner parts moving with the jaw */
     F_UPSIDE = 1 << 14,         /* lid skin of the upper lid */
     F_RING3 = 1 << 15,          /* the second ring around an eye */
+    F_EAR = 1 << 16,
 };
 
 typedef struct Vert {
@@ -932,6 +933,46 @@ static void build_eyeballs(void)
     }
 }
 
+/* Half-width of the head's horizontal section at height y, depth z (an
+ * ellipse; behind the ear canal the back depth, in front the front one). */
+static double head_side_x(double y, double z)
+{
+    const double d = z > 0 ? table(head_k, NTAB, y) : table(head_f, NTAB, y);
+    const double u = clampd(z / d, -0.95, 0.95);
+    return table(head_a, NTAB, y) * sqrt(1 - u * u);
+}
+
+/* An ear: a closed thin shell standing out from the side of the head, its
+ * front (lateral) face a shallow cone from the concha to the rim.  ear_rim
+ * keeps the rim vertices for the ring. */
+#define EAR_RIM 16
+static int ear_rim[2][EAR_RIM];
+
+static void build_ear(int s)
+{
+    const double sx = s ? 1 : -1, zc = 11, yc = -2;
+    int root[EAR_RIM];
+    for (int k = 0; k < EAR_RIM; k++) {
+        const double t = (-90 + 360.0 * k / EAR_RIM) * DEG;   /* k = 0: the top */
+        const double z0 = (sin(t) > 0 ? 11 : 15) * cos(t), y0 = 32 * sin(t);   /* narrow lobe */
+        const double z = zc + z0 - 0.25 * y0, y = yc + y0;
+        const double off = 5 + 13 * clampd((z0 + 15) / 30, 0, 1);
+        ear_rim[s][k] = add_part_vert(sx * (head_side_x(y, z) + off), y, z, F_EAR, 0);
+        const double rz = zc - 3 + 0.75 * (z - zc + 3), ry = 0.75 * y + 0.25 * yc;
+        root[k] = add_part_vert(sx * (head_side_x(ry, rz) - 2), ry, rz, F_EAR, 0);
+    }
+    const int concha = add_part_vert(sx * (head_side_x(0, zc - 3) + 3), 0, zc - 3, F_EAR, 0);
+    const int base = add_part_vert(sx * (head_side_x(0, zc - 3) - 4), 0, zc - 3, F_EAR, 0);
+    const double out[3] = { sx * 400, 0, zc }, in[3] = { 0, yc, zc };
+    for (int k = 0; k < EAR_RIM; k++) {
+        const int j = (k + 1) % EAR_RIM;
+        add_tri_facing(concha, ear_rim[s][k], ear_rim[s][j], PARKE_MAT_SKIN, out);
+        add_tri_facing(ear_rim[s][k], root[k], root[j], PARKE_MAT_SKIN, in);
+        add_tri_facing(ear_rim[s][k], root[j], ear_rim[s][j], PARKE_MAT_SKIN, in);
+        add_tri_facing(base, root[j], root[k], PARKE_MAT_SKIN, in);
+    }
+}
+
 /* The inner mouth: a bag behind the inner lip line, and the teeth. */
 static void build_mouth_inside(void)
 {
@@ -1320,13 +1361,30 @@ static void print_model(void)
     printf("landmarks 68\n");
     for (int i = 0; i < 68; i++)
         printf("l %d v %d\n", i, lmv[i]);
-    printf("ring %d\n", 2 * NROWS + 2);
-    printf("r %d\n", crown);
+    /* The ring: crown, down the dome and the theta = +90 column (x > 0), the
+     * centre of the neck cut, up the -90 column and the dome. */
+    int nring = 2 + 2 * DOME_RINGS + 2 * (EAR_RIM / 2 + 1);
     for (int k = 0; k < NROWS; k++)
-        printf("r %d\n", col_left[k]);
+        nring += 2 * (row_y(k) < -40 || row_y(k) > 40);
+    printf("ring %d\n", nring);
+    printf("r %d\n", crown);
+    for (int k = DOME_RINGS - 1; k >= 0; k--)
+        printf("r %d\n", dome[k][12]);
+    for (int k = 0; k < NROWS; k++)   /* down the left side; the ear hides -30..30 */
+        if (row_y(k) < -40 || row_y(k) > 40)
+            printf("r %d\n", col_left[k]);
+        else if (row_y(k) == 0)
+            for (int e = 0; e <= EAR_RIM / 2; e++)   /* rim from the top round the back */
+                printf("r %d\n", ear_rim[1][e]);
     printf("r %d\n", neck_centre);
     for (int k = NROWS - 1; k >= 0; k--)
-        printf("r %d\n", col_right[k]);
+        if (row_y(k) < -40 || row_y(k) > 40)
+            printf("r %d\n", col_right[k]);
+        else if (row_y(k) == 0)
+            for (int e = EAR_RIM / 2; e >= 0; e--)
+                printf("r %d\n", ear_rim[0][e]);
+    for (int k = 0; k < DOME_RINGS; k++)
+        printf("r %d\n", dome[k][0]);
     printf("units %d\n", 17 + 13);
     for (int u = 0; u < 17; u++)
         print_unit(au_names[u], 0, u);
@@ -1342,7 +1400,8 @@ static void check_winding(void)
     int bad = 0, front = 0;
     for (int i = 0; i < nt; i++) {
         const Tri *t = &T[i];
-        if (t->mat == PARKE_MAT_EYE || t->mat == PARKE_MAT_TEETH || t->mat == PARKE_MAT_MOUTH)
+        if (t->mat == PARKE_MAT_EYE || t->mat == PARKE_MAT_TEETH || t->mat == PARKE_MAT_MOUTH
+            || (V[t->v[0]].flags & F_EAR))
             continue;
         double n[3], c[3];
         cross3(V[t->v[0]].p, V[t->v[1]].p, V[t->v[2]].p, n);
@@ -1372,6 +1431,8 @@ int main(void)
     build_caps();
     place_chart();
     build_eyeballs();
+    build_ear(0);
+    build_ear(1);
     build_mouth_inside();
     check_winding();
     print_model();
