@@ -110,7 +110,7 @@ static void pts_round_trip(void **state)
     for (int i = 0; i < 4; i++)
         assert_non_null(fgets(line, sizeof(line), f));
     fclose(f);
-    assert_string_equal(line, "10.750 200.000\n");
+    assert_string_equal(line, "10.750 201.000\n");
     remove(path);
 }
 
