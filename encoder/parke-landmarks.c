@@ -438,13 +438,13 @@ static void setup(Ctx *c)
 {
     char err[1024];
     int ww, wh;
-    if (parke_face_landmarks_open(&c->sp, c->o.model, err, sizeof(err))) {
-        fprintf(stderr, "parke-landmarks: %s%s\n", err, c->o.model ? "" : " or pass --landmark-model PATH");
-        exit(1);
-    }
     if (!c->o.have_box &&
         parke_face_cascade_open(&c->cascade, c->o.cascade, c->o.haar, err, sizeof(err))) {
         fprintf(stderr, "parke-landmarks: %s%s\n", err, c->o.cascade ? "" : " or pass --cascade PATH");
+        exit(1);
+    }
+    if (parke_face_landmarks_open(&c->sp, c->o.model, err, sizeof(err))) {
+        fprintf(stderr, "parke-landmarks: %s%s\n", err, c->o.model ? "" : " or pass --landmark-model PATH");
         exit(1);
     }
     parke_detect_default_settings(&c->detect);
