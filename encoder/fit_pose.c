@@ -131,12 +131,19 @@ int parke_fit_cholesky_solve(double *a, double *b, int n)
     return 0;
 }
 
+/* Work space of one fit (on the heap: about 160 KB). */
+typedef struct Work {
+    double r[MAXR], rn[MAXR];
+    double J[MAXR * MAXP];
+    double a[MAXP * MAXP], g[MAXP];
+} Work;
+
 /* One damped step: (J^T J + mu D) d = -J^T r, parameters at a bound whose
  * gradient points outwards held (projected LM).  Writes x + d, clamped. */
-static int lm_step(const Problem *pb, const double *x, const double *r, const double *J,
-                   int nr, int np, double mu, double *xn)
+static int lm_step(const Problem *pb, Work *w, const double *x, const double *r,
+                   const double *J, int nr, int np, double mu, double *xn)
 {
-    double a[MAXP * MAXP], g[MAXP];
+    double *a = w->a, *g = w->g;
     for (int i = 0; i < np; i++) {
         g[i] = 0;
         for (int k = 0; k < nr; k++)
@@ -168,10 +175,6 @@ static int lm_step(const Problem *pb, const double *x, const double *r, const do
     return 0;
 }
 
-typedef struct Work {
-    double r[MAXR], rn[MAXR];
-    double J[MAXR * MAXP];
-} Work;
 
 /* Levenberg-Marquardt from x; returns the final cost (HUGE_VAL if the
  * start is infeasible) and adds the iterations to *iters. */
@@ -184,7 +187,7 @@ static double lm_run(Problem *pb, Work *w, double *x, int np, int max_iter, int 
     cost = half_sq(w->r, nr);
     for (int it = 0; it < max_iter; it++) {
         (*iters)++;
-        if (lm_step(pb, x, w->r, w->J, nr, np, mu, xn)) {
+        if (lm_step(pb, w, x, w->r, w->J, nr, np, mu, xn)) {
             mu *= 10;
             continue;
         }
