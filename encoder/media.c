@@ -69,6 +69,7 @@ static int open_decoder(ParkeMediaIn *m, const char *path, char *err, size_t err
     int ret = avcodec_parameters_to_context(m->dec, st->codecpar);
     if (ret >= 0) {
         m->dec->thread_count = 1;
+        m->dec->max_pixels = MAX_PIXELS;
         ret = avcodec_open2(m->dec, codec, NULL);
     }
     if (ret < 0) {
@@ -128,7 +129,15 @@ int parke_media_open(ParkeMediaIn **out, const char *path, const char *rate,
         free(m);
         return ret == AVERROR(ENOENT) ? PARKE_ERR(ENOENT) : PARKE_ERR_UNSUPPORTED;
     }
-    if ((ret = avformat_find_stream_info(m->fmt, NULL)) < 0) {
+    /* libavcodec refuses bigger frames itself, so no probe allocates without bound */
+    AVDictionary **sopts = calloc(m->fmt->nb_streams ? m->fmt->nb_streams : 1, sizeof(*sopts));
+    for (unsigned i = 0; sopts && i < m->fmt->nb_streams; i++)
+        av_dict_set_int(&sopts[i], "max_pixels", MAX_PIXELS, 0);
+    ret = avformat_find_stream_info(m->fmt, sopts);
+    for (unsigned i = 0; sopts && i < m->fmt->nb_streams; i++)
+        av_dict_free(&sopts[i]);
+    free(sopts);
+    if (ret < 0) {
         set_err(err, errlen, path, "cannot read stream information", ret);
         parke_media_close(&m);
         return PARKE_ERR_DATA;
@@ -251,7 +260,7 @@ int parke_image_load(const char *path, ParkePicture *pic, char *err, size_t errl
     const ParkePicture *src;
     ret = parke_media_read(m, &src, err, errlen);
     if (ret == PARKE_ERR_EOF) {
-        set_err(err, errlen, path, "no picture in the file", 0);
+        set_err(err, errlen, path, "no picture could be decoded (damaged, or past the limit of 64 Mpixel)", 0);
         ret = PARKE_ERR_DATA;
     }
     if (ret == 0 && (ret = parke_picture_alloc(pic, src->w, src->h)) == 0)

@@ -30,7 +30,7 @@
 typedef struct Options {
     const char *photo, *landmarks, *script, *out, *model_path;
     const char *save_photo, *save_landmarks;
-    int testface;
+    int testface, verbose;
     const char *assign[MAX_ASSIGN];
     int nassign;
     int rate_num, rate_den;
@@ -64,6 +64,7 @@ static void usage(FILE *f)
         "                    draws itself from the head model\n"
         "  --save-photo F.png, --save-landmarks F.pts  write the input photo and landmarks\n"
         "                    (with --testface: the generated ones)\n"
+        "  -v, --verbose     print the fitted pose and fit error\n"
         "  -o OUT            .png (one frame), .y4m, or - (y4m on stdout)\n");
 }
 
@@ -73,7 +74,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "landmarks", 1, 0, 'l' }, { "yaw", 1, 0, 'Y' }, { "pitch", 1, 0, 'P' },
         { "roll", 1, 0, 'R' }, { "au", 1, 0, 'a' }, { "script", 1, 0, 's' },
         { "rate", 1, 0, 'r' }, { "sheet", 0, 0, 'S' }, { "interp", 1, 0, 'i' },
-        { "model", 1, 0, 'm' }, { "help", 0, 0, 'h' }, { "testface", 0, 0, 'T' },
+        { "model", 1, 0, 'm' }, { "help", 0, 0, 'h' }, { "testface", 0, 0, 'T' }, { "verbose", 0, 0, 'v' },
         { "save-photo", 1, 0, 'W' }, { "save-landmarks", 1, 0, 'L' }, { 0, 0, 0, 0 }
     };
     static char angles[3][48];
@@ -81,7 +82,7 @@ static int parse_args(int argc, char **argv, Options *o)
     o->rate_num = 25;
     o->rate_den = 1;
     int c;
-    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, "o:hv", longopts, NULL)) != -1) {
         switch (c) {
         case 'l': o->landmarks = optarg; break;
         case 's': o->script = optarg; break;
@@ -89,6 +90,7 @@ static int parse_args(int argc, char **argv, Options *o)
         case 'm': o->model_path = optarg; break;
         case 'S': o->sheet = 1; break;
         case 'T': o->testface = 1; break;
+        case 'v': o->verbose = 1; break;
         case 'W': o->save_photo = optarg; break;
         case 'L': o->save_landmarks = optarg; break;
         case 'h': usage(stdout); exit(0);
@@ -194,7 +196,8 @@ static int prepare(const Options *o, Job *job)
         return ret;
     }
     const ParkeFitResult *fit = &job->pf.fit;
-    fprintf(stderr, "parke-render: fit: yaw %.1f pitch %.1f roll %.1f deg, error %.3f of the eye distance\n",
+    if (o->verbose)
+        fprintf(stderr, "parke-render: fit: yaw %.1f pitch %.1f roll %.1f deg, error %.3f of the eye distance\n",
             fit->pose.yaw * 180 / M_PI, fit->pose.pitch * 180 / M_PI,
             fit->pose.roll * 180 / M_PI, fit->mean_norm);
     ParkeRenderSettings rs;
