@@ -15,11 +15,10 @@
 #include <stdint.h>
 
 #include "parke/common.h"
+#include "syntax.h"
 
-enum ParkeTextureCodec {
-    PARKE_TEXTURE_AV1 = 0,
-    PARKE_TEXTURE_PNG = 1,
-};
+/* enum ParkeTextureCodec (codec_id of docs/bitstream.md 5.4) comes from syntax.h, so
+ * that both headers can be included together. */
 
 #define PARKE_TEXTURE_MAX_BYTES (4 << 20)
 

@@ -1,0 +1,182 @@
+/* The pieces of a sequence (docs/bitstream.md 5.2-5.4): sequence header,
+ * specific model, keyframe texture, and the renderer set up from them. */
+#include <stdio.h>
+#include <string.h>
+
+#include "dec_internal.h"
+#include "md5.h"
+#include "project.h"
+#include "texture.h"
+
+void parke_dec_reset_sequence(ParkeDecoder *d)
+{
+    d->have_seq = 0;
+    d->seq_size = 0;
+    parke_model_free(&d->specific);
+    parke_picture_free(&d->keyframe);
+    d->have_texture = 0;
+    d->ready = 0;
+    memset(&d->fc, 0, sizeof(d->fc));
+    d->joined = 0;
+    d->concealing = 0;
+    d->face_absent = 0;
+}
+
+/* Refuse a message: log it with its packet and poison the sequence part. */
+static int refuse(ParkeDecoder *d, const ParkeMessage *m, unsigned poison, int err,
+                  const char *why)
+{
+    d->poison |= poison;
+    d->ready = 0;
+    parke_dec_log(d, PARKE_LOG_ERROR, "packet seq %u (%s, timestamp %u): %s (%s): refused",
+                  m->seq, parke_packet_type_name(m->type), m->timestamp, why, parke_strerror(err));
+    return err;
+}
+
+/* Model + keyframe -> renderer; the frame coder must wait for an absolute
+ * group (2: a new model or keyframe desynchronises it). */
+static int try_ready(ParkeDecoder *d, const ParkeMessage *m)
+{
+    d->ready = 0;
+    parke_frame_coder_desync(&d->fc);
+    if (!d->specific || !d->have_texture)
+        return 0;
+    ParkePose pose;
+    int32_t au[PARKE_MAX_AUS], au_model[PARKE_MAX_UNITS] = { 0 };
+    parke_dequantise(&d->sh, &d->key, &pose, au);
+    int nau = parke_model_num_aus(d->specific);
+    for (int j = 0; j < d->sh.num_aus; j++)
+        if (d->sh.au_unit[j] < nau)
+            au_model[d->sh.au_unit[j]] = au[j];
+    int ret = parke_renderer_set_keyframe(d->renderer, d->specific, &d->keyframe, &pose, au_model,
+                                          nau, (int32_t)d->sh.focal_length);
+    if (ret < 0)
+        return refuse(d, m, PARKE_DEC_POISON_INTERNAL, ret, "the renderer cannot use this keyframe");
+    d->poison &= ~(unsigned)PARKE_DEC_POISON_INTERNAL;
+    d->ready = 1;
+    return 0;
+}
+
+int parke_dec_sequence_header(ParkeDecoder *d, const ParkeMessage *m)
+{
+    if (d->have_seq && m->size == d->seq_size && !memcmp(m->data, d->seq_bytes, m->size))
+        return 0;   /* a repetition for late joiners: changes nothing */
+    ParkeSequenceHeader sh;
+    ParkeBitReader br;
+    parke_br_init(&br, m->data, m->size);
+    int had = d->have_seq || d->joined;
+    parke_dec_reset_sequence(d);
+    int ret = parke_msg_sequence_header_parse(&br, &sh);
+    if (ret < 0)
+        return refuse(d, m, PARKE_DEC_POISON_SEQUENCE, ret, "invalid sequence header");
+    if (sh.frame_width > d->s.max_frame_width || sh.frame_height > d->s.max_frame_height)
+        return refuse(d, m, PARKE_DEC_POISON_SEQUENCE, PARKE_ERR_LIMIT,
+                      "frame size past the decoder's limit");
+    if ((ret = parke_sequence_header_check_model(&sh, d->generic)) < 0)
+        return refuse(d, m, PARKE_DEC_POISON_SEQUENCE, ret,
+                      ret == PARKE_ERR_UNSUPPORTED ? "unknown head model name or version"
+                                                   : "an au_unit that is not an action unit of the model");
+    d->sh = sh;
+    d->have_seq = 1;
+    d->ended = 0;
+    memcpy(d->seq_bytes, m->data, m->size);
+    d->seq_size = m->size;
+    d->poison = 0;
+    d->nevents = 0;
+    if (had)
+        parke_dec_event(d, 0, PARKE_EVENT_NEW_SEQUENCE, 0);
+    parke_dec_log(d, PARKE_LOG_INFO, "sequence %ux%u at %u/%u fps, %u AUs, model %s v%u",
+                  sh.frame_width, sh.frame_height, sh.frame_rate_num, sh.frame_rate_den,
+                  sh.num_aus, sh.model_name, sh.model_version);
+    return 0;
+}
+
+/* specific = generic + residual * vertex_step (5.3), exact in 32 bits. */
+static int build_specific(ParkeDecoder *d)
+{
+    ParkeModel *s;
+    int ret = parke_model_clone(d->generic, &s);
+    if (ret < 0)
+        return ret;
+    int32_t step = (int32_t)d->sh.vertex_step;
+    for (uint32_t v = 0; v < s->nverts; v++) {
+        s->verts[v].x += d->msm->residual[v].x * step;
+        s->verts[v].y += d->msm->residual[v].y * step;
+        s->verts[v].z += d->msm->residual[v].z * step;
+    }
+    parke_model_free(&d->specific);
+    d->specific = s;
+    return 0;
+}
+
+int parke_dec_specific_model(ParkeDecoder *d, const ParkeMessage *m)
+{
+    if (!d->have_seq)
+        return refuse(d, m, PARKE_DEC_POISON_MODEL, PARKE_ERR_DATA, "no sequence header before it");
+    ParkeBitReader br;
+    parke_br_init(&br, m->data, m->size);
+    parke_model_free(&d->specific);
+    int ret = parke_msg_specific_model_parse(&br, d->msm, &d->sh, d->generic->nverts);
+    if (ret < 0)
+        return refuse(d, m, PARKE_DEC_POISON_MODEL, ret,
+                      ret == PARKE_ERR_LIMIT ? "vertex count or residual past the limits"
+                                             : "invalid specific model");
+    if ((ret = build_specific(d)) < 0)
+        return refuse(d, m, PARKE_DEC_POISON_MODEL, ret, "cannot build the specific model");
+    d->key = d->msm->keyframe;
+    if ((ret = parke_frame_coder_init(&d->fc, &d->sh, &d->key)) < 0)
+        return refuse(d, m, PARKE_DEC_POISON_MODEL, PARKE_ERR_DATA, "invalid keyframe parameters");
+    d->poison &= ~(unsigned)PARKE_DEC_POISON_MODEL;
+    return try_ready(d, m);
+}
+
+/* The decoded crop, placed into a black frame (docs/bitstream.md 5.4). */
+static int place_keyframe(ParkeDecoder *d, const ParkePicture *crop)
+{
+    ParkePicture *k = &d->keyframe;
+    parke_picture_free(k);
+    int ret = parke_picture_alloc(k, d->sh.frame_width, d->sh.frame_height);
+    if (ret < 0)
+        return ret;
+    for (int p = 0; p < 3; p++) {
+        int w = p ? (k->w + 1) / 2 : k->w, h = p ? (k->h + 1) / 2 : k->h;
+        int cw = p ? (crop->w + 1) / 2 : crop->w, ch = p ? (crop->h + 1) / 2 : crop->h;
+        int x0 = p ? d->sh.crop_x >> 1 : d->sh.crop_x, y0 = p ? d->sh.crop_y >> 1 : d->sh.crop_y;
+        for (int y = 0; y < h; y++)
+            memset(k->data[p] + y * k->stride[p], p ? 128 : 16, (size_t)w);
+        if (cw > w - x0)
+            cw = w - x0;
+        for (int y = 0; y < ch && y0 + y < h; y++)
+            memcpy(k->data[p] + (y0 + y) * k->stride[p] + x0, crop->data[p] + y * crop->stride[p],
+                   (size_t)cw);
+    }
+    parke_md5_picture(k, d->keyframe_md5);
+    return 0;
+}
+
+int parke_dec_keyframe_texture(ParkeDecoder *d, const ParkeMessage *m)
+{
+    if (!d->have_seq)
+        return refuse(d, m, PARKE_DEC_POISON_TEXTURE, PARKE_ERR_DATA, "no sequence header before it");
+    d->have_texture = 0;
+    ParkeMsgKeyframeTexture t;
+    ParkeBitReader br;
+    parke_br_init(&br, m->data, m->size);
+    int ret = parke_msg_keyframe_texture_parse(&br, &t, &d->sh);
+    if (ret < 0)
+        return refuse(d, m, PARKE_DEC_POISON_TEXTURE, ret,
+                      ret == PARKE_ERR_UNSUPPORTED ? "unsupported texture codec"
+                                                   : "invalid keyframe texture");
+    ParkePicture crop;
+    char err[160];
+    if ((ret = parke_texture_decode(t.codec_id, t.data, t.size, t.width, t.height, &crop, err,
+                                    sizeof(err))) < 0)
+        return refuse(d, m, PARKE_DEC_POISON_TEXTURE, ret, err);
+    ret = place_keyframe(d, &crop);
+    parke_picture_free(&crop);
+    if (ret < 0)
+        return refuse(d, m, PARKE_DEC_POISON_TEXTURE, ret, "cannot hold the keyframe");
+    d->have_texture = 1;
+    d->poison &= ~(unsigned)PARKE_DEC_POISON_TEXTURE;
+    return try_ready(d, m);
+}

@@ -1,0 +1,376 @@
+/*
+ * parke-enc: code a person as a parke stream.
+ *
+ *   parke-enc --photo PHOTO --landmarks FILE.pts --script FILE -o OUT.parke
+ *   parke-enc --testface [--size WxH] --script FILE -o OUT.parke
+ *
+ * Script mode (docs/script-format.md): the photograph is the keyframe, the
+ * script gives each frame's pose and action units.  The coding itself is the
+ * stream writer (encoder/stream_writer.h); this program only reads inputs,
+ * fits the photo, and writes files.  A video mode (tracking a camera or a
+ * clip) will be another frame source feeding the same writer.
+ */
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "container.h"
+#include "media.h"
+#include "parke/decoder.h"
+#include "photo_fit.h"
+#include "picture_io.h"
+#include "pts.h"
+#include "script.h"
+#include "stream_writer.h"
+#include "testface.h"
+
+typedef struct Options {
+    const char *photo, *landmarks, *script, *out, *recon, *model_path;
+    int testface, tf_w, tf_h;
+    int rate_num, rate_den;
+    int stats, interp;
+    ParkeStreamSettings ss;
+} Options;
+
+/* Where the output goes: a temporary file renamed into place when complete. */
+typedef struct Output {
+    FILE *f;
+    char tmp[4096];
+    const char *path;
+    ParkeContainerWriter *cw;
+    ParkeY4mWriter *recon;
+    int recon_error;
+} Output;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: parke-enc (--photo PHOTO --landmarks FILE.pts | --testface) --script FILE\n"
+        "                 [options] -o OUT.parke\n"
+        "Codes the person of a photograph, animated by a parameter script, as a parke stream.\n"
+        "  --photo FILE          the keyframe photograph (PNG, JPEG, ...)\n"
+        "  --landmarks FILE      its 68 iBUG landmarks (.pts)\n"
+        "  --testface            instead: a face parke draws itself\n"
+        "  --size WxH            size of the test face picture (default 360x288)\n"
+        "  --script FILE         one frame per line (docs/script-format.md); events lost,\n"
+        "                        found and resync become face_lost, face_found and an\n"
+        "                        absolute group\n"
+        "  --rate N[/D]          frame rate (default 25)\n"
+        "  --texture av1|png     keyframe codec (default av1)\n"
+        "  --texture-bytes N     AV1: largest keyframe size in bytes (default 2048)\n"
+        "  --crf N               AV1: fixed quality 0..63 instead of a byte target\n"
+        "  --group N             frames per frames packet, 1..64 (default 10)\n"
+        "  --absolute-interval N an absolute (resync) group at least every N frames\n"
+        "                        (default 50; 0 = only at the start and after events)\n"
+        "  --code-every N        code every Nth frame of a group, the decoder\n"
+        "                        interpolates the others (default 1: code all)\n"
+        "  --pred2 pose|au|both  second-order prediction (default: first order)\n"
+        "  --focal PX            perspective camera with this focal length (default orthographic)\n"
+        "  --model FILE          a head model file instead of the built-in one\n"
+        "  --recon OUT.y4m       write exactly what a decoder will show (- = stdout)\n"
+        "  --stats               bits per frame and bitrate on stderr\n"
+        "  -o OUT.parke          the stream (- = stdout)\n");
+}
+
+static int parse_int(const char *opt, const char *s, int lo, int hi, int *out)
+{
+    char *end;
+    long v = strtol(s, &end, 10);
+    if (*s == 0 || *end || v < lo || v > hi) {
+        fprintf(stderr, "parke-enc: %s: expected an integer in [%d, %d], got '%s'\n", opt, lo, hi, s);
+        return -1;
+    }
+    *out = (int)v;
+    return 0;
+}
+
+static int parse_option(Options *o, int c, const char *arg)
+{
+    ParkeStreamSettings *ss = &o->ss;
+    switch (c) {
+    case 'p': o->photo = arg; return 0;
+    case 'l': o->landmarks = arg; return 0;
+    case 's': o->script = arg; return 0;
+    case 'o': o->out = arg; return 0;
+    case 'R': o->recon = arg; return 0;
+    case 'm': o->model_path = arg; return 0;
+    case 'T': o->testface = 1; return 0;
+    case 'S': o->stats = 1; return 0;
+    case 'b': ss->texture.target_bytes = 0; return parse_int("--texture-bytes", arg, 1, 1 << 20, &ss->texture.target_bytes);
+    case 'q': ss->texture.target_bytes = 0; return parse_int("--crf", arg, 0, 63, &ss->texture.crf);
+    case 'g': return parse_int("--group", arg, 1, 64, &ss->group_frames);
+    case 'a': return parse_int("--absolute-interval", arg, 0, 1 << 30, &ss->absolute_interval);
+    case 'e': return parse_int("--code-every", arg, 1, 64, &ss->code_every);
+    case 'f': {
+        int px;
+        if (parse_int("--focal", arg, 0, 32767, &px) < 0)
+            return -1;
+        ss->focal_q16 = px << 16;
+        return 0;
+    }
+    case 'x':
+        if (!strcmp(arg, "av1")) ss->texture.codec = PARKE_TEXTURE_AV1;
+        else if (!strcmp(arg, "png")) ss->texture.codec = PARKE_TEXTURE_PNG;
+        else break;
+        return 0;
+    case 'P':
+        if (!strcmp(arg, "pose")) ss->seq_flags = PARKE_SEQ_FLAG_PRED2_POSE;
+        else if (!strcmp(arg, "au")) ss->seq_flags = PARKE_SEQ_FLAG_PRED2_AU;
+        else if (!strcmp(arg, "both")) ss->seq_flags = PARKE_SEQ_FLAG_PRED2_POSE | PARKE_SEQ_FLAG_PRED2_AU;
+        else break;
+        return 0;
+    case 'z':
+        if (sscanf(arg, "%dx%d", &o->tf_w, &o->tf_h) == 2 && o->tf_w >= 64 && o->tf_h >= 64 &&
+            o->tf_w <= 4096 && o->tf_h <= 4096)
+            return 0;
+        break;
+    case 'r':
+        if (sscanf(arg, "%d/%d", &o->rate_num, &o->rate_den) >= 1 && o->rate_num >= 1 &&
+            o->rate_num <= 65535 && o->rate_den >= 1 && o->rate_den <= 65535)
+            return 0;
+        break;
+    default:
+        return -1;
+    }
+    fprintf(stderr, "parke-enc: bad value '%s' (--help)\n", arg);
+    return -1;
+}
+
+static int parse_args(int argc, char **argv, Options *o)
+{
+    static const struct option longopts[] = {
+        { "photo", 1, 0, 'p' }, { "landmarks", 1, 0, 'l' }, { "script", 1, 0, 's' },
+        { "recon", 1, 0, 'R' }, { "model", 1, 0, 'm' }, { "testface", 0, 0, 'T' },
+        { "stats", 0, 0, 'S' }, { "texture-bytes", 1, 0, 'b' }, { "crf", 1, 0, 'q' },
+        { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
+        { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
+        { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+    };
+    memset(o, 0, sizeof(*o));
+    o->rate_num = 25;
+    o->rate_den = 1;
+    o->tf_w = 360;
+    o->tf_h = 288;
+    parke_stream_writer_default_settings(&o->ss);
+    int c;
+    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+        if (c == 'h') {
+            usage(stdout);
+            exit(0);
+        }
+        if (c == '?' || parse_option(o, c, optarg) < 0)
+            return -1;
+    }
+    if (optind != argc || !o->out || !o->script ||
+        (o->testface ? o->photo != NULL : !o->photo || !o->landmarks)) {
+        fprintf(stderr, "parke-enc: need --photo and --landmarks (or --testface), --script and -o (--help)\n");
+        return -1;
+    }
+    return 0;
+}
+
+static int write_cb(void *opaque, const uint8_t *buf, size_t n)
+{
+    return fwrite(buf, 1, n, ((Output *)opaque)->f) == n ? 0 : PARKE_ERR(EIO);
+}
+
+static int packet_cb(void *opaque, const uint8_t *packet, size_t size)
+{
+    return parke_container_write(((Output *)opaque)->cw, packet, size);
+}
+
+static int recon_cb(void *opaque, const ParkeReconFrame *f)
+{
+    Output *out = opaque;
+    return out->recon ? parke_y4m_write(out->recon, f->pic) : 0;
+}
+
+static int output_open(Output *out, const Options *o)
+{
+    out->path = o->out;
+    if (!strcmp(o->out, "-")) {
+        out->f = stdout;
+    } else {
+        snprintf(out->tmp, sizeof(out->tmp), "%s.tmp", o->out);
+        if (!(out->f = fopen(out->tmp, "wb"))) {
+            fprintf(stderr, "parke-enc: cannot write %s\n", out->tmp);
+            return PARKE_ERR(EIO);
+        }
+    }
+    int ret = parke_container_writer_open(&out->cw, write_cb, out);
+    if (ret < 0)
+        fprintf(stderr, "parke-enc: %s: %s\n", o->out, parke_strerror(ret));
+    return ret;
+}
+
+/* commit: rename the finished file into place; else remove it. */
+static int output_close(Output *out, int commit)
+{
+    parke_container_writer_close(&out->cw);
+    int ret = 0;
+    if (out->f && out->f != stdout) {
+        if (fclose(out->f) != 0)
+            ret = PARKE_ERR(EIO);
+        if (commit && ret == 0 && rename(out->tmp, out->path) != 0)
+            ret = PARKE_ERR(EIO);
+        if (!commit || ret < 0)
+            remove(out->tmp);
+    } else if (out->f && fflush(out->f) != 0) {
+        ret = PARKE_ERR(EIO);
+    }
+    if (out->recon && parke_y4m_close(&out->recon, commit && ret == 0) < 0)
+        ret = PARKE_ERR(EIO);
+    return ret;
+}
+
+/* The keyframe photo and its fit. */
+typedef struct Source {
+    const ParkeModel *generic;
+    ParkeModel *loaded;
+    ParkePicture photo;
+    ParkePhotoFit pf;
+    ParkeScript script;
+} Source;
+
+static int source_open(Source *src, const Options *o)
+{
+    char err[512];
+    float lm[PARKE_NUM_LANDMARKS][2];
+    int ret;
+    src->generic = parke_model_builtin();
+    if (o->model_path) {
+        if ((ret = parke_model_load(o->model_path, &src->loaded, err, sizeof(err))) < 0) {
+            fprintf(stderr, "parke-enc: %s\n", err);
+            return ret;
+        }
+        src->generic = src->loaded;
+    }
+    if (!src->generic) {
+        fprintf(stderr, "parke-enc: the built-in head model does not load\n");
+        return PARKE_ERR_DATA;
+    }
+    if (o->testface) {
+        if ((ret = parke_testface_draw(src->generic, o->tf_w, o->tf_h, NULL, &src->photo, lm)) < 0) {
+            fprintf(stderr, "parke-enc: cannot draw the test face: %s\n", parke_strerror(ret));
+            return ret;
+        }
+    } else if ((ret = parke_pts_load(o->landmarks, lm, err, sizeof(err))) < 0 ||
+               (ret = parke_image_load(o->photo, &src->photo, err, sizeof(err))) < 0) {
+        fprintf(stderr, "parke-enc: %s\n", err);
+        return ret;
+    }
+    if ((ret = parke_photo_fit(src->generic, src->photo.w, src->photo.h, lm, PARKE_FIT_INTERP_SPRING,
+                               &src->pf, err, sizeof(err))) < 0) {
+        fprintf(stderr, "parke-enc: %s: %s\n", o->testface ? "test face" : o->landmarks, err);
+        return ret;
+    }
+    ParkeScriptFrame start;
+    parke_photo_fit_start(&src->pf, &start);
+    if ((ret = parke_script_load(o->script, src->pf.specific, &start, &src->script, err, sizeof(err))) < 0)
+        fprintf(stderr, "parke-enc: %s\n", err);
+    return ret;
+}
+
+static void source_close(Source *src)
+{
+    parke_script_free(&src->script);
+    parke_photo_fit_free(&src->pf);
+    parke_model_free(&src->loaded);
+    parke_picture_free(&src->photo);
+}
+
+/* Script frames -> writer frames; `lost` starts an absence that `found` ends. */
+static int run_script(ParkeStreamWriter *w, const Source *src)
+{
+    int absent = 0, ret = 0;
+    int32_t au[PARKE_MAX_UNITS];
+    for (size_t i = 0; i < src->script.nframes && ret >= 0; i++) {
+        const ParkeScriptFrame *sf = &src->script.frames[i];
+        ParkeStreamFrame f = { .au = au };
+        if (sf->event == PARKE_SCRIPT_EVENT_LOST)
+            absent = 1;
+        else if (sf->event == PARKE_SCRIPT_EVENT_FOUND)
+            absent = 0;
+        else if (sf->event == PARKE_SCRIPT_EVENT_RESYNC)
+            f.flags |= PARKE_STREAM_RESYNC;
+        if (absent) {
+            f.flags = PARKE_STREAM_FACE_ABSENT;
+            f.lost_reason = PARKE_FACE_LOST_NO_FACE;
+        }
+        parke_photo_fit_params(&src->pf, sf, &f.pose, au);
+        ret = parke_stream_writer_frame(w, &f);
+    }
+    return ret < 0 ? ret : parke_stream_writer_finish(w);
+}
+
+static void print_stats(const ParkeStreamWriter *w, const Options *o)
+{
+    const ParkeStreamStats *st = parke_stream_writer_stats(w);
+    double frames = st->frames ? (double)st->frames : 1, fps = (double)o->rate_num / o->rate_den;
+    double payload = 8.0 * st->frames_payload_bytes / frames, packets = 8.0 * st->frames_packet_bytes / frames;
+    uint64_t total = 8 + st->setup_bytes + st->frames_packet_bytes + st->other_bytes;
+    fprintf(stderr,
+            "parke-enc: %llu frames (%llu coded, %llu skipped, %llu without face), %llu groups "
+            "(%llu absolute)\n"
+            "parke-enc: frame parameters: %.1f bits/frame payload, %.1f bits/frame with packets "
+            "= %.3f kbit/s at %.2f fps\n"
+            "parke-enc: setup %llu bytes (keyframe texture %llu), total %llu bytes in %llu packets\n",
+            (unsigned long long)st->frames, (unsigned long long)st->coded,
+            (unsigned long long)st->skipped, (unsigned long long)st->absent,
+            (unsigned long long)st->groups, (unsigned long long)st->absolute_groups, payload, packets,
+            packets * fps / 1000, fps, (unsigned long long)st->setup_bytes,
+            (unsigned long long)st->texture_bytes, (unsigned long long)total,
+            (unsigned long long)st->packets);
+}
+
+static int encode(const Options *o, Source *src, Output *out)
+{
+    char err[512];
+    ParkeStreamSettings ss = o->ss;
+    if (o->recon) {
+        ss.recon = recon_cb;
+        ss.recon_opaque = out;
+        if (parke_y4m_open(&out->recon, o->recon, src->photo.w, src->photo.h, o->rate_num,
+                           o->rate_den, err, sizeof(err)) < 0) {
+            fprintf(stderr, "parke-enc: %s\n", err);
+            return PARKE_ERR(EIO);
+        }
+    }
+    ParkeStreamInput in = { .generic = src->generic, .specific = src->pf.specific,
+                            .keyframe = &src->photo, .key_pose = src->pf.pose, .key_au = src->pf.au,
+                            .rate_num = o->rate_num, .rate_den = o->rate_den };
+    ParkeStreamWriter *w;
+    int ret = parke_stream_writer_open(&w, &ss, &in, packet_cb, out, err, sizeof(err));
+    if (ret < 0) {
+        fprintf(stderr, "parke-enc: %s\n", err);
+        return ret;
+    }
+    if ((ret = run_script(w, src)) < 0)
+        fprintf(stderr, "parke-enc: %s: %s\n", o->out, parke_strerror(ret));
+    else if (o->stats)
+        print_stats(w, o);
+    parke_stream_writer_close(&w);
+    return ret;
+}
+
+int main(int argc, char **argv)
+{
+    Options o;
+    if (parse_args(argc, argv, &o) < 0)
+        return 2;
+    Source src = { 0 };
+    Output out = { 0 };
+    int ret = source_open(&src, &o);
+    if (ret >= 0 && (ret = output_open(&out, &o)) >= 0)
+        ret = encode(&o, &src, &out);
+    int cret = output_close(&out, ret >= 0);
+    if (ret >= 0 && cret < 0) {
+        fprintf(stderr, "parke-enc: %s: write error\n", o.out);
+        ret = cret;
+    }
+    if (ret >= 0 && strcmp(o.out, "-"))
+        fprintf(stderr, "parke-enc: wrote %s\n", o.out);
+    source_close(&src);
+    return ret < 0 ? 1 : 0;
+}

@@ -1,0 +1,268 @@
+/* Stream writer set-up: the sequence header, the specific model as quantised
+ * residuals, the keyframe texture, and the encoder's model of the receiver
+ * built from exactly what those messages make a decoder hold. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fixed.h"
+#include "md5.h"
+#include "packet.h"
+#include "parke/decoder.h"
+#include "project.h"
+#include "state_hash.h"
+#include "stream_internal.h"
+#include "texture.h"
+
+void parke_stream_writer_default_settings(ParkeStreamSettings *s)
+{
+    memset(s, 0, sizeof(*s));
+    parke_texture_default_settings(&s->texture);
+    s->group_frames = 10;
+    s->absolute_interval = 50;
+    s->code_every = 1;
+}
+
+int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
+                      const uint8_t *msg, size_t size, uint64_t *counter)
+{
+    ParkeFragmenter f;
+    uint8_t buf[PARKE_PACKET_MAX];
+    int ret = parke_fragmenter_init(&f, type, w->s.stream_id, timestamp, &w->seq, msg, size);
+    while (ret >= 0 && (ret = parke_fragmenter_next(&f, buf, sizeof(buf))) > 0) {
+        w->stats.packets++;
+        if (counter)
+            *counter += (uint64_t)ret;
+        ret = w->packet(w->opaque, buf, (size_t)ret);
+    }
+    if (ret < 0)
+        w->failed = ret;
+    return ret;
+}
+
+uint64_t parke_stream_hash(const ParkeStreamWriter *w)
+{
+    ParkeReceiverState st = {
+        .sh = &w->sh, .specific = w->specific, .keyframe_md5 = w->keyframe_md5,
+        .fc = &w->fc, .shown = &w->shown, .rc_state = w->rc_state,
+    };
+    return parke_receiver_state_hash(&st);
+}
+
+static int check_settings(const ParkeStreamSettings *s)
+{
+    return s->group_frames < 1 || s->group_frames > PARKE_MAX_GROUP_FRAMES ||
+           s->absolute_interval < 0 || s->code_every < 1 ||
+           s->code_every > PARKE_MAX_GROUP_FRAMES || (s->seq_flags & ~PARKE_SEQ_FLAGS_KNOWN) ||
+           s->focal_q16 < 0 ? PARKE_ERR(EINVAL) : 0;
+}
+
+static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
+{
+    ParkeSequenceHeader *sh = &w->sh;
+    parke_sequence_header_default(sh, in->keyframe->w, in->keyframe->h, in->key_pose.scale);
+    sh->frame_rate_num = (uint16_t)in->rate_num;
+    sh->frame_rate_den = (uint16_t)in->rate_den;
+    sh->focal_length = (uint32_t)w->s.focal_q16;
+    snprintf(sh->model_name, sizeof(sh->model_name), "%s", in->generic->name);
+    sh->model_version = in->generic->version;
+    w->nau_model = parke_model_num_aus(in->generic);
+    sh->num_aus = (uint8_t)(w->nau_model < PARKE_MAX_AUS ? w->nau_model : PARKE_MAX_AUS);
+    for (int j = 0; j < sh->num_aus; j++)
+        sh->au_unit[j] = (uint8_t)j;
+    sh->flags = w->s.seq_flags;
+    int ret = parke_sequence_header_check(sh);
+    if (ret >= 0)
+        ret = parke_sequence_header_check_model(sh, in->generic);
+    return ret;
+}
+
+static void quantise(const ParkeStreamWriter *w, const ParkePose *pose, const int32_t *au_model,
+                     ParkeQuantParams *q)
+{
+    int32_t au[PARKE_MAX_AUS] = { 0 };
+    for (int j = 0; j < w->sh.num_aus; j++)
+        au[j] = au_model ? au_model[w->sh.au_unit[j]] : 0;
+    parke_quantise(&w->sh, pose, au, q);
+}
+
+static int send_header(ParkeStreamWriter *w)
+{
+    uint8_t buf[PARKE_PACKET_MAX_PAYLOAD];
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int n = parke_msg_sequence_header_write(&bw, &w->sh);
+    return n < 0 ? n : parke_stream_send(w, PARKE_PKT_SEQUENCE_HEADER, 0, buf, (size_t)n,
+                                         &w->stats.setup_bytes);
+}
+
+static int32_t residual(int32_t s, int32_t g, int32_t step, int32_t lim)
+{
+    int64_t r = parke_round_div((int64_t)s - g, step);
+    return (int32_t)(r < -lim ? -lim : r > lim ? lim : r);
+}
+
+/* Residuals against the generic model; the receiver's model is rebuilt from
+ * them, exactly as the decoder does. */
+static int send_model(ParkeStreamWriter *w, const ParkeStreamInput *in, ParkeMsgSpecificModel *m)
+{
+    int ret = parke_model_clone(in->generic, &w->specific);
+    if (ret < 0)
+        return ret;
+    int32_t step = (int32_t)w->sh.vertex_step, lim = PARKE_MAX_VERTEX_OFFSET / step;
+    m->num_vertices = in->generic->nverts;
+    quantise(w, &in->key_pose, in->key_au, &m->keyframe);
+    for (uint32_t v = 0; v < m->num_vertices; v++) {
+        const ParkeVec3i *g = &in->generic->verts[v], *s = &in->specific->verts[v];
+        ParkeVec3i *r = &m->residual[v];
+        r->x = residual(s->x, g->x, step, lim);
+        r->y = residual(s->y, g->y, step, lim);
+        r->z = residual(s->z, g->z, step, lim);
+        w->specific->verts[v].x = g->x + r->x * step;
+        w->specific->verts[v].y = g->y + r->y * step;
+        w->specific->verts[v].z = g->z + r->z * step;
+    }
+    size_t cap = 16 + (size_t)m->num_vertices * 3 * 10 + 64 * 10;
+    uint8_t *buf = malloc(cap);
+    if (!buf)
+        return PARKE_ERR(ENOMEM);
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, cap);
+    ret = parke_msg_specific_model_write(&bw, m, &w->sh, in->generic->nverts);
+    if (ret >= 0)
+        ret = parke_stream_send(w, PARKE_PKT_SPECIFIC_MODEL, 0, buf, (size_t)ret,
+                                &w->stats.setup_bytes);
+    free(buf);
+    if (ret >= 0)
+        ret = parke_frame_coder_init(&w->fc, &w->sh, &m->keyframe);
+    return ret;
+}
+
+/* Code the keyframe, and decode it as the receiver will. */
+static int send_texture(ParkeStreamWriter *w, const ParkePicture *pic, char *err, size_t errlen)
+{
+    uint8_t *data = NULL;
+    size_t size = 0;
+    int ret = parke_texture_encode(pic, &w->s.texture, &data, &size, err, errlen);
+    if (ret < 0)
+        return ret;
+    ParkeMsgKeyframeTexture t = { .codec_id = (uint8_t)w->s.texture.codec, .width = w->sh.crop_w,
+                                  .height = w->sh.crop_h, .data = data, .size = size };
+    size_t cap = size + 16;
+    uint8_t *buf = malloc(cap);
+    ParkeBitWriter bw;
+    ret = buf ? 0 : PARKE_ERR(ENOMEM);
+    if (ret >= 0) {
+        parke_bw_init(&bw, buf, cap);
+        ret = parke_msg_keyframe_texture_write(&bw, &t, &w->sh);
+        if (ret < 0)
+            snprintf(err, errlen, "the keyframe texture does not fit the bitstream (%zu bytes)", size);
+    }
+    if (ret >= 0)
+        ret = parke_stream_send(w, PARKE_PKT_KEYFRAME_TEXTURE, 0, buf, (size_t)ret,
+                                &w->stats.setup_bytes);
+    if (ret >= 0 &&
+        (ret = parke_texture_decode(t.codec_id, data, size, t.width, t.height, &w->keyframe,
+                                    err, errlen)) >= 0)
+        parke_md5_picture(&w->keyframe, w->keyframe_md5);
+    w->stats.texture_bytes = size;
+    free(buf);
+    free(data);
+    return ret;
+}
+
+/* The receiver's renderer: its model, its keyframe, the dequantised
+ * keyframe parameters (what dec_sequence.c does). */
+static int setup_renderer(ParkeStreamWriter *w)
+{
+    ParkeRenderSettings rs;
+    parke_render_default_settings(&rs);
+    ParkePose pose;
+    int32_t au[PARKE_MAX_AUS], au_model[PARKE_MAX_UNITS] = { 0 };
+    parke_dequantise(&w->sh, &w->fc.key, &pose, au);
+    for (int j = 0; j < w->sh.num_aus; j++)
+        au_model[w->sh.au_unit[j]] = au[j];
+    int ret = parke_renderer_create(&rs, &w->renderer);
+    if (ret >= 0)
+        ret = parke_renderer_set_keyframe(w->renderer, w->specific, &w->keyframe, &pose, au_model,
+                                          w->nau_model, (int32_t)w->sh.focal_length);
+    if (ret >= 0)
+        ret = parke_picture_alloc(&w->recon, w->sh.frame_width, w->sh.frame_height);
+    return ret;
+}
+
+static int check_input(const ParkeStreamInput *in, char *err, size_t errlen)
+{
+    if (!in->generic || !in->specific || !in->keyframe || in->specific->nverts != in->generic->nverts) {
+        snprintf(err, errlen, "the specific model is not made from the generic one");
+        return PARKE_ERR(EINVAL);
+    }
+    if (in->rate_num < 1 || in->rate_num > 65535 || in->rate_den < 1 || in->rate_den > 65535) {
+        snprintf(err, errlen, "frame rate %d/%d is not representable", in->rate_num, in->rate_den);
+        return PARKE_ERR(EINVAL);
+    }
+    return 0;
+}
+
+int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings *s,
+                             const ParkeStreamInput *in, ParkePacketFn packet, void *opaque,
+                             char *err, size_t errlen)
+{
+    snprintf(err, errlen, "invalid settings");
+    if (!out || !s || !in || !packet || check_settings(s) < 0)
+        return PARKE_ERR(EINVAL);
+    *out = NULL;
+    int ret = check_input(in, err, errlen);
+    if (ret < 0)
+        return ret;
+    ParkeStreamWriter *w = calloc(1, sizeof(*w));
+    ParkeMsgSpecificModel *m = malloc(sizeof(*m));
+    if (!w || !m) {
+        free(w);
+        free(m);
+        snprintf(err, errlen, "out of memory");
+        return PARKE_ERR(ENOMEM);
+    }
+    w->s = *s;
+    w->packet = packet;
+    w->opaque = opaque;
+    if ((ret = make_header(w, in)) < 0)
+        snprintf(err, errlen, "the sequence header is out of range (frame size, rate, model)");
+    else if ((ret = send_header(w)) < 0 || (ret = send_model(w, in, m)) < 0)
+        snprintf(err, errlen, "cannot write the specific model: %s", parke_strerror(ret));
+    else if ((ret = send_texture(w, in->keyframe, err, errlen)) >= 0 &&
+             (ret = setup_renderer(w)) < 0)
+        snprintf(err, errlen, "cannot set up the renderer: %s", parke_strerror(ret));
+    free(m);
+    if (ret < 0) {
+        parke_stream_writer_close(&w);
+        return ret;
+    }
+    w->shown = w->fc.key;
+    w->need_absolute = 1;
+    *out = w;
+    return 0;
+}
+
+void parke_stream_writer_close(ParkeStreamWriter **pw)
+{
+    if (!pw || !*pw)
+        return;
+    ParkeStreamWriter *w = *pw;
+    parke_renderer_free(&w->renderer);
+    parke_model_free(&w->specific);
+    parke_picture_free(&w->keyframe);
+    parke_picture_free(&w->recon);
+    free(w);
+    *pw = NULL;
+}
+
+const ParkeStreamStats *parke_stream_writer_stats(const ParkeStreamWriter *w)
+{
+    return w ? &w->stats : NULL;
+}
+
+const ParkeSequenceHeader *parke_stream_writer_header(const ParkeStreamWriter *w)
+{
+    return w ? &w->sh : NULL;
+}

@@ -1,0 +1,111 @@
+/*
+ * The stream writer: the coding half of the encoder, shared by the script
+ * mode of parke-enc and (later) the live encoder.  It takes what analysis
+ * produced — a specific model, a keyframe picture with its pose and
+ * expression, then per frame a pose and AU intensities or "no face" — and
+ * writes the packets of docs/bitstream.md: sequence header, specific model,
+ * keyframe texture, frames groups (absolute at the start, after the face
+ * returns, on request and every `absolute_interval` frames; optionally with
+ * skipped frames), face_lost / face_found, end_of_stream.
+ *
+ * It keeps its own model of the receiver — the quantised specific model, the
+ * keyframe as the decoder decodes it, the frame coder, a renderer — so it
+ * can report, for every frame, exactly the picture a decoder shows and the
+ * decoder's state hash (parke_decoder_state_hash) and range coder state.
+ *
+ *   parke_stream_writer_default_settings(&s);
+ *   parke_stream_writer_open(&w, &s, &input, packet_cb, opaque);
+ *   for each frame: parke_stream_writer_frame(w, &frame);
+ *   parke_stream_writer_finish(w);      flushes, writes end_of_stream
+ *   parke_stream_writer_close(&w);
+ */
+#ifndef PARKE_STREAM_WRITER_H
+#define PARKE_STREAM_WRITER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "model.h"
+#include "parke/common.h"
+#include "pose.h"
+#include "syntax.h"
+#include "texture_encode.h"
+
+/* A finished packet; return 0 or a negative error (stops the writer). */
+typedef int (*ParkePacketFn)(void *opaque, const uint8_t *packet, size_t size);
+
+/* What the receiver shows for one frame (the reconstruction). */
+typedef struct ParkeReconFrame {
+    uint32_t frame_number;
+    int kind;                   /* enum ParkeFrameKind of parke/decoder.h */
+    const ParkePicture *pic;    /* valid during the callback */
+    uint64_t state_hash;        /* = parke_decoder_state_hash() after this frame */
+    uint32_t rc_state;          /* = ParkeFrameInfo.rc_state */
+} ParkeReconFrame;
+typedef int (*ParkeReconFn)(void *opaque, const ParkeReconFrame *f);
+
+typedef struct ParkeStreamSettings {
+    ParkeTextureSettings texture;   /* keyframe codec and size (texture_encode.h) */
+    int group_frames;           /* frames per frames message, 1..64; default 10 */
+    int absolute_interval;      /* an absolute group at least every N frames, 0 = only
+                                 * when needed; default 50 (2 s at 25 fps) */
+    int code_every;             /* code every Nth frame of a group (and its last),
+                                 * skip the others; 1..64, default 1 (code all) */
+    uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order); default 0 */
+    uint8_t stream_id;          /* default 0 */
+    int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
+    ParkeReconFn recon;         /* default NULL: no reconstruction (cheaper) */
+    void *recon_opaque;
+} ParkeStreamSettings;
+
+/* The sequence: what analysis found in the keyframe. */
+typedef struct ParkeStreamInput {
+    const ParkeModel *generic;  /* both ends hold it (model name and version) */
+    const ParkeModel *specific; /* the fitted one, same mesh */
+    const ParkePicture *keyframe;   /* the whole frame */
+    ParkePose key_pose;
+    const int32_t *key_au;      /* Q12, indexed by model unit, parke_model_num_aus entries */
+    int rate_num, rate_den;
+} ParkeStreamInput;
+
+/* One input frame. */
+enum {
+    PARKE_STREAM_FACE_ABSENT = 1,   /* no face in this frame: pose/au unused */
+    PARKE_STREAM_RESYNC = 2,        /* start an absolute group here */
+    PARKE_STREAM_SKIP = 4,          /* do not code this frame (the decoder interpolates) */
+};
+typedef struct ParkeStreamFrame {
+    ParkePose pose;
+    const int32_t *au;          /* Q12 by model unit, as key_au */
+    unsigned flags;             /* PARKE_STREAM_* */
+    int lost_reason;            /* with FACE_ABSENT: enum ParkeFaceLostReason */
+} ParkeStreamFrame;
+
+typedef struct ParkeStreamStats {
+    uint64_t frames;            /* frames submitted */
+    uint64_t coded, skipped, absent;
+    uint64_t groups, absolute_groups;
+    uint64_t frames_payload_bytes;  /* frames messages' payloads */
+    uint64_t frames_packet_bytes;   /* their packets, header and CRC included */
+    uint64_t setup_bytes;       /* sequence header + specific model + keyframe packets */
+    uint64_t texture_bytes;     /* the coded keyframe picture alone */
+    uint64_t other_bytes;       /* face_lost, face_found, end_of_stream packets */
+    uint64_t packets;
+} ParkeStreamStats;
+
+typedef struct ParkeStreamWriter ParkeStreamWriter;
+
+void parke_stream_writer_default_settings(ParkeStreamSettings *s);
+/* Writes the sequence header, specific model and keyframe texture at once.
+ * err receives a one-line reason on failure. */
+int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings *s,
+                             const ParkeStreamInput *in, ParkePacketFn packet, void *opaque,
+                             char *err, size_t errlen);
+int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f);
+/* Flush the last group and write end_of_stream. */
+int parke_stream_writer_finish(ParkeStreamWriter *w);
+void parke_stream_writer_close(ParkeStreamWriter **w);
+const ParkeStreamStats *parke_stream_writer_stats(const ParkeStreamWriter *w);
+const ParkeSequenceHeader *parke_stream_writer_header(const ParkeStreamWriter *w);
+
+#endif
