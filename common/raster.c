@@ -57,14 +57,14 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
     if (t->area2 <= 0)
         return 0;
     int64_t half = (int64_t)1 << (sub - 1);
-    /* rows whose centre yc satisfies ymin <= yc < ymax */
-    int64_t r0 = parke_ceil_div(ymin - half, (int64_t)1 << sub);
-    int64_t r1 = parke_ceil_div(ymax - half, (int64_t)1 << sub);
-    int64_t c0 = parke_ceil_div(xmin - half, (int64_t)1 << sub);
-    int64_t c1 = parke_ceil_div(xmax - half, (int64_t)1 << sub);
+    /* rows whose centre yc satisfies ymin <= yc < ymax, likewise columns;
+     * ceil(n / 2^sub) = -((-n) >> sub) */
+    int64_t r0 = -((half - ymin) >> sub), r1 = -((half - ymax) >> sub);
+    int64_t c0 = -((half - xmin) >> sub), c1 = -((half - xmax) >> sub);
     r0 = r0 < cy0 ? cy0 : r0;
     r1 = r1 > cy1 ? cy1 : r1;
-    if (r0 >= r1 || c1 <= cx0 || c0 >= cx1)
+    /* no pixel centre in the box (tiny triangles): nothing to draw */
+    if (r0 >= r1 || c0 >= c1 || c1 <= cx0 || c0 >= cx1)
         return 0;
     t->row0 = (int)r0;
     t->row1 = (int)r1;

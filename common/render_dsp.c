@@ -35,15 +35,20 @@ static void warp_span(void *vc, int y, int x0, int x1)
     uint8_t *d1 = c->nplanes > 1 ? c->dst[1] + y * c->dst_stride : NULL;
     const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
     if (span_inside(t0, u, v, gu, gv, x1 - x0)) {
+        /* locals: the stores through d0 could alias *t0 for the compiler */
         int64_t s = u - 32768, r = v - 32768;
+        const uint8_t *p0 = t0->data;
+        ptrdiff_t s0 = t0->stride;
         if (!d1) {
             for (int x = x0; x < x1; x++, s += gu, r += gv)
-                d0[x] = sample_inside(t0->data, t0->stride, s, r);
+                d0[x] = sample_inside(p0, s0, s, r);
             return;
         }
+        const uint8_t *p1 = t1->data;
+        ptrdiff_t s1 = t1->stride;
         for (int x = x0; x < x1; x++, s += gu, r += gv) {
-            d0[x] = sample_inside(t0->data, t0->stride, s, r);
-            d1[x] = sample_inside(t1->data, t1->stride, s, r);
+            d0[x] = sample_inside(p0, s0, s, r);
+            d1[x] = sample_inside(p1, s1, s, r);
         }
         return;
     }

@@ -53,22 +53,25 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
         x[k] = c->x, y[k] = c->y, z[k] = c->z;
         u[k] = kv->x, v[k] = kv->y, zk[k] = kv->z;
     }
-    ParkeRasterTri rt;
-    int luma = parke_raster_setup(&rt, x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
-    if (rt.area2 <= 0)
+    ParkeRasterTri rt[2];
+    int vis[2];
+    vis[0] = parke_raster_setup(&rt[0], x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
+    if (rt[0].area2 <= 0)
         return;                          /* back-facing or degenerate */
+    vis[1] = parke_raster_setup(&rt[1], x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw, r->ch);
+    if (!vis[0] && !vis[1])
+        return;                          /* no pixel centre inside */
     ParkeHeadSpan c;
     int64_t g[4][2];
     c.seen_possible = r->key_front[t];
-    parke_plane_grad(&rt, z, PARKE_DEPTH_FRAC, &g[0][0], &g[0][1]);
+    parke_plane_grad(&rt[0], z, PARKE_DEPTH_FRAC, &g[0][0], &g[0][1]);
     if (c.seen_possible) {
-        parke_plane_grad(&rt, u, PARKE_TEX_FRAC, &g[1][0], &g[1][1]);
-        parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &g[2][0], &g[2][1]);
-        parke_plane_grad(&rt, zk, PARKE_DEPTH_FRAC, &g[3][0], &g[3][1]);
+        parke_plane_grad(&rt[0], u, PARKE_TEX_FRAC, &g[1][0], &g[1][1]);
+        parke_plane_grad(&rt[0], v, PARKE_TEX_FRAC, &g[2][0], &g[2][1]);
+        parke_plane_grad(&rt[0], zk, PARKE_DEPTH_FRAC, &g[3][0], &g[3][1]);
     } else {
         memset(g[1], 0, sizeof(g) - sizeof(g[0]));
     }
-    c.tri = &rt;
     c.corner_fill = &r->corner_fill[9 * t];
     c.dmax = r->dmax;
     c.dstride = r->w + 2;
@@ -76,17 +79,16 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
     c.dh = r->h;
     c.tol = 2 * (int64_t)r->s.depth_tolerance;
     for (int pass = 0; pass < 2; pass++) {
-        int sub = PARKE_SUBPIXEL_FRAC + pass;
-        if (pass && !parke_raster_setup(&rt, x, y, sub, r->cw, r->ch))
-            break;
-        if (!pass && !luma)
+        if (!vis[pass])
             continue;
+        ParkeRasterTri *pt = &rt[pass];
         /* chroma: one more sub-pixel bit and one less fraction bit, so the
          * gradients are the same numbers */
-        parke_plane_base(&c.z, &rt, z[0], PARKE_DEPTH_FRAC - pass, g[0][0], g[0][1]);
-        parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC - pass, g[1][0], g[1][1]);
-        parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC - pass, g[2][0], g[2][1]);
-        parke_plane_base(&c.zk, &rt, zk[0], PARKE_DEPTH_FRAC - pass, g[3][0], g[3][1]);
+        parke_plane_base(&c.z, pt, z[0], PARKE_DEPTH_FRAC - pass, g[0][0], g[0][1]);
+        parke_plane_base(&c.u, pt, u[0], PARKE_TEX_FRAC - pass, g[1][0], g[1][1]);
+        parke_plane_base(&c.v, pt, v[0], PARKE_TEX_FRAC - pass, g[2][0], g[2][1]);
+        parke_plane_base(&c.zk, pt, zk[0], PARKE_DEPTH_FRAC - pass, g[3][0], g[3][1]);
+        c.tri = pt;
         c.fill_ready = 0;
         c.chroma = pass;
         c.dst[0] = out->data[pass];
@@ -96,7 +98,7 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
         c.zstride = pass ? r->cw : r->w;
         c.tex[0] = &r->tex[pass];
         c.tex[1] = &r->tex[2];
-        parke_raster_scan(&rt, pass ? r->dsp.head_span_chroma : r->dsp.head_span_luma, &c);
+        parke_raster_scan(pt, pass ? r->dsp.head_span_chroma : r->dsp.head_span_luma, &c);
     }
 }
 

@@ -99,7 +99,7 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         u[k] = r->wkey[2 * t[k]];
         v[k] = r->wkey[2 * t[k] + 1];
     }
-    ParkeRasterTri rt;
+    ParkeRasterTri rt, rc;
     ParkeWarpSpan c;
     int64_t gux, guy, gvx, gvy;
     /* the outermost band rows and columns stay the keyframe's */
@@ -107,6 +107,10 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     int luma = parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC, b, b, r->w - b, r->h - b);
     if (rt.area2 <= 0)
         return;          /* folded over (or degenerate): not drawn */
+    int chroma = parke_raster_setup_clip(&rc, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc, r->cw - bc,
+                                         r->ch - bc);
+    if (!luma && !chroma)
+        return;
     /* the chroma planes (sub 5, frac 11) have the same gradients */
     parke_plane_grad(&rt, u, PARKE_TEX_FRAC, &gux, &guy);
     parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &gvx, &gvy);
@@ -119,17 +123,16 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.tex[0] = &r->tex[0];
         parke_raster_scan(&rt, r->dsp.warp_span, &c);
     }
-    if (parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc, r->cw - bc,
-                                r->ch - bc)) {
-        parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC - 1, gux, guy);
-        parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC - 1, gvx, gvy);
+    if (chroma) {
+        parke_plane_base(&c.u, &rc, u[0], PARKE_TEX_FRAC - 1, gux, guy);
+        parke_plane_base(&c.v, &rc, v[0], PARKE_TEX_FRAC - 1, gvx, gvy);
         c.nplanes = 2;
         c.dst[0] = out->data[1];
         c.dst[1] = out->data[2];
         c.dst_stride = out->stride[1];
         c.tex[0] = &r->tex[1];
         c.tex[1] = &r->tex[2];
-        parke_raster_scan(&rt, r->dsp.warp_span, &c);
+        parke_raster_scan(&rc, r->dsp.warp_span, &c);
     }
 }
 
