@@ -2,9 +2,9 @@
 # A second, independent implementation of docs/renderer.md, written from the
 # document: per-pixel edge functions instead of span DDAs, direct plane
 # evaluation instead of stepping, Python integers.  It reads a JSON dump
-# (model, keyframe, poses, the warp triangulation from parke_delaunay, and
-# the C renderer's output; tests/unit/test_render.c writes one) and reports
-# how many samples differ.  Exit status 0 when none does.
+# (model, keyframe, poses, parke_delaunay's warp triangulation to compare
+# with its own, and the C renderer's output; tests/unit/test_render.c writes
+# one) and reports how many samples differ.  Exit status 0 when none does.
 # Usage: renderer_ref.py DUMP.json ...   (default settings only)
 import json, sys
 
@@ -65,6 +65,63 @@ def project(v, pose, focal):
             Y = clamp(rdiv(ty * D + focal * q[1], D * 4096), -SL, SL)
         out.append((X, Y, q[2]))
     return out
+
+# ---- Delaunay (§8.2): incremental, strict in-circle test; the conflict
+# region is grown from where the point lies, which is what the Lawson flips
+# of the document reach (Bowyer-Watson with ghost regions outside the hull).
+def orient(a, b, c): return (b[0]-a[0])*(c[1]-a[1]) - (b[1]-a[1])*(c[0]-a[0])
+def incircle(a, b, c, d):
+    rows = [(p[0]-d[0], p[1]-d[1], (p[0]-d[0])**2 + (p[1]-d[1])**2) for p in (a, b, c)]
+    (a1,a2,a3),(b1,b2,b3),(c1,c2,c3) = rows
+    return a1*(b2*c3-b3*c2) - a2*(b1*c3-b3*c1) + a3*(b1*c2-b2*c1)
+
+def delaunay(pts):
+    n = len(pts)
+    s0 = 0
+    s1 = next((i for i in range(n) if pts[i] != pts[s0]), None)
+    if s1 is None: return None
+    s2 = next((i for i in range(n) if orient(pts[s0], pts[s1], pts[i]) != 0), None)
+    if s2 is None: return None
+    tris = {(s0, s1, s2) if orient(pts[s0], pts[s1], pts[s2]) > 0 else (s0, s2, s1)}
+    inserted = {pts[s0], pts[s1], pts[s2]}
+    for p in range(n):
+        if p in (s0, s1, s2): continue
+        P = pts[p]
+        if P in inserted: continue
+        inserted.add(P)
+        edge_of = {}
+        for t in tris:
+            for k in range(3): edge_of[(t[k], t[(k+1)%3])] = t
+        O = lambda e: orient(pts[e[0]], pts[e[1]], P)
+        start = [t for t in tris if all(O((t[k], t[(k+1)%3])) >= 0 for k in range(3))]
+        visible = []
+        if not start:   # outside the hull
+            visible = [e for e in edge_of if (e[1], e[0]) not in edge_of and O(e) < 0]
+            start = [edge_of[e] for e in visible if incircle(*[pts[v] for v in edge_of[e]], P) > 0]
+        bad, todo = set(), list(start)
+        while todo:
+            t = todo.pop()
+            if t in bad: continue
+            bad.add(t)
+            for k in range(3):
+                opp = (t[(k+1)%3], t[k])
+                u = edge_of.get(opp)
+                if u and u not in bad and incircle(*[pts[v] for v in u], P) > 0: todo.append(u)
+        new = []
+        for t in bad:
+            for k in range(3):
+                e = (t[k], t[(k+1)%3])
+                u = edge_of.get((e[1], e[0]))
+                if u in bad or O(e) <= 0: continue     # inside the cavity, or seen from outside / split
+                new.append((e[0], e[1], p))
+        for e in visible:
+            if edge_of[e] not in bad: new.append((e[1], e[0], p))
+        tris -= bad
+        tris |= set(new)
+    out = []
+    for t in tris:
+        k = t.index(min(t)); out.append(t[k:] + t[:k])
+    return sorted(out)
 
 def area2(x, y): return (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0])
 
@@ -181,9 +238,13 @@ def main(fn):
     cur = project(deform(d, d['au']), d['p'], focal)
     ci, cf = rings(cur)
     wcur = border + ci + [(kf[k][0] + rsr(cf[k][0] - kf[k][0], 1), kf[k][1] + rsr(cf[k][1] - kf[k][1], 1)) for k in range(nr)]
+    wtri = delaunay(wkey)
+    if wtri != [tuple(t) for t in d['wtri']]:
+        print(f"{fn}: the warp triangulation differs from parke_delaunay's")
+        return 1
     O = [K[p][:] for p in range(3)]
     b = 2; bc = (b + 1) // 2
-    for t in d['wtri']:   # the triangulation is parke_delaunay's (not re-implemented here)
+    for t in wtri:
         x = [wcur[k][0] for k in t]; y = [wcur[k][1] for k in t]
         u = [wkey[k][0] for k in t]; v = [wkey[k][1] for k in t]
         if area2(x, y) <= 0: continue
