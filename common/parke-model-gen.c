@@ -238,7 +238,7 @@ static double jaw_line(double th)
 {
     const double a = fabs(th);
     if (a >= 90 * DEG)
-        return 68.0 + (45.0 - 68.0) * (a - 90 * DEG) / (90 * DEG);
+        return 68.0 + (25.0 - 68.0) * (a - 90 * DEG) / (90 * DEG);
     for (int i = 0; i + 1 < njaw; i++)
         if (a <= jaw_th[i + 1]) {
             const double u = (a - jaw_th[i]) / (jaw_th[i + 1] - jaw_th[i]);
@@ -247,13 +247,15 @@ static double jaw_line(double th)
     return jaw_y[njaw - 1];
 }
 
-/* Head (0) to neck (1) blend at a chart point. */
+/* Head (0) to neck (1) blend at a chart point: below the jaw line, over 3 mm
+ * under the chin, over 19 mm under the ears, wider still at the nape. */
 static double neck_blend(double th, double y)
 {
     const double a = fabs(th);
-    const double band = a <= 90 * DEG ? 1.5 : 1.5 + 26.0 * (a - 90 * DEG) / (90 * DEG);
-    const double yt = jaw_line(th) + (a <= 90 * DEG ? 1.5 : 0.0);
-    return smooth(yt - band, yt + band, y);
+    const double band = a <= 90 * DEG ? 1.5 + 8.0 * smooth(20 * DEG, 70 * DEG, a)
+                                      : 9.5 + 18.0 * (a - 90 * DEG) / (90 * DEG);
+    const double y0 = jaw_line(th);
+    return smooth(y0, y0 + 2 * band, y);
 }
 
 static double half_width(double th, double y)
@@ -262,7 +264,22 @@ static double half_width(double th, double y)
     return (1 - t) * table(head_a, NTAB, y) + t * table(neck_a, NTAB, y);
 }
 
-/* The base shape: elliptic-ish horizontal sections. */
+/* Horizontal sections: in front a superellipse |x/a|^n + |z/f|^n = 1 with
+ * n = FRONT_N (a face is flatter than an ellipse), behind an ellipse. */
+#define FRONT_N 2.3
+
+static double spow(double v, double e)   /* sign-preserving power */
+{
+    return v < 0 ? -pow(-v, e) : pow(v, e);
+}
+
+/* Chart angle of the front point at x on a section of half-width a. */
+static double theta_front(double x, double a)
+{
+    return asin(spow(clampd(x / a, -0.999, 0.999), FRONT_N / 2));
+}
+
+/* The base shape at a chart point. */
 static void base_point(double th, double y, double p[3])
 {
     const double t = neck_blend(th, y);
@@ -270,9 +287,9 @@ static void base_point(double th, double y, double p[3])
     const double f = (1 - t) * table(head_f, NTAB, y) + t * table(neck_f, NTAB, y);
     const double k = (1 - t) * table(head_k, NTAB, y) + t * table(neck_k, NTAB, y);
     const double c = cos(th);
-    p[0] = a * sin(th);
+    p[0] = c >= 0 ? a * spow(sin(th), 2 / FRONT_N) : a * sin(th);
     p[1] = y;
-    p[2] = c >= 0 ? -f * pow(c, 1.25) : -k * c;
+    p[2] = c >= 0 ? -f * pow(c, 2 / FRONT_N) : -k * c;
 }
 
 /* Piecewise linear through (x, y) knots, x ascending. */
@@ -305,9 +322,10 @@ static double relief(double x, double y)
     double r = pwl(nose_p, 11, y) * bump(x / pwl(nose_w, 7, y));
     r += 7.0 * ellipse_bump(ax, y, 14.0, 33.5, 7.5, 6.5);                 /* alae */
     r -= 6.0 * ellipse_bump(ax, y, 32.0, -11.0, 21.0, 13.0);              /* orbits */
+    r -= 7.0 * ellipse_bump(ax, y, 19.5, -9.5, 7.0, 6.0);                 /* inner canthi */
     const double brow_y = pwl((const double[][2]){ { 0, -24 }, { 12, -26 }, { 38, -31 },
                                                    { 60, -22 } }, 4, ax);
-    r += 3.0 * bump((y - brow_y) / 11.0) * bump(ax / 62.0);               /* brow ridge */
+    r += 6.5 * bump((y - brow_y) / 12.0) * bump(ax / 64.0);               /* brow ridge */
     r += 4.0 * ellipse_bump(ax, y, 44.0, 14.0, 20.0, 18.0);               /* cheekbones */
     r += 5.0 * ellipse_bump(ax, y, 0.0, 62.0, 32.0, 20.0);                /* muzzle */
     r += 1.5 * ellipse_bump(ax, y, 0.0, 56.0, 22.0, 5.0);                 /* upper lip */
@@ -331,7 +349,7 @@ static double theta_of(double x, double y)
     double th = 0;
     for (int it = 0; it < 40; it++) {   /* half_width depends on theta near the jaw */
         const double a = half_width(th, y);
-        th = asin(clampd(x / a, -0.999, 0.999));
+        th = theta_front(x, a);
     }
     return th;
 }
@@ -584,7 +602,7 @@ static void build_jaw(void)
     const int n = contour(ids, 17, 0, 1, c, lmo);   /* 33 points, 8 -> index 16 */
     for (int i = 16; i >= 8; i--) {   /* knots from the chin (theta 0) outwards */
         const double x = -c[i][0], y = c[i][1];
-        jaw_th[njaw] = asin(x / table(head_a, NTAB, y));
+        jaw_th[njaw] = theta_front(x, table(head_a, NTAB, y));
         jaw_y[njaw++] = y;
     }
     jaw_th[njaw] = 90 * DEG, jaw_y[njaw++] = 68.0;
@@ -762,7 +780,7 @@ static void build_back(void)
     for (int k = 0; k + 1 < NROWS; k++)
         for (int j = 0; j < 12; j++) {
             const double th = (90 + COL_STEP * (j + 0.5)) * DEG, y = (row_y(k) + row_y(k + 1)) / 2;
-            const int mat = y < jaw_line(th) - 10 ? PARKE_MAT_HAIR : PARKE_MAT_SKIN;
+            const int mat = y < jaw_line(th) + 15 ? PARKE_MAT_HAIR : PARKE_MAT_SKIN;
             add_tri(back[k][j], back[k][j + 1], back[k + 1][j + 1], mat);
             add_tri(back[k][j], back[k + 1][j + 1], back[k + 1][j], mat);
         }
@@ -873,8 +891,9 @@ static void place_chart(void)
         for (int i = 0; i < 6; i++)
             ex += lm[(s ? 42 : 36) + i][0] / 6, ey += lm[(s ? 42 : 36) + i][1] / 6;
         double p[3];
-        chart_point(theta_of(ex, ey), ey, p);
-        eye_c[s][0] = ex, eye_c[s][1] = ey, eye_c[s][2] = p[2] + eye_ax[2] + 2.0;
+        chart_point(0, lm[27][1], p);   /* the nose bridge */
+        eye_c[s][0] = ex + (s ? -1.5 : 1.5), eye_c[s][1] = ey;
+        eye_c[s][2] = p[2] + 10.0 + eye_ax[2];   /* cornea 10 mm behind the bridge */
         (void)ids;
     }
     for (int i = 0; i < nv; i++) {
