@@ -13,18 +13,6 @@ static int marches(int k)
     return k <= 5 || k >= 11;
 }
 
-/* Vertices of skin triangles (not eyeballs, teeth or the mouth cavity). */
-static uint8_t *skin_vertices(const ParkeModel *m)
-{
-    uint8_t *skin = calloc(m->nverts, 1);
-    for (uint32_t t = 0; skin && t < m->ntris; t++)
-        if (m->tris[t].material == PARKE_MAT_SKIN)
-            for (int j = 0; j < 3; j++)
-                if (m->tris[t].v[j] < m->nverts)
-                    skin[m->tris[t].v[j]] = 1;
-    return skin;
-}
-
 /* The bound vertex of landmark k with the largest weight. */
 static int main_vertex(const ParkeModel *m, int k)
 {
@@ -32,6 +20,43 @@ static int main_vertex(const ParkeModel *m, int k)
     int j = b->w[1] > b->w[0] ? 1 : 0;
     j = b->w[2] > b->w[j] ? 2 : j;
     return b->v[j] < m->nverts ? b->v[j] : -1;
+}
+
+static int find_root(int *parent, int v)
+{
+    while (parent[v] != v)
+        v = parent[v] = parent[parent[v]];
+    return v;
+}
+
+/* Candidate vertices: of skin triangles (not eyeballs, teeth or the mouth
+ * cavity) and in the same connected part of the mesh as the jaw line (not
+ * separate ears), marked 1 in the returned array. */
+static uint8_t *skin_vertices(const ParkeModel *m)
+{
+    uint8_t *skin = calloc(m->nverts, 1);
+    int *parent = malloc(sizeof(int) * m->nverts), jaw = main_vertex(m, 8);
+    if (!skin || !parent || jaw < 0) {
+        free(parent);
+        return skin;
+    }
+    for (uint32_t i = 0; i < m->nverts; i++)
+        parent[i] = (int)i;
+    for (uint32_t t = 0; t < m->ntris; t++)
+        for (int j = 0; j < 3; j++) {
+            uint32_t a = m->tris[t].v[j], b = m->tris[t].v[(j + 1) % 3];
+            if (a < m->nverts && b < m->nverts)
+                parent[find_root(parent, (int)a)] = find_root(parent, (int)b);
+        }
+    for (uint32_t t = 0; t < m->ntris; t++)
+        if (m->tris[t].material == PARKE_MAT_SKIN)
+            for (int j = 0; j < 3; j++) {
+                uint32_t v = m->tris[t].v[j];
+                if (v < m->nverts && find_root(parent, (int)v) == find_root(parent, jaw))
+                    skin[v] = 1;
+            }
+    free(parent);
+    return skin;
 }
 
 static void candidates(ParkeFitContourSet *cs, const ParkeModel *m, const uint8_t *skin, int k)

@@ -15,6 +15,7 @@
 
 #include "face_models.h"
 #include "face_tracker.h"
+#include "delaunay_interp.h"
 #include "fit.h"
 #include "media.h"
 #include "model.h"
@@ -234,6 +235,143 @@ static void local_methods(const ParkeModel *m, const char *photo, const float lm
     }
 }
 
+/* ---- the thesis's pipeline, for comparison: the generic model under the
+ * global transform of eq. 5.1-5.3 (no SUs, no AUs) is the rest state,
+ * majors moved to the points, minors by springs or Delaunay, all in the
+ * photo plane (pixels) ---- */
+
+typedef struct Thesis {
+    int n;
+    double *rest, *pos;
+    uint8_t *held;
+} Thesis;
+
+static void thesis_rest(const ParkeModel *m, const ParkeFitGlobal *g, Thesis *t)
+{
+    ParkePosef view = {g->yaw, g->pitch, 0, 0, 0, 1};
+    double c = cos(g->theta), sn = sin(g->theta);
+    for (int i = 0; i < t->n; i++) {
+        double p[3] = {m->verts[i].x / 65536.0, m->verts[i].y / 65536.0, m->verts[i].z / 65536.0};
+        double q[3];
+        parke_project_point_ref(p, &view, 0, q);
+        t->rest[3 * i] = g->s1 * (c * q[0] - sn * q[1]) + g->t1;
+        t->rest[3 * i + 1] = g->s2 * (sn * q[0] + c * q[1]) + g->t2;
+        t->rest[3 * i + 2] = g->sz * q[2];
+    }
+}
+
+/* Majors: the bound vertices of the used landmarks, moved by the landmark's
+ * error (the built-in bindings are single vertices). */
+static void thesis_majors(const ParkeModel *m, const float lm[68][2], const uint8_t *use, Thesis *t)
+{
+    memcpy(t->pos, t->rest, sizeof(double) * 3 * (size_t)t->n);
+    memset(t->held, 0, (size_t)t->n);
+    for (int k = 0; k < 68; k++) {
+        const ParkeBinding *b = &m->landmarks[k];
+        double uv[2] = {0, 0};
+        if (!use[k])
+            continue;
+        for (int j = 0; j < 3; j++)
+            for (int a = 0; a < 2; a++)
+                uv[a] += b->w[j] / 65536.0 * t->rest[3 * b->v[j] + a];
+        for (int j = 0; j < 3; j++)
+            if (b->w[j]) {
+                t->held[b->v[j]] = 1;
+                t->pos[3 * b->v[j]] = t->rest[3 * b->v[j]] + lm[k][0] - uv[0];
+                t->pos[3 * b->v[j] + 1] = t->rest[3 * b->v[j] + 1] + lm[k][1] - uv[1];
+            }
+    }
+}
+
+static double thesis_held_out(const ParkeModel *m, const Thesis *t, const float lm[68][2])
+{
+    double err = 0, n = 0;
+    for (int k = 0; k < 68; k++) {
+        const ParkeBinding *b = &m->landmarks[k];
+        double uv[2] = {0, 0};
+        if (!held_out(k))
+            continue;
+        for (int j = 0; j < 3; j++)
+            for (int a = 0; a < 2; a++)
+                uv[a] += b->w[j] / 65536.0 * t->pos[3 * b->v[j] + a];
+        err += hypot(uv[0] - lm[k][0], uv[1] - lm[k][1]), n++;
+    }
+    return err / n / eye_distance(lm);
+}
+
+static int thesis_local(const ParkeModel *m, Thesis *t, int mi, ParkeSpringStats *st)
+{
+    if (methods[mi].interp == PARKE_FIT_INTERP_DELAUNAY) {
+        int nh = 0, k = 0, ret;
+        for (int i = 0; i < t->n; i++)
+            nh += t->held[i];
+        double *ctl = malloc(sizeof(double) * 4 * (size_t)nh);
+        if (!ctl)
+            return -1;
+        for (int i = 0; i < t->n; i++)
+            if (t->held[i]) {
+                ctl[2 * k] = t->rest[3 * i], ctl[2 * k + 1] = t->rest[3 * i + 1];
+                ctl[2 * (nh + k)] = t->pos[3 * i], ctl[2 * (nh + k) + 1] = t->pos[3 * i + 1];
+                k++;
+            }
+        double *out = malloc(sizeof(double) * 3 * (size_t)t->n);
+        ret = out ? parke_delaunay_interp(ctl, ctl + 2 * nh, nh, 16, t->rest, out, t->n, 3, NULL) : -1;
+        for (int i = 0; !ret && i < t->n; i++)
+            if (!t->held[i])
+                t->pos[3 * i] = out[3 * i], t->pos[3 * i + 1] = out[3 * i + 1];
+        free(out);
+        free(ctl);
+        return ret;
+    }
+    ParkeSpring *sp = NULL;
+    ParkeSpringSettings set;
+    uint16_t *tris = malloc(sizeof(uint16_t) * 3 * m->ntris);
+    int ret = -1;
+    for (uint32_t i = 0; tris && i < 3 * m->ntris; i++)
+        tris[i] = m->tris[i / 3].v[i % 3];
+    if (tris && !parke_spring_create(&sp, t->n, tris, (int)m->ntris)) {
+        parke_spring_default_settings(&set);
+        set.solver = methods[mi].solver, set.law = methods[mi].law;
+        ret = parke_spring_solve(sp, &set, t->rest, t->held, t->pos, st);
+        ret = ret == PARKE_ERR(EAGAIN) ? 0 : ret;
+    }
+    parke_spring_free(&sp);
+    free(tris);
+    return ret;
+}
+
+static void thesis_rows(const ParkeModel *m, const char *photo, const float lm[68][2],
+                        const uint8_t *use, const ParkeFitResult *fit)
+{
+    ParkeFitSettings set;
+    ParkeFitGlobal g;
+    Thesis t = {(int)m->nverts, malloc(sizeof(double) * 3 * m->nverts),
+                malloc(sizeof(double) * 3 * m->nverts), malloc(m->nverts)};
+    parke_fit_default_settings(&set);
+    set.use = use;
+    if (t.rest && t.pos && t.held && !parke_fit_global(m, lm, &set, fit->pose.yaw, fit->pose.pitch, &g)) {
+        thesis_rest(m, &g, &t);
+        for (int mi = 0; mi < NMETHODS; mi++) {
+            ParkeSpringStats st = {0};
+            thesis_majors(m, lm, use, &t);
+            double t0 = now();
+            if (thesis_local(m, &t, mi, &st))
+                continue;
+            double ms = (now() - t0) * 1e3, err = thesis_held_out(m, &t, lm);
+            if (methods[mi].interp == PARKE_FIT_INTERP_DELAUNAY)
+                printf("| %s | thesis: global fit + %s | - | - | - | - | %.2f ms | - | %.4f | - |\n",
+                       photo, methods[mi].name, ms, err);
+            else
+                printf("| %s | thesis: global fit + %s | %d (%d) | %.2g -> %.2g | %.3g | %d | "
+                       "%.2f ms | - | %.4f | - |\n", photo, methods[mi].name, st.iterations,
+                       st.outer, st.residual0, st.residual, st.energy, st.floating, ms, err);
+        }
+    }
+    free(t.rest);
+    free(t.pos);
+    free(t.held);
+}
+
 static void bench_local(const ParkeModel *m, const char *dir)
 {
     double *v = malloc(sizeof(double) * 3 * m->nverts);
@@ -247,7 +385,9 @@ static void bench_local(const ParkeModel *m, const char *dir)
            "vertices (start -> end, mm), tolerance 1e-10 relative (linear) or 1e-6 (Hooke); "
            "floating: vertices with no edge path to a held one, moved rigidly.  "
            "Folds: front-facing triangles turned over.  Time: the whole "
-           "parke_fit_specific_vertices(), minimum of 5 runs.\n\n");
+           "parke_fit_specific_vertices(), minimum of 5 runs.  `thesis:` rows are the "
+           "thesis's pipeline for comparison: the generic model under the global transform "
+           "of eq. 5.1-5.3 (no SUs, no AUs) as the rest state, in pixels, one run.\n\n");
     printf("| photo | method | iterations (outer) | residual | energy | floating | time | folds | "
            "held-out | fitted |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < NPHOTOS; i++) {
@@ -261,8 +401,10 @@ static void bench_local(const ParkeModel *m, const char *dir)
             use[k] = !held_out(k);
         parke_fit_default_settings(&set);
         set.use = use;
-        if (!parke_fit_landmarks(m, lm, &set, &fit))
+        if (!parke_fit_landmarks(m, lm, &set, &fit)) {
             local_methods(m, photos[i], lm, &set, &fit, v);
+            thesis_rows(m, photos[i], lm, use, &fit);
+        }
     }
     printf("\n");
     free(v);
