@@ -96,7 +96,8 @@ static void check_fit(const ParkeModel *m, const ParkeFitResult *fit, double tol
     assert_true(fabs(fit->pose.yaw - true_pose.yaw) < tol_angle);
     assert_true(fabs(fit->pose.pitch - true_pose.pitch) < tol_angle);
     assert_true(fabs(fit->pose.roll - true_pose.roll) < tol_angle / 3);
-    assert_true(fabs(fit->pose.scale / true_pose.scale - 1) < 0.03);
+    /* scale trades against the size SUs (a gauge the priors fix): 5 % */
+    assert_true(fabs(fit->pose.scale / true_pose.scale - 1) < 0.05);
     assert_true(fabs(fit->pose.tx - true_pose.tx) < 3 && fabs(fit->pose.ty - true_pose.ty) < 3);
     (void)m;
 }
@@ -134,6 +135,39 @@ static void test_fit_synthetic(void **state)
     for (int u = 0; u < 4; u++)
         assert_true(fit.unit[u] >= s->units[u].min / 4096.0 && fit.unit[u] <= s->units[u].max / 4096.0);
     free(s);
+}
+
+/* The built-in model projected at a known pose, SUs and AUs, plus noise. */
+static void test_fit_builtin_synthetic(void **state)
+{
+    const ParkeModel *m = parke_model_builtin();
+    float lm[68][2];
+    double unit[PARKE_MAX_UNITS] = {0};
+    ParkeFitSettings set;
+    ParkeFitResult fit;
+    if (!m) {
+        print_message("no built-in model: skipping\n");
+        skip();
+    }
+    const char *names[] = {"AU26", "AU12L", "AU2", "SU_face_width", "SU_nose_length",
+                           "SU_mouth_width"};
+    const double val[] = {0.4, 0.5, 0.3, 1.0, -0.8, 0.6};
+    for (int i = 0; i < 6; i++) {
+        int u = parke_model_find_unit(m, names[i]);
+        if (u >= 0)
+            unit[u] = val[i];
+    }
+    for (int march = 0; march < 2; march++) {
+        assert_int_equal(synth_landmarks(m, unit, &true_pose, 0.5, 5, lm), 0);
+        parke_fit_default_settings(&set);
+        set.contour_march = march;
+        assert_int_equal(parke_fit_landmarks(m, lm, &set, &fit), 0);
+        print_message("built-in, march %d: yaw %.4f pitch %.4f roll %.4f scale %.4f, rms %.2f px, "
+                      "mean/eye %.4f\n", march, fit.pose.yaw, fit.pose.pitch, fit.pose.roll,
+                      fit.pose.scale, fit.rms_px, fit.mean_norm);
+        check_fit(m, &fit, march ? 0.08 : 0.05);
+        assert_true(fit.mean_norm < (march ? 0.03 : 0.02));
+    }
 }
 
 /* Tracking: from the previous frame's fit, and with a perspective camera. */
@@ -397,6 +431,7 @@ int main(void)
         cmocka_unit_test(test_projection_matches_renderer),
         cmocka_unit_test(test_global_fit_recovers_affine),
         cmocka_unit_test(test_fit_synthetic),
+        cmocka_unit_test(test_fit_builtin_synthetic),
         cmocka_unit_test(test_fit_warm_start_and_perspective),
         cmocka_unit_test(test_specific_model),
         cmocka_unit_test(test_to_fixed),
