@@ -902,7 +902,9 @@ static void place_chart(void)
         chart_point(V[i].th, V[i].y3, V[i].p);
         if (V[i].flags & (F_LID_UP | F_LID_LO | F_LID_RING)) {
             const int s = V[i].side > 0;
-            const double zb = eyeball_front(s, V[i].p[0], V[i].p[1]) - 1.0;
+            /* 2 mm at the margin, so that the straight path of AU45 stays in front */
+            const double gap = V[i].flags & F_LID_RING ? 1.0 : 2.0;
+            const double zb = eyeball_front(s, V[i].p[0], V[i].p[1]) - gap;
             V[i].p[2] = V[i].p[2] < zb ? V[i].p[2] : zb;
         }
     }
@@ -1128,6 +1130,10 @@ static void lid_close(int i, int side, double *d)
         return;
     for (int k = 0; k < 3; k++)
         d[k] = scale * (V[V[c].peer].p[k] - V[c].p[k]);
+    /* The lid skin slides down over the eyeball: keep it 1 mm in front. */
+    const double zb = eyeball_front(side > 0, v->p[0] + d[0], v->p[1] + d[1]) - 1.0;
+    if (!(v->flags & F_LID_UP) && v->p[2] + d[2] > zb)
+        d[2] = zb - v->p[2];
 }
 
 /* Where a vertex is for the falloffs: the eyeballs move as one piece. */

@@ -235,6 +235,52 @@ static void test_builtin_eye_closes(void **state)
     assert_true(upper > 0 && lower > 0);
 }
 
+/* Depth of the front-facing eyeball surface under the image point (x, y), or
+ * +inf where there is none. */
+static double eyeball_depth(const ParkeModel *m, double x, double y)
+{
+    double best = INFINITY;
+    for (uint32_t i = 0; i < m->ntris; i++) {
+        const ParkeTriangle *t = &m->tris[i];
+        if (t->material != PARKE_MAT_EYE)
+            continue;
+        double px[3], py[3], pz[3];
+        for (int k = 0; k < 3; k++)
+            px[k] = vmm(m, t->v[k], 0), py[k] = vmm(m, t->v[k], 1), pz[k] = vmm(m, t->v[k], 2);
+        const double area = (px[1] - px[0]) * (py[2] - py[0]) - (py[1] - py[0]) * (px[2] - px[0]);
+        if (area <= 0)
+            continue;
+        const double w0 = ((px[1] - x) * (py[2] - y) - (py[1] - y) * (px[2] - x)) / area;
+        const double w1 = ((px[2] - x) * (py[0] - y) - (py[2] - y) * (px[0] - x)) / area;
+        const double w2 = 1 - w0 - w1;
+        if (w0 >= 0 && w1 >= 0 && w2 >= 0 && w0 * pz[0] + w1 * pz[1] + w2 * pz[2] < best)
+            best = w0 * pz[0] + w1 * pz[1] + w2 * pz[2];
+    }
+    return best;
+}
+
+/* While the lids close (AU45L/R at 0.25 ... 1) they stay in front of the
+ * eyeballs, so that a z-buffer never shows the eyeball through a lid. */
+static void test_builtin_lids_in_front(void **state)
+{
+    (void)state;
+    const ParkeModel *m = builtin();
+    static const char *const names[2] = { "AU45L", "AU45R" };
+    for (int e = 0; e < 2; e++) {
+        const ParkeUnit *u = &m->units[parke_model_find_unit(m, names[e])];
+        for (int step = 1; step <= 4; step++)
+            for (uint32_t i = 0; i < u->count; i++) {
+                const ParkeDisplacement *d = &u->d[i];
+                const double a = step / 4.0;
+                const double x = vmm(m, d->vertex, 0) + a * d->dx / 65536.0;
+                const double y = vmm(m, d->vertex, 1) + a * d->dy / 65536.0;
+                const double z = vmm(m, d->vertex, 2) + a * d->dz / 65536.0;
+                if (z >= eyeball_depth(m, x, y))
+                    fail_msg("%s at %.2f: vertex %u behind the eyeball", names[e], a, d->vertex);
+            }
+    }
+}
+
 typedef struct Edge {
     uint32_t a, b;   /* a < b */
     int dir;         /* +1 if used as a -> b */
@@ -587,6 +633,7 @@ int main(void)
         cmocka_unit_test(test_builtin_lips_and_lids),
         cmocka_unit_test(test_builtin_manifold),
         cmocka_unit_test(test_builtin_eye_closes),
+        cmocka_unit_test(test_builtin_lids_in_front),
         cmocka_unit_test(test_builtin_winding),
         cmocka_unit_test(test_clone),
         cmocka_unit_test(test_parse_good),
