@@ -18,10 +18,11 @@
  * triangulated with parke_delaunay() in (75 mm * theta, y); the eye openings
  * and the slit between the lips are holes.  The back half is a regular grid,
  * closed by fans at the crown and at the neck cut.  Eyeballs, the mouth
- * cavity and the two rows of teeth are separate parts.  A base shape
- * (elliptic horizontal sections, a head part above the jaw line and a neck
- * part below it) plus a relief (nose, brows, cheekbones, lips, chin) gives
- * every chart point its 3-D position.
+ * cavity, the two rows of teeth and the ears are separate parts.  A base
+ * shape (horizontal sections: a superellipse in front, an ellipse behind; a
+ * head part above the jaw line blended into a neck part below it) plus a
+ * relief (nose, orbits, brows, cheekbones, lips, chin) gives every chart
+ * point its 3-D position; the lids are kept in front of the eyeballs.
  *
  * Model frame (common/model.h): mm, x to the subject's left, y down, z away
  * from the camera, origin on the line between the ear canals, mid-sagittal.
@@ -740,13 +741,6 @@ static void triangulate_front(void)
             pts[2 * n + 1] = (int32_t)lround(V[i].y * 64);
             idx[n++] = i;
         }
-    if (getenv("PARKE_GEN_PTS")) {
-        FILE *f = fopen(getenv("PARKE_GEN_PTS"), "w");
-        for (int i = 0; f && i < n; i++)
-            fprintf(f, "%d %d\n", pts[2 * i], pts[2 * i + 1]);
-        if (f)
-            fclose(f);
-    }
     const int m = parke_delaunay(pts, n, tri, 2 * MAXV);
     if (m < 0)
         die("delaunay failed");
@@ -886,7 +880,6 @@ static double eyeball_front(int s, double x, double y)   /* z, or +inf outside *
 static void place_chart(void)
 {
     for (int s = 0; s < 2; s++) {
-        const int *ids = s ? &lmv[42] : &lmv[36];
         double ex = 0, ey = 0;
         for (int i = 0; i < 6; i++)
             ex += lm[(s ? 42 : 36) + i][0] / 6, ey += lm[(s ? 42 : 36) + i][1] / 6;
@@ -894,7 +887,6 @@ static void place_chart(void)
         chart_point(0, lm[27][1], p);   /* the nose bridge */
         eye_c[s][0] = ex + (s ? -1.5 : 1.5), eye_c[s][1] = ey;
         eye_c[s][2] = p[2] + 10.0 + eye_ax[2];   /* cornea 10 mm behind the bridge */
-        (void)ids;
     }
     for (int i = 0; i < nv; i++) {
         if (!(V[i].flags & F_CHART))
@@ -999,7 +991,6 @@ static void build_mouth_inside(void)
 {
     const int n = lip_slit.n;
     const double *mid = V[lmv[62]].p;
-    const double ref[3] = { 0, mid[1], mid[2] + 16 };
     int r1[32], r2[32];
     for (int i = 0; i < n; i++) {
         const Vert *v = &V[lip_slit.v[i]];
@@ -1025,7 +1016,6 @@ static void build_mouth_inside(void)
         add_tri(r1[a], r2[b], r2[a], PARKE_MAT_MOUTH);
         add_tri(r2[a], r2[b], back_v, PARKE_MAT_MOUTH);
     }
-    (void)ref;
     for (int row = 0; row < 2; row++) {   /* upper teeth, then lower */
         const double y0 = row ? mid[1] + 0.8 : mid[1] - 9.5, y1 = row ? mid[1] + 9.5 : mid[1] + 0.3;
         const double z0 = mid[2] + 6 + 2.0 * row;
@@ -1439,8 +1429,17 @@ static void check_winding(void)
             " %d wound against the axis\n", nv, nt, front, bad);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    if (argc > 1) {
+        const int help = !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h");
+        fprintf(help ? stdout : stderr,
+                "usage: parke-model-gen > common/models/parke-head.pmodel\n"
+                "Writes parke's generic head model (docs/model-format.md) to stdout.\n"
+                "With PARKE_GEN_CHART=1 in the environment it writes the flat layout of\n"
+                "the face chart instead (x = 75 mm * theta, z = 0), to look at.\n");
+        return help ? 0 : 2;
+    }
     layout_landmarks();
     build_jaw();
     build_frame();
