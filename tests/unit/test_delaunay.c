@@ -155,6 +155,14 @@ static void check_edges(const uint16_t *t, int nt)
     free(e);
 }
 
+static int tri_less(const uint16_t *a, const uint16_t *b)   /* lexicographic, strict */
+{
+    for (int k = 0; k < 3; k++)
+        if (a[k] != b[k])
+            return a[k] < b[k];
+    return 0;
+}
+
 /* Triangulate and check everything; returns the triangle count. */
 static int check_triangulation(const int32_t *p, int n, uint16_t **out)
 {
@@ -174,6 +182,11 @@ static int check_triangulation(const int32_t *p, int n, uint16_t **out)
         for (int d = 0; d < n; d++)
             if (in_circle(p, a, b, c, d))
                 fail_msg("point %d inside the circumcircle of (%d %d %d)", d, a, b, c);
+    }
+    for (int i = 0; i < nt; i++) {   /* canonical: smallest index first, sorted list */
+        assert_true(t[3 * i] < t[3 * i + 1] && t[3 * i] < t[3 * i + 2]);
+        if (i > 0)
+            assert_true(tri_less(&t[3 * (i - 1)], &t[3 * i]));
     }
     for (int i = 0; i < n; i++)
         assert_int_equal(used[i], first[i] == i);
