@@ -68,6 +68,9 @@ typedef struct Mesh {
     int32_t *stack;
     int last;        /* where the next walk starts (a real triangle) */
     uint32_t rng;    /* varies the walk's first edge so that it cannot cycle */
+    int32_t *vt;     /* per point: a triangle it was last given to (a walk start) */
+    int32_t *ins;    /* the points inserted so far, in order */
+    int nins;
 } Mesh;
 
 static int64_t orient(const int32_t *pts, int a, int b, int c)
@@ -114,6 +117,38 @@ static void set_tri(Mesh *m, int t, int v0, int v1, int v2, int n0, int n1, int 
     Tri *tr = &m->t[t];
     tr->v[0] = v0, tr->v[1] = v1, tr->v[2] = v2;
     tr->n[0] = n0, tr->n[1] = n1, tr->n[2] = n2;
+    if (v0 >= 0)
+        m->vt[v0] = t;
+    if (v1 >= 0)
+        m->vt[v1] = t;
+    if (v2 >= 0)
+        m->vt[v2] = t;
+}
+
+/* Jump and walk: start from the triangle of the nearest of about n^(1/3)
+ * inserted points spread over the insertion order, so that walks stay short.
+ * Where a walk starts never changes the result. */
+static int walk_start(const Mesh *m, int p)
+{
+    int k = 4;
+    while (k * k * k < m->nins)
+        k++;
+    const int step = m->nins / k > 0 ? m->nins / k : 1;
+    const int64_t px = m->pts[2 * p], py = m->pts[2 * p + 1];
+    int64_t best = INT64_MAX;
+    int start = m->last;
+    for (int i = 0; i < m->nins; i += step) {
+        const int v = m->ins[i];
+        const int64_t dx = m->pts[2 * v] - px, dy = m->pts[2 * v + 1] - py;
+        const int t = m->vt[v];
+        const Tri *tr = &m->t[t];
+        if (dx * dx + dy * dy < best && !is_ghost(tr)
+            && (tr->v[0] == v || tr->v[1] == v || tr->v[2] == v)) {
+            best = dx * dx + dy * dy;
+            start = t;
+        }
+    }
+    return start;
 }
 
 /* Point the neighbour u (which bordered `old`) at `t` instead. */
@@ -163,7 +198,7 @@ enum { LOC_INSIDE, LOC_EDGE, LOC_VERTEX, LOC_OUTSIDE };
  * edge p is strictly outside of). */
 static int walk(Mesh *m, int p, int *tri, int *edge)
 {
-    int t = m->last, from = -1;
+    int t = walk_start(m, p), from = -1;
     for (long steps = 0; steps <= 4L * m->nt + 16; steps++) {
         const Tri *tr = &m->t[t];
         if (is_ghost(tr)) {
@@ -321,6 +356,7 @@ static int insert_outside(Mesh *m, int g, int p)
     for (int c = first, done = 0; !done; ) {
         const int nc = ghost_next(m, c);
         m->t[c].v[ghost_index(&m->t[c])] = p;   /* (h0, h1, p) is real now */
+        m->vt[p] = c;
         m->stack[sp++] = c;
         done = c == last;
         c = nc;
@@ -339,22 +375,27 @@ static int insert_outside(Mesh *m, int g, int p)
 
 static int insert(Mesh *m, int p)
 {
-    int t = 0, e = 0;
+    int t = 0, e = 0, ret;
     int loc = walk(m, p, &t, &e);
     if (loc < 0)
         loc = scan(m, p, &t, &e);
     switch (loc) {
     case LOC_INSIDE:
-        return insert_inside(m, t, p);
+        ret = insert_inside(m, t, p);
+        break;
     case LOC_EDGE:
-        return insert_edge(m, t, e, p);
+        ret = insert_edge(m, t, e, p);
+        break;
     case LOC_OUTSIDE:
-        return insert_outside(m, t, p);
+        ret = insert_outside(m, t, p);
+        break;
     case LOC_VERTEX:
-        return 0;
+        return 0;   /* a duplicate */
     default:
         return PARKE_ERR_DATA;   /* unreachable on a valid mesh */
     }
+    m->ins[m->nins++] = p;
+    return ret;
 }
 
 /* Step 1: the first triangle and its three ghosts.  Returns -1 when all
@@ -379,6 +420,8 @@ static int seed(Mesh *m, int n, int s[3])
     set_tri(m, 3, b, a, GHOST, 2, 1, 0);
     m->nt = 4;
     m->last = 0;
+    m->ins[0] = 0, m->ins[1] = s1, m->ins[2] = s2;
+    m->nins = 3;
     return 0;
 }
 
@@ -421,8 +464,10 @@ int parke_delaunay(const int32_t *pts, int n, uint16_t *tris, int max_tris)
     Mesh m = { .pts = pts, .cap = 2 * n + 4, .rng = 1 };
     m.t = malloc((size_t)m.cap * sizeof(*m.t));
     m.stack = malloc((size_t)m.cap * sizeof(*m.stack));
+    m.vt = calloc((size_t)n, sizeof(*m.vt));
+    m.ins = malloc((size_t)n * sizeof(*m.ins));
     int ret = PARKE_ERR(ENOMEM), s[3];
-    if (!m.t || !m.stack)
+    if (!m.t || !m.stack || !m.vt || !m.ins)
         goto end;
     ret = PARKE_ERR_DATA;
     if (seed(&m, n, s) < 0)
@@ -436,5 +481,7 @@ int parke_delaunay(const int32_t *pts, int n, uint16_t *tris, int max_tris)
 end:
     free(m.t);
     free(m.stack);
+    free(m.vt);
+    free(m.ins);
     return ret;
 }
