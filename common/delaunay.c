@@ -44,8 +44,9 @@
  *     smallest point index comes first, and the list is sorted by
  *     (v[0], v[1], v[2]) ascending.
  *
- * The search for the triangle containing p walks from the last triangle
- * made; it only finds where p is and never changes the result.
+ * The search for the triangle containing p (a visibility walk starting near
+ * the closest of a sample of the points already inserted) only finds where p
+ * is and never changes the result.
  */
 #include "delaunay.h"
 
