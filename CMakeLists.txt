@@ -24,6 +24,10 @@ if(PARKE_SANITIZE)
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(PARKE_FUZZ)
+  # coverage for libFuzzer in every library, not only in the fuzz targets
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(PARKE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH

@@ -50,7 +50,7 @@ static void fill_to(ParkeDecoder *d, uint32_t until)
 static void conceal_group(ParkeDecoder *d, const ParkeMessage *m, int count)
 {
     if (d->joined && !d->concealing && !d->face_absent)
-        parke_dec_event(d, m->timestamp, PARKE_EVENT_LOST, 0);
+        parke_dec_event(d, d->next_out, PARKE_EVENT_LOST, 0);   /* the gap starts there */
     d->concealing = 1;
     if (count > 0)
         fill_to(d, m->timestamp + (uint32_t)count);

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "container.h"
+#include "packet.h"
 #include "media.h"
 #include "parke/decoder.h"
 #include "photo_fit.h"
@@ -29,7 +30,7 @@ typedef struct Options {
     const char *photo, *landmarks, *script, *out, *recon, *model_path;
     int testface, tf_w, tf_h;
     int rate_num, rate_den;
-    int stats, interp;
+    int stats, interp, extras;
     ParkeStreamSettings ss;
 } Options;
 
@@ -65,6 +66,11 @@ static void usage(FILE *f)
         "                        (default 50; 0 = only at the start and after events)\n"
         "  --code-every N        code every Nth frame of a group, the decoder\n"
         "                        interpolates the others (default 1: code all)\n"
+        "  --skip-last           with --code-every: a group's last frame may be skipped too\n"
+        "                        (the decoder holds it)\n"
+        "  --repeat-setup N      resend header, model and keyframe every N frames (late joiners)\n"
+        "  --reserved-messages   also write messages of reserved types, which decoders must\n"
+        "                        skip (conformance streams)\n"
         "  --pred2 pose|au|both  second-order prediction (default: first order)\n"
         "  --focal PX            perspective camera with this focal length (default orthographic)\n"
         "  --model FILE          a head model file instead of the built-in one\n"
@@ -97,6 +103,9 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'm': o->model_path = arg; return 0;
     case 'T': o->testface = 1; return 0;
     case 'S': o->stats = 1; return 0;
+    case 'L': o->ss.skip_last = 1; return 0;
+    case 'X': o->extras = 1; return 0;
+    case 'u': return parse_int("--repeat-setup", arg, 0, 1 << 30, &o->ss.repeat_setup);
     case 'b': ss->texture.target_bytes = 0; return parse_int("--texture-bytes", arg, 1, 1 << 20, &ss->texture.target_bytes);
     case 'q': ss->texture.target_bytes = 0; return parse_int("--crf", arg, 0, 63, &ss->texture.crf);
     case 'g': return parse_int("--group", arg, 1, 64, &ss->group_frames);
@@ -145,7 +154,8 @@ static int parse_args(int argc, char **argv, Options *o)
         { "stats", 0, 0, 'S' }, { "texture-bytes", 1, 0, 'b' }, { "crf", 1, 0, 'q' },
         { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
-        { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+        { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
+        { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
     o->rate_num = 25;
@@ -280,10 +290,25 @@ static void source_close(Source *src)
     parke_picture_free(&src->photo);
 }
 
-/* Script frames -> writer frames; `lost` starts an absence that `found` ends. */
-static int run_script(ParkeStreamWriter *w, const Source *src)
+/* Messages of reserved types (5.1): unfragmented (type 0), a texture_patch
+ * of a later version (type 8), and a fragmented one (type 9). */
+static int send_reserved(ParkeStreamWriter *w)
 {
-    int absent = 0, ret = 0;
+    static uint8_t junk[2500];
+    for (size_t i = 0; i < sizeof(junk); i++)
+        junk[i] = (uint8_t)(i * 37 + (i >> 3));
+    int ret = parke_stream_writer_send_raw(w, 0, junk, 40);
+    if (ret >= 0)
+        ret = parke_stream_writer_send_raw(w, PARKE_PKT_TEXTURE_PATCH, junk, 300);
+    if (ret >= 0)
+        ret = parke_stream_writer_send_raw(w, 9, junk, sizeof(junk));
+    return ret;
+}
+
+/* Script frames -> writer frames; `lost` starts an absence that `found` ends. */
+static int run_script(ParkeStreamWriter *w, const Source *src, int extras)
+{
+    int absent = 0, ret = extras ? send_reserved(w) : 0;
     int32_t au[PARKE_MAX_UNITS];
     for (size_t i = 0; i < src->script.nframes && ret >= 0; i++) {
         const ParkeScriptFrame *sf = &src->script.frames[i];
@@ -346,7 +371,7 @@ static int encode(const Options *o, Source *src, Output *out)
         fprintf(stderr, "parke-enc: %s\n", err);
         return ret;
     }
-    if ((ret = run_script(w, src)) < 0)
+    if ((ret = run_script(w, src, o->extras)) < 0)
         fprintf(stderr, "parke-enc: %s: %s\n", o->out, parke_strerror(ret));
     else if (o->stats)
         print_stats(w, o);

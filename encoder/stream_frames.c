@@ -73,7 +73,7 @@ static void mark_skipped(ParkeStreamWriter *w)
     for (int k = 0; k < g->count; k++) {
         if (k == 0 && g->absolute)
             g->skipped[k] = 0;
-        else if (every > 1 && k % every != 0 && k != g->count - 1)
+        else if (every > 1 && k % every != 0 && (k != g->count - 1 || w->s.skip_last))
             g->skipped[k] = 1;
         skipped += g->skipped[k];
     }
@@ -81,7 +81,7 @@ static void mark_skipped(ParkeStreamWriter *w)
     w->stats.coded += (uint64_t)(g->count - skipped);
 }
 
-static int flush_group(ParkeStreamWriter *w)
+int parke_stream_flush(ParkeStreamWriter *w)
 {
     ParkeMsgFrames *g = &w->group;
     if (g->count == 0)
@@ -123,7 +123,7 @@ static int absent_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     uint32_t n = w->next_frame++;
     w->stats.absent++;
     if (!w->face_absent) {
-        int ret = flush_group(w);
+        int ret = parke_stream_flush(w);
         if (ret >= 0)
             ret = send_small(w, PARKE_PKT_FACE_LOST, n, f->lost_reason);
         if (ret < 0)
@@ -151,11 +151,16 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
         w->face_absent = 0;
         w->need_absolute = 1;
     }
+    if (w->s.repeat_setup && n - w->last_setup >= (uint32_t)w->s.repeat_setup) {
+        w->last_setup = n;
+        if ((ret = parke_stream_writer_repeat_setup(w)) < 0)
+            return ret;
+    }
     if ((f->flags & PARKE_STREAM_RESYNC) ||
         (w->s.absolute_interval && n - w->last_absolute >= (uint32_t)w->s.absolute_interval))
         w->need_absolute = 1;
     ParkeMsgFrames *g = &w->group;
-    if ((w->need_absolute && g->count) && (ret = flush_group(w)) < 0)
+    if ((w->need_absolute && g->count) && (ret = parke_stream_flush(w)) < 0)
         return ret;
     if (g->count == 0) {
         w->group_start = n;
@@ -172,7 +177,7 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     parke_quantise(&w->sh, &f->pose, au, q);
     g->skipped[k] = (f->flags & PARKE_STREAM_SKIP) && !(k == 0 && g->absolute);
     w->next_frame++;
-    return g->count == w->s.group_frames ? flush_group(w) : 0;
+    return g->count == w->s.group_frames ? parke_stream_flush(w) : 0;
 }
 
 int parke_stream_writer_finish(ParkeStreamWriter *w)
@@ -181,7 +186,7 @@ int parke_stream_writer_finish(ParkeStreamWriter *w)
         return PARKE_ERR(EINVAL);
     if (w->failed)
         return w->failed;
-    int ret = flush_group(w);
+    int ret = parke_stream_flush(w);
     if (ret >= 0)
         ret = send_small(w, PARKE_PKT_END_OF_STREAM, w->next_frame, 0);
     return ret;

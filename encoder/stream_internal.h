@@ -32,12 +32,17 @@ struct ParkeStreamWriter {
     uint32_t next_frame;            /* frame number of the next input frame */
     uint32_t last_absolute;         /* frame number of the last absolute frame */
     int need_absolute;
+    uint32_t last_setup;            /* frame number of the last setup repetition */
+    uint8_t *setup_msg[3];          /* header, model, texture messages, kept to repeat */
+    size_t setup_size[3];
     int face_absent;
 };
 
 /* Send one message as packets (fragmented when large). */
 int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
                       const uint8_t *msg, size_t size, uint64_t *counter);
+/* Flush the group being collected. */
+int parke_stream_flush(ParkeStreamWriter *w);
 /* The receiver's state hash now, showing `shown` after rc_state. */
 uint64_t parke_stream_hash(const ParkeStreamWriter *w);
 

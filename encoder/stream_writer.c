@@ -23,9 +23,27 @@ void parke_stream_writer_default_settings(ParkeStreamSettings *s)
     s->code_every = 1;
 }
 
+/* Keep a copy of a setup message so that it can be repeated. */
+static int keep(ParkeStreamWriter *w, int i, const uint8_t *msg, size_t size)
+{
+    free(w->setup_msg[i]);
+    w->setup_msg[i] = malloc(size ? size : 1);
+    if (!w->setup_msg[i])
+        return PARKE_ERR(ENOMEM);
+    memcpy(w->setup_msg[i], msg, size);
+    w->setup_size[i] = size;
+    return 0;
+}
+
 int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
                       const uint8_t *msg, size_t size, uint64_t *counter)
 {
+    if (type >= PARKE_PKT_SEQUENCE_HEADER && type <= PARKE_PKT_KEYFRAME_TEXTURE &&
+        counter == &w->stats.setup_bytes && timestamp == 0 && !w->setup_msg[type - 1]) {
+        int ret = keep(w, type - 1, msg, size);
+        if (ret < 0)
+            return w->failed = ret;
+    }
     ParkeFragmenter f;
     uint8_t buf[PARKE_PACKET_MAX];
     int ret = parke_fragmenter_init(&f, type, w->s.stream_id, timestamp, &w->seq, msg, size);
@@ -253,6 +271,8 @@ void parke_stream_writer_close(ParkeStreamWriter **pw)
     parke_model_free(&w->specific);
     parke_picture_free(&w->keyframe);
     parke_picture_free(&w->recon);
+    for (int i = 0; i < 3; i++)
+        free(w->setup_msg[i]);
     free(w);
     *pw = NULL;
 }
@@ -265,4 +285,30 @@ const ParkeStreamStats *parke_stream_writer_stats(const ParkeStreamWriter *w)
 const ParkeSequenceHeader *parke_stream_writer_header(const ParkeStreamWriter *w)
 {
     return w ? &w->sh : NULL;
+}
+
+int parke_stream_writer_repeat_setup(ParkeStreamWriter *w)
+{
+    if (!w)
+        return PARKE_ERR(EINVAL);
+    int ret = w->failed ? w->failed : parke_stream_flush(w);
+    for (int i = 0; i < 3 && ret >= 0; i++)
+        ret = parke_stream_send(w, (uint8_t)(PARKE_PKT_SEQUENCE_HEADER + i), w->next_frame,
+                                w->setup_msg[i], w->setup_size[i], &w->stats.other_bytes);
+    /* a new model or keyframe desynchronises the receiver's frame coder */
+    w->need_absolute = 1;
+    return ret;
+}
+
+int parke_stream_writer_send_raw(ParkeStreamWriter *w, uint8_t type, const uint8_t *msg,
+                                 size_t size)
+{
+    if (!w || (!msg && size))
+        return PARKE_ERR(EINVAL);
+    int ret = w->failed ? w->failed : parke_stream_flush(w);
+    if (ret >= 0)
+        ret = parke_stream_send(w, type, w->next_frame, msg, size, &w->stats.other_bytes);
+    if (ret >= 0 && type >= PARKE_PKT_SEQUENCE_HEADER && type <= PARKE_PKT_KEYFRAME_TEXTURE)
+        w->need_absolute = 1;
+    return ret;
 }

@@ -51,6 +51,11 @@ typedef struct ParkeStreamSettings {
                                  * when needed; default 50 (2 s at 25 fps) */
     int code_every;             /* code every Nth frame of a group (and its last),
                                  * skip the others; 1..64, default 1 (code all) */
+    int skip_last;              /* with code_every > 1: skip a group's last frame too when
+                                 * the pattern says so (the decoder holds it); default 0 */
+    int repeat_setup;           /* resend header, model and keyframe every N frames for
+                                 * late joiners (each followed by an absolute group);
+                                 * 0 = never (default) */
     uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order); default 0 */
     uint8_t stream_id;          /* default 0 */
     int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
@@ -102,6 +107,13 @@ int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings 
                              const ParkeStreamInput *in, ParkePacketFn packet, void *opaque,
                              char *err, size_t errlen);
 int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f);
+/* Resend sequence header (byte-identical), specific model and keyframe
+ * texture now, for receivers that join late; the next group is absolute. */
+int parke_stream_writer_repeat_setup(ParkeStreamWriter *w);
+/* Send a message of any type as it is (tests and conformance streams:
+ * reserved types that a decoder must skip); flushes the group first. */
+int parke_stream_writer_send_raw(ParkeStreamWriter *w, uint8_t type, const uint8_t *msg,
+                                 size_t size);
 /* Flush the last group and write end_of_stream. */
 int parke_stream_writer_finish(ParkeStreamWriter *w);
 void parke_stream_writer_close(ParkeStreamWriter **w);

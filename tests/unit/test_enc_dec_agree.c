@@ -1,0 +1,259 @@
+/*
+ * Encoder and decoder must not drift: a stream of the test face is coded by
+ * the stream writer, which reports for every frame the picture, state hash
+ * and range-coder state of its model of the receiver; the packets are then
+ * decoded one by one and after every frame the decoder must hold the same
+ * state hash and range-coder state and show the same pixels.  Also with a
+ * frames packet dropped: its frames are concealed (the last picture again)
+ * and after the next absolute group both sides agree again.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "md5.h"
+#include "packet.h"
+#include "parke/decoder.h"
+#include "photo_fit.h"
+#include "stream_writer.h"
+#include "testface.h"
+
+#define NFRAMES 80
+#define MAX_PACKETS 256
+
+typedef struct Recon {
+    uint32_t number;
+    int kind;
+    uint64_t hash;
+    uint32_t rc_state;
+    uint8_t md5[16];
+} Recon;
+
+typedef struct Capture {
+    uint8_t *packet[MAX_PACKETS];
+    size_t size[MAX_PACKETS];
+    int npackets;
+    Recon recon[NFRAMES];
+    int nrecon;
+} Capture;
+
+static int packet_cb(void *opaque, const uint8_t *pkt, size_t size)
+{
+    Capture *c = opaque;
+    assert_true(c->npackets < MAX_PACKETS);
+    c->packet[c->npackets] = malloc(size);
+    assert_non_null(c->packet[c->npackets]);
+    memcpy(c->packet[c->npackets], pkt, size);
+    c->size[c->npackets++] = size;
+    return 0;
+}
+
+static int recon_cb(void *opaque, const ParkeReconFrame *f)
+{
+    Capture *c = opaque;
+    assert_true(c->nrecon < NFRAMES);
+    Recon *r = &c->recon[c->nrecon++];
+    r->number = f->frame_number;
+    r->kind = f->kind;
+    r->hash = f->state_hash;
+    r->rc_state = f->rc_state;
+    parke_md5_picture(f->pic, r->md5);
+    return 0;
+}
+
+/* A talking, nodding, blinking head with a face loss and a resync. */
+static void script_frame(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int32_t *au)
+{
+    ParkeScriptFrame sf;
+    parke_photo_fit_start(pf, &sf);
+    sf.yaw = 20 * ((i * 7) % 41 - 20) / 20.0;
+    sf.pitch = (i % 16 < 8 ? i % 8 : 8 - i % 8) * 1.5;
+    sf.dx = (i % 10) - 5;
+    sf.zoom = 1 + 0.002 * i;
+    for (int u = 0; u < pf->nau; u++)
+        sf.au[u] = ((i + 3 * u) % 9) / 8.0 * (u % 3 == 0);
+    memset(f, 0, sizeof(*f));
+    f->au = au;
+    parke_photo_fit_params(pf, &sf, &f->pose, au);
+    if (i >= 40 && i < 44)
+        f->flags = PARKE_STREAM_FACE_ABSENT;
+    if (i == 57)
+        f->flags = PARKE_STREAM_RESYNC;
+}
+
+static void encode(Capture *c, int code_every)
+{
+    const ParkeModel *generic = parke_model_builtin();
+    assert_non_null(generic);
+    ParkePicture photo;
+    float lm[PARKE_NUM_LANDMARKS][2];
+    assert_int_equal(parke_testface_draw(generic, 128, 96, NULL, &photo, lm), 0);
+    ParkePhotoFit pf;
+    char err[256];
+    assert_int_equal(parke_photo_fit(generic, photo.w, photo.h, lm, PARKE_FIT_INTERP_SPRING, &pf,
+                                     err, sizeof(err)), 0);
+    ParkeStreamSettings s;
+    parke_stream_writer_default_settings(&s);
+    s.texture.codec = PARKE_TEXTURE_PNG;
+    s.group_frames = 5;
+    s.absolute_interval = 20;
+    s.code_every = code_every;
+    s.recon = recon_cb;
+    s.recon_opaque = c;
+    ParkeStreamInput in = { .generic = generic, .specific = pf.specific, .keyframe = &photo,
+                            .key_pose = pf.pose, .key_au = pf.au, .rate_num = 25, .rate_den = 1 };
+    ParkeStreamWriter *w;
+    assert_int_equal(parke_stream_writer_open(&w, &s, &in, packet_cb, c, err, sizeof(err)), 0);
+    int32_t au[PARKE_MAX_UNITS];
+    for (int i = 0; i < NFRAMES; i++) {
+        ParkeStreamFrame f;
+        script_frame(&pf, i, &f, au);
+        assert_int_equal(parke_stream_writer_frame(w, &f), 0);
+    }
+    assert_int_equal(parke_stream_writer_finish(w), 0);
+    parke_stream_writer_close(&w);
+    parke_photo_fit_free(&pf);
+    parke_picture_free(&photo);
+    assert_int_equal(c->nrecon, NFRAMES);
+}
+
+static void free_capture(Capture *c)
+{
+    for (int i = 0; i < c->npackets; i++)
+        free(c->packet[i]);
+}
+
+typedef struct Decoded {
+    ParkeFrameInfo info[NFRAMES + 8];
+    uint8_t md5[NFRAMES + 8][16];
+    uint64_t hash[NFRAMES + 8];
+    int n;
+} Decoded;
+
+static void receive_all(ParkeDecoder *dec, Decoded *d)
+{
+    ParkePicture pic;
+    ParkeFrameInfo fi;
+    int ret;
+    while ((ret = parke_decoder_receive_frame(dec, &pic, &fi)) == 0) {
+        assert_true(d->n < NFRAMES + 8);
+        d->info[d->n] = fi;
+        parke_md5_picture(&pic, d->md5[d->n]);
+        d->hash[d->n++] = parke_decoder_state_hash(dec);
+    }
+    assert_true(ret == PARKE_ERR(EAGAIN) || ret == PARKE_ERR_EOF);
+}
+
+/* Decode every packet but `drop` (-1: none), frame by frame. */
+static void decode(const Capture *c, int drop, Decoded *d)
+{
+    ParkeDecoder *dec;
+    assert_int_equal(parke_decoder_open(&dec, NULL), 0);
+    memset(d, 0, sizeof(*d));
+    for (int i = 0; i < c->npackets; i++) {
+        int ret = i == drop ? parke_decoder_send_packet(dec, NULL, 0)
+                            : parke_decoder_send_packet(dec, c->packet[i], c->size[i]);
+        assert_int_equal(ret, 0);
+        receive_all(dec, d);
+    }
+    assert_int_equal(parke_decoder_drain(dec), 0);
+    receive_all(dec, d);
+    parke_decoder_close(&dec);
+}
+
+static void assert_agree(const Recon *r, const Decoded *d, int i)
+{
+    assert_int_equal(d->info[i].frame_number, r->number);
+    assert_int_equal(d->info[i].kind, r->kind);
+    assert_int_equal(d->info[i].rc_state, r->rc_state);
+    assert_true(d->hash[i] == r->hash);
+    assert_memory_equal(d->md5[i], r->md5, 16);
+}
+
+static void run_agree(int code_every)
+{
+    Capture c = { 0 };
+    Decoded d;
+    encode(&c, code_every);
+    decode(&c, -1, &d);
+    assert_int_equal(d.n, NFRAMES);
+    for (int i = 0; i < NFRAMES; i++)
+        assert_agree(&c.recon[i], &d, i);
+    assert_int_equal(d.info[40].kind, PARKE_FRAME_FACE_ABSENT);
+    assert_true(d.info[40].events & PARKE_EVENT_FACE_LOST);
+    assert_true(d.info[44].events & PARKE_EVENT_FACE_FOUND);
+    free_capture(&c);
+}
+
+static void agree_every_frame(void **state)
+{
+    (void)state;
+    run_agree(1);
+}
+
+static void agree_with_skipped_frames(void **state)
+{
+    (void)state;
+    run_agree(3);
+}
+
+/* The first frames packet with timestamp >= from that is a predicted group. */
+static int find_predicted(const Capture *c, uint32_t from)
+{
+    for (int i = 0; i < c->npackets; i++) {
+        ParkePacketHeader h;
+        const uint8_t *payload;
+        assert_true(parke_packet_parse(c->packet[i], c->size[i], &h, &payload) > 0);
+        int absolute, count;
+        if (h.type == PARKE_PKT_FRAMES && h.timestamp >= from &&
+            parke_msg_frames_peek(payload, h.payload_length, &absolute, &count) == 0 && !absolute)
+            return i;
+    }
+    return -1;
+}
+
+static void agree_after_loss(void **state)
+{
+    (void)state;
+    Capture c = { 0 };
+    Decoded d;
+    encode(&c, 1);
+    int drop = find_predicted(&c, 5);   /* frames 5..9: the next absolute group is at 20 */
+    assert_true(drop > 0);
+    decode(&c, drop, &d);
+    assert_int_equal(d.n, NFRAMES);     /* one output frame per frame number */
+    int resynced = -1;
+    for (int i = 0; i < NFRAMES; i++) {
+        assert_int_equal(d.info[i].frame_number, c.recon[i].number);
+        if (i < 5) {
+            assert_agree(&c.recon[i], &d, i);
+        } else if (resynced < 0 && d.info[i].kind == PARKE_FRAME_CONCEALED) {
+            assert_memory_equal(d.md5[i], c.recon[4].md5, 16);    /* the last picture held */
+            if (i == 5)
+                assert_true(d.info[i].events & PARKE_EVENT_LOST);
+        } else {
+            if (resynced < 0) {
+                resynced = i;
+                assert_true(d.info[i].events & PARKE_EVENT_RESYNCED);
+            }
+            assert_agree(&c.recon[i], &d, i);
+        }
+    }
+    assert_int_equal(resynced, 20);
+    free_capture(&c);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(agree_every_frame),
+        cmocka_unit_test(agree_with_skipped_frames),
+        cmocka_unit_test(agree_after_loss),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
