@@ -59,6 +59,10 @@ typedef struct ParkeFitSettings {
                             * side jaw landmarks (0-5, 11-16) on the silhouette of
                             * the current pose ("landmark marching"); 0 keeps the
                             * model's bindings */
+    double robust;         /* Huber threshold on a landmark's weighted error, in
+                            * units of its sigma: beyond it the error counts
+                            * linearly (outliers: a hand, a failed landmark);
+                            * 0 = plain least squares; default 3 */
     int max_iter;          /* Levenberg-Marquardt iterations; default 60, 1..10000 */
     int interp;            /* enum ParkeFitInterp; default SPRING */
     ParkeSpringSettings spring;   /* default parke_spring_default_settings() */

@@ -19,6 +19,7 @@ void parke_fit_default_settings(ParkeFitSettings *s)
     s->contour_normal = 1.0;
     s->contour_tangent = 0.1;
     s->contour_march = 1;
+    s->robust = 3.0;
     s->max_iter = 60;
     s->interp = PARKE_FIT_INTERP_SPRING;
     parke_spring_default_settings(&s->spring);

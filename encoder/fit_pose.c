@@ -23,6 +23,7 @@ typedef struct Problem {
     double unit[PARKE_MAX_UNITS];  /* all intensities */
     double lo[MAXP], hi[MAXP];     /* box of every parameter */
     double jn[PARKE_FIT_JAW_END][2], jt[PARKE_FIT_JAW_END][2];
+    double cost;                   /* objective at the last residuals() */
 } Problem;
 
 static void unpack(Problem *pb, const double *x, ParkePosef *pose)
@@ -50,13 +51,33 @@ static int landmark_rows(const Problem *pb, int k, double w[2][2])
     return 2;
 }
 
+/* Huber on a landmark's weighted error norm rho (threshold c): the cost
+ * goes to pb->cost, and the two rows (and Jacobian rows) are scaled by the
+ * square root of the IRLS weight min(1, c / rho), so that J^T r is the exact
+ * gradient of the Huber cost. */
+static void robustify(Problem *pb, double *r, double *J, int np)
+{
+    double rho = hypot(r[0], r[1]), c = pb->set->robust;
+    if (!(c > 0) || rho <= c) {
+        pb->cost += rho * rho / 2;
+        return;
+    }
+    double sw = sqrt(c / rho);
+    pb->cost += c * (rho - c / 2);
+    r[0] *= sw, r[1] *= sw;
+    for (int j = 0; J && j < 2 * np; j++)
+        J[j] *= sw;
+}
+
 /* Residuals r (nr of them) and, when J != NULL, the Jacobian (nr x np,
- * row-major).  Returns nr, or -1 when a point is behind the camera. */
+ * row-major); the objective goes to pb->cost.  Returns nr, or -1 when a
+ * point is behind the camera. */
 static int residuals(Problem *pb, const double *x, double *r, double *J, int np)
 {
     ParkePosef pose;
     int nr = 0;
     unpack(pb, x, &pose);
+    pb->cost = 0;
     for (int k = 0; k < PARKE_NUM_LANDMARKS; k++) {
         if (!parke_fit_used(pb->set->use, k))
             continue;
@@ -80,25 +101,19 @@ static int residuals(Problem *pb, const double *x, double *r, double *J, int np)
                 jr[NPOSE + i] = w[row][0] * du + w[row][1] * dv;
             }
         }
+        robustify(pb, r + nr - 2, J ? J + (size_t)(nr - 2) * np : NULL, np);
     }
     for (int i = 0; i < pb->nact; i++, nr++) {
         double sg = pb->lmm->kind[pb->act[i]] == PARKE_UNIT_SU ? pb->set->sigma_su
                                                                : pb->set->sigma_au;
         r[nr] = x[NPOSE + i] / sg;
+        pb->cost += r[nr] * r[nr] / 2;
         if (J) {
             memset(J + (size_t)nr * np, 0, sizeof(double) * (size_t)np);
             J[(size_t)nr * np + NPOSE + i] = 1 / sg;
         }
     }
     return nr;
-}
-
-static double half_sq(const double *r, int n)
-{
-    double s = 0;
-    for (int i = 0; i < n; i++)
-        s += r[i] * r[i];
-    return s / 2;
 }
 
 int parke_fit_cholesky_solve(double *a, double *b, int n)
@@ -184,7 +199,7 @@ static double lm_run(Problem *pb, Work *w, double *x, int np, int max_iter, int 
     int nr = residuals(pb, x, w->r, w->J, np);
     if (nr < 0)
         return HUGE_VAL;
-    cost = half_sq(w->r, nr);
+    cost = pb->cost;
     for (int it = 0; it < max_iter; it++) {
         (*iters)++;
         if (lm_step(pb, w, x, w->r, w->J, nr, np, mu, xn)) {
@@ -192,7 +207,7 @@ static double lm_run(Problem *pb, Work *w, double *x, int np, int max_iter, int 
             continue;
         }
         int nn = residuals(pb, xn, w->rn, NULL, np);
-        double cn = nn < 0 ? HUGE_VAL : half_sq(w->rn, nn);
+        double cn = nn < 0 ? HUGE_VAL : pb->cost;
         if (cn < cost) {
             double rel = (cost - cn) / (cost + 1e-300);
             memcpy(x, xn, sizeof(double) * (size_t)np);
@@ -308,6 +323,7 @@ static int check_settings(const ParkeFitSettings *s)
     if (!(s->focal >= 0) || !isfinite(s->focal) || !(s->sigma_lm > 0) ||
         !(s->sigma_su > 0) || !(s->sigma_au > 0) || !(s->contour_normal >= 0) ||
         !(s->contour_tangent >= 0) || s->max_iter < 1 || s->max_iter > 10000 ||
+        !(s->robust >= 0) || !isfinite(s->robust) ||
         (unsigned)s->contour > PARKE_FIT_CONTOUR_WEIGHTED ||
         (unsigned)s->interp > PARKE_FIT_INTERP_DELAUNAY)
         return PARKE_ERR(EINVAL);

@@ -168,6 +168,26 @@ static void test_fit_builtin_synthetic(void **state)
         check_fit(m, &fit, march ? 0.08 : 0.05);
         assert_true(fit.mean_norm < (march ? 0.03 : 0.02));
     }
+    /* six gross outliers (a hand over the mouth, a lost eye corner): the
+     * Huber loss keeps the pose, plain least squares is pulled away */
+    assert_int_equal(synth_landmarks(m, unit, &true_pose, 0.5, 5, lm), 0);
+    const int out[6] = {48, 54, 57, 60, 64, 45};
+    for (int i = 0; i < 6; i++)
+        lm[out[i]][0] += 45, lm[out[i]][1] += 30;
+    double perr[2];
+    for (int robust = 0; robust < 2; robust++) {
+        parke_fit_default_settings(&set);
+        set.contour_march = 0;
+        set.robust = robust ? 3 : 0;
+        assert_int_equal(parke_fit_landmarks(m, lm, &set, &fit), 0);
+        perr[robust] = fabs(fit.pose.yaw - true_pose.yaw) + fabs(fit.pose.pitch - true_pose.pitch) +
+                       fabs(fit.pose.roll - true_pose.roll) +
+                       fabs(fit.pose.tx - true_pose.tx) / 100 + fabs(fit.pose.ty - true_pose.ty) / 100;
+        print_message("outliers, robust %d: yaw %.4f pitch %.4f roll %.4f tx %.1f ty %.1f\n",
+                      robust, fit.pose.yaw, fit.pose.pitch, fit.pose.roll, fit.pose.tx, fit.pose.ty);
+    }
+    assert_true(perr[1] < perr[0]);
+    check_fit(m, &fit, 0.08);
 }
 
 /* Tracking: from the previous frame's fit, and with a perspective camera. */
