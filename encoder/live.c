@@ -1,0 +1,238 @@
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "live_internal.h"
+#include "project.h"
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+void parke_live_default_settings(ParkeLiveSettings *s)
+{
+    memset(s, 0, sizeof(*s));
+    parke_face_tracker_default_settings(&s->tracker);
+    parke_keyframe_default_settings(&s->key);
+    parke_track_default_settings(&s->track);
+    parke_refine_default_settings(&s->refine);
+    s->refine_every = 1;
+    s->identity_check = 1;
+    s->scene_diff = 28;
+    s->scene_frames = 5;
+}
+
+static int open_parts(ParkeLive *lv, const char *path, const char *rate, char *err, size_t errlen)
+{
+    int ret;
+    if ((ret = parke_face_cascade_open(&lv->cascade, lv->s.cascade_path, 0, err, errlen)) < 0 ||
+        (ret = parke_face_landmarks_open(&lv->sp, lv->s.landmarks_path, err, errlen)) < 0 ||
+        (ret = parke_media_open(&lv->media, path, rate, err, errlen)) < 0)
+        return ret;
+    const ParkeMediaInfo *mi = parke_media_info(lv->media);
+    double fps = (double)mi->rate_num / mi->rate_den;
+    lv->s.tracker.filter_settings.rate = fps;
+    lv->s.track.rate = fps;
+    lv->cap = lv->s.key.window + 1;
+    size_t px = (size_t)mi->w * mi->h;
+    lv->grey = malloc(px);
+    lv->mask = malloc(px);
+    lv->slots = calloc((size_t)lv->cap, sizeof(*lv->slots));
+    if (!lv->grey || !lv->mask || !lv->slots) {
+        snprintf(err, errlen, "out of memory");
+        return PARKE_ERR(ENOMEM);
+    }
+    ParkeRenderSettings rs;
+    parke_render_default_settings(&rs);
+    rs.draw_warp = 0;
+    if ((ret = parke_face_tracker_new(&lv->tracker, lv->cascade, lv->sp, &lv->s.tracker)) < 0 ||
+        (ret = parke_refiner_new(&lv->refiner, &lv->s.refine)) < 0 ||
+        (ret = parke_renderer_create(&rs, &lv->renderer)) < 0)
+        snprintf(err, errlen, "bad analysis settings: %s", parke_strerror(ret));
+    return ret;
+}
+
+int parke_live_open(ParkeLive **out, const char *path, const char *rate,
+                    const ParkeLiveSettings *s, char *err, size_t errlen)
+{
+    *out = NULL;
+    if (!path || (s && (s->key.window < 1 || s->key.window > 1000 || s->refine_every < 0))) {
+        snprintf(err, errlen, "bad arguments");
+        return PARKE_ERR(EINVAL);
+    }
+    ParkeLive *lv = calloc(1, sizeof(*lv));
+    if (!lv) {
+        snprintf(err, errlen, "out of memory");
+        return PARKE_ERR(ENOMEM);
+    }
+    if (s)
+        lv->s = *s;
+    else
+        parke_live_default_settings(&lv->s);
+    lv->generic = lv->s.generic ? lv->s.generic : parke_model_builtin();
+    int ret = lv->generic ? open_parts(lv, path, rate, err, errlen) : PARKE_ERR_DATA;
+    if (!lv->generic)
+        snprintf(err, errlen, "the built-in head model does not load");
+    if (ret < 0) {
+        parke_live_close(&lv);
+        return ret;
+    }
+    *out = lv;
+    return 0;
+}
+
+void parke_live_close(ParkeLive **plv)
+{
+    ParkeLive *lv = *plv;
+    if (!lv)
+        return;
+    parke_live_keyframe_free(lv);
+    parke_refiner_free(&lv->refiner);
+    parke_renderer_free(&lv->renderer);
+    parke_face_tracker_free(&lv->tracker);
+    parke_shape_predictor_free(&lv->sp);
+    parke_cascade_free(&lv->cascade);
+    parke_media_close(&lv->media);
+    for (int i = 0; lv->slots && i < lv->cap; i++)
+        parke_picture_free(&lv->slots[i].pic);
+    free(lv->slots);
+    free(lv->grey);
+    free(lv->mask);
+    parke_picture_free(&lv->key_pic);
+    parke_picture_free(&lv->render_pic);
+    free(lv);
+    *plv = NULL;
+}
+
+const ParkeMediaInfo *parke_live_info(const ParkeLive *lv)
+{
+    return parke_media_info(lv->media);
+}
+
+const ParkeLiveKeyframe *parke_live_keyframe(const ParkeLive *lv)
+{
+    return lv->have_key ? &lv->key : NULL;
+}
+
+int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen)
+{
+    const ParkePicture *pic;
+    int ret = parke_media_read(lv->media, &pic, err, errlen);
+    if (ret < 0)
+        return ret;
+    const ParkeMediaInfo *mi = parke_media_info(lv->media);
+    if (pic->w != mi->w || pic->h != mi->h) {
+        snprintf(err, errlen, "frame %lld changes size", (long long)lv->frames_read);
+        return PARKE_ERR_UNSUPPORTED;
+    }
+    LiveSlot *s = &lv->slots[lv->nbuf];
+    if (!s->pic.data[0] && (ret = parke_picture_alloc(&s->pic, pic->w, pic->h)) < 0)
+        return ret;
+    parke_picture_copy(&s->pic, pic);
+    s->index = lv->frames_read++;
+    double t0 = now();
+    parke_face_grey_from_luma(pic->data[0], pic->stride[0], pic->w, pic->h, lv->grey, pic->w);
+    ret = parke_face_tracker_process(lv->tracker, lv->grey, pic->w, pic->h, pic->w, &s->res);
+    s->t_track = now() - t0;
+    if (ret < 0) {
+        snprintf(err, errlen, "face tracker: %s", parke_strerror(ret));
+        return ret;
+    }
+    lv->nbuf++;
+    return 0;
+}
+
+/* Pose and AUs of a face frame: landmark fit, then (every refine_every-th
+ * face frame) analysis by synthesis.  Returns 0, or 1 when the fit failed
+ * (the frame is then treated as faceless). */
+static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
+{
+    double t0 = now();
+    ParkeFitResult fit;
+    const ParkeModel *m = lv->pf.specific;
+    if (parke_track_params_frame(lv->track, s->res.pts, NULL, &fit) < 0 ||
+        parke_fit_to_fixed(m, &fit, &f->pose, f->au, lv->pf.nau) < 0)
+        return 1;
+    f->nau = lv->pf.nau;
+    f->fit_rms_px = fit.rms_px;
+    f->pose_lm = f->pose;
+    memcpy(f->au_lm, f->au, sizeof(f->au));
+    double t1 = now();
+    f->t_fit = t1 - t0;
+    if (lv->s.refine_every > 0 && lv->face_frames % lv->s.refine_every == 0) {
+        parke_face_region_mask(s->res.pts, 0.9, s->pic.w, s->pic.h, lv->mask, NULL);
+        f->refined = parke_refiner_run(lv->refiner, &s->pic, lv->mask, &f->pose, f->au, f->nau,
+                                       &f->refine) == 0;
+        f->t_refine = now() - t1;
+    }
+    lv->face_frames++;
+    return 0;
+}
+
+static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
+{
+    memset(f, 0, sizeof(*f));
+    f->index = s->index;
+    f->pic = &s->pic;
+    f->t_track = s->t_track;
+    memcpy(f->lm, s->res.pts, sizeof(f->lm));
+    if (lv->key_pending) {
+        f->flags |= PARKE_LIVE_KEYFRAME;
+        lv->key_pending = 0;
+        lv->face_prev = 0;
+        parke_track_params_reset(lv->track);
+    }
+    int face = lv->have_key && s->res.found && analyse(lv, s, f) == 0;
+    if (face) {
+        f->flags |= PARKE_LIVE_FACE;
+        if (!lv->face_prev && lv->ever_face && !(f->flags & PARKE_LIVE_KEYFRAME))
+            f->flags |= PARKE_LIVE_FOUND;
+        lv->ever_face = 1;
+    } else {
+        if (lv->face_prev)
+            f->flags |= PARKE_LIVE_LOST;
+        if (lv->track)
+            parke_track_params_reset(lv->track);
+    }
+    lv->face_prev = face;
+}
+
+/* Does the frame just read (slot 0) start a keyframe choice, and why? */
+static int needs_keyframe(ParkeLive *lv, const LiveSlot *s)
+{
+    if (!s->res.found)
+        return -1;
+    if (!lv->have_key)
+        return PARKE_LIVE_KEY_START;
+    if (!lv->face_prev && lv->ever_face && lv->s.identity_check && !parke_live_same_person(lv, s))
+        return PARKE_LIVE_KEY_IDENTITY;
+    if (parke_live_scene_changed(lv, s))
+        return PARKE_LIVE_KEY_SCENE;
+    return -1;
+}
+
+int parke_live_next(ParkeLive *lv, ParkeLiveFrame *f, char *err, size_t errlen)
+{
+    if (lv->pos < lv->nbuf) {
+        emit(lv, &lv->slots[lv->pos++], f);
+        return 0;
+    }
+    lv->pos = lv->nbuf = 0;
+    if (lv->eof)
+        return PARKE_ERR_EOF;
+    int ret = parke_live_read_slot(lv, err, errlen);
+    if (ret == PARKE_ERR_EOF)
+        lv->eof = 1;
+    if (ret < 0)
+        return ret;
+    int reason = needs_keyframe(lv, &lv->slots[0]);
+    if (reason >= 0 && (ret = parke_live_select_keyframe(lv, reason, err, errlen)) < 0)
+        return ret;
+    emit(lv, &lv->slots[lv->pos++], f);
+    return 0;
+}

@@ -1,0 +1,117 @@
+/*
+ * The analysis half of the live encoder: from a clip or a camera stream to
+ * what the stream writer codes (encoder/stream_writer.h).
+ *
+ *   parke_live_default_settings(&s);
+ *   parke_live_open(&lv, "clip.mp4", NULL, &s, err, sizeof(err));
+ *   while (parke_live_next(lv, &f, err, sizeof(err)) == 0) {
+ *       if (f.flags & PARKE_LIVE_KEYFRAME) k = parke_live_keyframe(lv);   new keyframe
+ *       if (f.flags & PARKE_LIVE_FACE) ... f.pose, f.au ...
+ *       else ... no face (PARKE_LIVE_LOST on the first such frame) ...
+ *   }
+ *   parke_live_close(&lv);
+ *
+ * Per frame: the face tracker (cascade + 68 landmarks + one-euro filter,
+ * face_tracker.h), the landmark fit of the keyframe's specific model
+ * (track_params.h), analysis by synthesis with the decoder's renderer
+ * (refine_abs.h).  Keyframe (keyframe_select.h): the frames from the first
+ * face on are held back while the selector looks at up to `key.window` of
+ * them; the best one is fitted (photo_fit.h) and the held frames are then
+ * analysed against it, so the output starts with a keyframe and lags the
+ * input by at most the window.  Frames before the first face come out at
+ * once, without a keyframe (parke_live_keyframe() is NULL).
+ *
+ * A new keyframe is chosen the same way when a face returns after a loss and
+ * fails the identity check (another person), or when the background differs
+ * from the keyframe's for `scene_frames` frames in a row (a scene change or
+ * a camera pan: the decoder's background is the keyframe).
+ */
+#ifndef PARKE_LIVE_H
+#define PARKE_LIVE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "face_tracker.h"
+#include "fit.h"
+#include "keyframe_select.h"
+#include "media.h"
+#include "parke/common.h"
+#include "pose.h"
+#include "refine_abs.h"
+#include "track_params.h"
+
+typedef struct ParkeLive ParkeLive;
+
+typedef struct ParkeLiveSettings {
+    const char *cascade_path;    /* NULL: the Debian LBP cascade (face_models.h) */
+    const char *landmarks_path;  /* NULL: the Debian dlib model */
+    const ParkeModel *generic;   /* NULL: parke_model_builtin() */
+    ParkeFaceTrackerSettings tracker;  /* defaults; rate set from the input */
+    ParkeKeyframeSettings key;
+    ParkeTrackSettings track;    /* defaults; rate set from the input */
+    ParkeRefineSettings refine;
+    int refine_every;            /* refine every n-th face frame, 0 = never; default 1 */
+    int identity_check;          /* 1 (default): check a returning face */
+    double scene_diff;           /* mean |grey difference| of the background thumbnail
+                                  * that counts as another scene; default 28 */
+    int scene_frames;            /* frames in a row; 0 = no scene check; default 5 */
+} ParkeLiveSettings;
+
+enum {
+    PARKE_LIVE_FACE = 1,         /* a face: pose and au are valid */
+    PARKE_LIVE_LOST = 2,         /* first frame without the face after it was seen */
+    PARKE_LIVE_FOUND = 4,        /* first frame with the face after a loss */
+    PARKE_LIVE_KEYFRAME = 8,     /* a new keyframe is in force from this frame on */
+};
+
+/* Why a keyframe was chosen (ParkeLiveKeyframe.reason). */
+enum {
+    PARKE_LIVE_KEY_START = 0,
+    PARKE_LIVE_KEY_IDENTITY = 1,
+    PARKE_LIVE_KEY_SCENE = 2,
+};
+
+typedef struct ParkeLiveFrame {
+    int64_t index;               /* input frame number from 0 */
+    unsigned flags;              /* PARKE_LIVE_* */
+    const ParkePicture *pic;     /* the input frame; valid until the next call */
+    ParkePose pose;              /* final (refined) parameters */
+    int32_t au[PARKE_MAX_UNITS]; /* Q12 by model unit, nau entries */
+    int nau;
+    ParkePose pose_lm;           /* the landmark fit alone, before refinement */
+    int32_t au_lm[PARKE_MAX_UNITS];
+    int refined;                 /* refinement ran on this frame */
+    ParkeRefineStats refine;
+    float lm[PARKE_NUM_LANDMARKS][2];  /* the tracked (filtered) landmarks */
+    double fit_rms_px;           /* landmark fit error */
+    double t_track, t_fit, t_refine;   /* seconds spent in each stage */
+} ParkeLiveFrame;
+
+typedef struct ParkeLiveKeyframe {
+    int64_t index;               /* the input frame it was taken from */
+    int reason;                  /* PARKE_LIVE_KEY_* */
+    const ParkeModel *generic;
+    const ParkeModel *specific;  /* owned by the ParkeLive, valid until the next keyframe */
+    const ParkePicture *pic;     /* the whole frame */
+    ParkePose pose;
+    const int32_t *au;           /* Q12, nau entries */
+    int nau;
+    ParkeKeyframeScore score;
+    ParkeFitResult fit;          /* the generic fit (with its SUs) */
+} ParkeLiveKeyframe;
+
+void parke_live_default_settings(ParkeLiveSettings *s);
+
+/* Open an input as parke_media_open (path, "-" for y4m on stdin, rate
+ * override or NULL) and load the face data.  A one-line reason goes to err. */
+int parke_live_open(ParkeLive **out, const char *path, const char *rate,
+                    const ParkeLiveSettings *s, char *err, size_t errlen);
+const ParkeMediaInfo *parke_live_info(const ParkeLive *lv);
+/* The next analysed frame: 0, PARKE_ERR_EOF after the last, or an error. */
+int parke_live_next(ParkeLive *lv, ParkeLiveFrame *f, char *err, size_t errlen);
+/* The keyframe in force, or NULL before the first face. */
+const ParkeLiveKeyframe *parke_live_keyframe(const ParkeLive *lv);
+void parke_live_close(ParkeLive **lv);
+
+#endif

@@ -1,0 +1,62 @@
+/* Shared between live.c (the frame loop) and live_keyframe.c (choosing and
+ * building keyframes, identity and scene checks). */
+#ifndef PARKE_LIVE_INTERNAL_H
+#define PARKE_LIVE_INTERNAL_H
+
+#include "face_models.h"
+#include "live.h"
+#include "photo_fit.h"
+#include "render.h"
+
+#define LIVE_THUMB_W 32
+#define LIVE_THUMB_H 24
+
+/* A frame read and tracked, waiting to be analysed. */
+typedef struct LiveSlot {
+    ParkePicture pic;
+    ParkeFaceResult res;
+    int64_t index;
+    double t_track;
+} LiveSlot;
+
+struct ParkeLive {
+    ParkeLiveSettings s;
+    ParkeMediaIn *media;
+    ParkeCascade *cascade;
+    ParkeShapePredictor *sp;
+    ParkeFaceTracker *tracker;
+    const ParkeModel *generic;
+    uint8_t *grey, *mask;
+    LiveSlot *slots;
+    int cap, nbuf, pos;          /* held frames; the next one to emit */
+    int eof;
+    int64_t frames_read;
+    /* the keyframe */
+    int have_key, key_pending;
+    ParkeLiveKeyframe key;
+    ParkePhotoFit pf;
+    ParkePicture key_pic;
+    uint8_t key_thumb[LIVE_THUMB_W * LIVE_THUMB_H];
+    float key_box[4];
+    ParkeTrackParams *track;
+    ParkeRefiner *refiner;
+    ParkeRenderer *renderer;     /* identity check renders */
+    ParkePicture render_pic;
+    /* the frame loop */
+    int face_prev, ever_face, scene_count;
+    int64_t face_frames;
+};
+
+/* Read the next input frame into slot lv->nbuf and track it; PARKE_ERR_EOF at the end. */
+int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen);
+/* Hold frames from lv->slots[0] on until the selector is done; build the
+ * keyframe from the best (lv->key_pending is set).  No face at all: no
+ * keyframe, returns 0. */
+int parke_live_select_keyframe(ParkeLive *lv, int reason, char *err, size_t errlen);
+/* 1 when the face in slot is the keyframe's person (or the check cannot tell). */
+int parke_live_same_person(ParkeLive *lv, const LiveSlot *slot);
+/* 1 when the background has differed from the keyframe's for scene_frames frames. */
+int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot);
+void parke_live_keyframe_free(ParkeLive *lv);
+
+#endif

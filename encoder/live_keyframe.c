@@ -1,0 +1,167 @@
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "live_internal.h"
+#include "project.h"
+
+/* Generic fit with free shape units, as the keyframe's photo fit does it. */
+static int generic_fit(const ParkeLive *lv, const float lm[68][2], const ParkeFitResult *init,
+                       ParkeFitResult *fit)
+{
+    ParkeFitSettings fs;
+    parke_fit_default_settings(&fs);
+    fs.init = init;
+    return parke_fit_landmarks(lv->generic, lm, &fs, fit);
+}
+
+/* Box-averaged luma thumbnail of the whole picture. */
+static void thumbnail(const ParkePicture *pic, uint8_t *th)
+{
+    for (int ty = 0; ty < LIVE_THUMB_H; ty++) {
+        int y0 = ty * pic->h / LIVE_THUMB_H, y1 = (ty + 1) * pic->h / LIVE_THUMB_H;
+        for (int tx = 0; tx < LIVE_THUMB_W; tx++) {
+            int x0 = tx * pic->w / LIVE_THUMB_W, x1 = (tx + 1) * pic->w / LIVE_THUMB_W;
+            long sum = 0, n = 0;
+            for (int y = y0; y < y1; y++)
+                for (int x = x0; x < x1; x++, n++)
+                    sum += pic->data[0][y * pic->stride[0] + x];
+            th[ty * LIVE_THUMB_W + tx] = (uint8_t)(n ? sum / n : 0);
+        }
+    }
+}
+
+/* The face box grown by half its size on each side: head, hair and neck. */
+static int in_head_area(const float box[4], const ParkePicture *pic, int tx, int ty)
+{
+    float cx = (tx + 0.5f) * pic->w / LIVE_THUMB_W, cy = (ty + 0.5f) * pic->h / LIVE_THUMB_H;
+    float bw = box[2] - box[0], bh = box[3] - box[1];
+    return cx > box[0] - 0.5f * bw && cx < box[2] + 0.5f * bw && cy > box[1] - 0.5f * bh &&
+           cy < box[3] + bh;
+}
+
+int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot)
+{
+    if (lv->s.scene_frames <= 0 || !lv->have_key)
+        return 0;
+    uint8_t th[LIVE_THUMB_W * LIVE_THUMB_H];
+    thumbnail(&slot->pic, th);
+    double sum = 0;
+    int n = 0;
+    for (int ty = 0; ty < LIVE_THUMB_H; ty++) {
+        for (int tx = 0; tx < LIVE_THUMB_W; tx++) {
+            if (in_head_area(lv->key_box, &slot->pic, tx, ty) ||
+                (slot->res.found && in_head_area(slot->res.fit_box, &slot->pic, tx, ty)))
+                continue;
+            sum += abs(th[ty * LIVE_THUMB_W + tx] - lv->key_thumb[ty * LIVE_THUMB_W + tx]);
+            n++;
+        }
+    }
+    /* with almost no background left to compare, say nothing */
+    int differs = n >= 32 && sum / n > lv->s.scene_diff;
+    lv->scene_count = differs ? lv->scene_count + 1 : 0;
+    return lv->scene_count >= lv->s.scene_frames;
+}
+
+int parke_live_same_person(ParkeLive *lv, const LiveSlot *slot)
+{
+    if (!lv->have_key)
+        return 0;
+    ParkeFitResult g, sfit;
+    const float (*lm)[2] = slot->res.pts;
+    if (generic_fit(lv, lm, NULL, &g) < 0)
+        return 1;
+    double su = parke_su_distance(lv->generic, g.unit, lv->key.fit.unit);
+    /* the keyframe's texture at the face's pose against the face */
+    ParkeFitSettings fs;
+    parke_fit_default_settings(&fs);
+    fs.fit_su = 0;
+    ParkePose pose;
+    int32_t au[PARKE_MAX_UNITS];
+    if (parke_fit_landmarks(lv->pf.specific, lm, &fs, &sfit) < 0 ||
+        parke_fit_to_fixed(lv->pf.specific, &sfit, &pose, au, lv->pf.nau) < 0 ||
+        parke_renderer_draw(lv->renderer, &pose, au, lv->pf.nau, &lv->render_pic) < 0)
+        return su <= lv->s.key.max_su_rms;
+    parke_face_region_mask(lm, 0.9, slot->pic.w, slot->pic.h, lv->mask, NULL);
+    double ncc = parke_luma_ncc(&slot->pic, &lv->render_pic, lv->mask);
+    return su <= lv->s.key.max_su_rms && ncc >= lv->s.key.min_ncc;
+}
+
+void parke_live_keyframe_free(ParkeLive *lv)
+{
+    parke_track_params_free(&lv->track);
+    parke_photo_fit_free(&lv->pf);
+    lv->have_key = 0;
+}
+
+/* Fit the chosen frame and set every part up for it. */
+static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyframeScore *score,
+                          int reason, char *err, size_t errlen)
+{
+    parke_live_keyframe_free(lv);
+    char why[256];
+    int ret = parke_photo_fit(lv->generic, slot->pic.w, slot->pic.h, slot->res.pts,
+                              PARKE_FIT_INTERP_SPRING, &lv->pf, why, sizeof(why));
+    if (ret < 0)
+        return 0;   /* not this face (too small, degenerate): no keyframe yet */
+    if (lv->key_pic.w != slot->pic.w || lv->key_pic.h != slot->pic.h) {
+        parke_picture_free(&lv->key_pic);
+        parke_picture_free(&lv->render_pic);
+        if ((ret = parke_picture_alloc(&lv->key_pic, slot->pic.w, slot->pic.h)) < 0 ||
+            (ret = parke_picture_alloc(&lv->render_pic, slot->pic.w, slot->pic.h)) < 0)
+            return ret;
+    }
+    parke_picture_copy(&lv->key_pic, &slot->pic);
+    const ParkeModel *m = lv->pf.specific;
+    if ((ret = parke_refiner_set_keyframe(lv->refiner, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
+                                          lv->pf.nau, 0)) < 0 ||
+        (ret = parke_renderer_set_keyframe(lv->renderer, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
+                                           lv->pf.nau, 0)) < 0 ||
+        (ret = parke_track_params_new(&lv->track, m, &lv->s.track)) < 0) {
+        snprintf(err, errlen, "keyframe setup failed: %s", parke_strerror(ret));
+        return ret;
+    }
+    thumbnail(&lv->key_pic, lv->key_thumb);
+    memcpy(lv->key_box, slot->res.fit_box, sizeof(lv->key_box));
+    lv->key = (ParkeLiveKeyframe){ .index = slot->index, .reason = reason, .generic = lv->generic,
+                                   .specific = m, .pic = &lv->key_pic, .pose = lv->pf.pose,
+                                   .au = lv->pf.au, .nau = lv->pf.nau, .score = *score,
+                                   .fit = lv->pf.fit };
+    lv->have_key = lv->key_pending = 1;
+    lv->scene_count = 0;
+    return 0;
+}
+
+int parke_live_select_keyframe(ParkeLive *lv, int reason, char *err, size_t errlen)
+{
+    ParkeKeyframeChoice ch;
+    parke_keyframe_choice_reset(&ch);
+    ParkeFitResult prev, fit;
+    int have_prev = 0, done = 0, ret = 0;
+    for (int i = 0; !done; i++) {
+        if (i == lv->nbuf) {
+            if (lv->nbuf == lv->cap || lv->eof)
+                break;
+            if ((ret = parke_live_read_slot(lv, err, errlen)) == PARKE_ERR_EOF) {
+                lv->eof = 1;
+                break;
+            }
+            if (ret < 0)
+                return ret;
+        }
+        LiveSlot *s = &lv->slots[i];
+        if (!s->res.found || generic_fit(lv, s->res.pts, have_prev ? &prev : NULL, &fit) < 0) {
+            have_prev = 0;
+            continue;
+        }
+        ParkeKeyframeScore sc;
+        parke_keyframe_score(&lv->s.key, &s->pic, s->res.pts, &fit, &sc);
+        done = parke_keyframe_choice_offer(&ch, &lv->s.key, i, &sc);
+        prev = fit;
+        have_prev = 1;
+    }
+    if (ch.best < 0)
+        return 0;
+    return build_keyframe(lv, &lv->slots[ch.best], &ch.best_score, reason, err, errlen);
+}

@@ -1,0 +1,152 @@
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "parke/common.h"
+#include "project.h"
+#include "track_params.h"
+
+#define NPOSE 6
+#define NPARAM (NPOSE + PARKE_MAX_UNITS)
+
+struct ParkeTrackParams {
+    const ParkeModel *m;
+    ParkeTrackSettings s;
+    int have;                  /* prev and the filter state are valid */
+    ParkeFitResult prev;       /* last raw fit: the warm start */
+    double x[NPARAM], dx[NPARAM];   /* filtered value and speed, per parameter */
+    uint8_t bypass[PARKE_MAX_UNITS];
+    double face_w;             /* pixels, for tx/ty speed units */
+};
+
+void parke_track_default_settings(ParkeTrackSettings *s)
+{
+    parke_fit_default_settings(&s->fit);
+    s->fit.fit_su = 0;
+    s->fit.max_iter = 20;
+    s->smooth = 1;
+    s->rate = 25;
+    s->min_cutoff = 3;
+    s->beta = 2;
+    s->d_cutoff = 2;
+}
+
+int parke_track_params_new(ParkeTrackParams **out, const ParkeModel *specific,
+                           const ParkeTrackSettings *s)
+{
+    *out = NULL;
+    ParkeTrackSettings def;
+    if (!s) {
+        parke_track_default_settings(&def);
+        s = &def;
+    }
+    if (!specific || !(s->rate > 0) || !(s->min_cutoff > 0) || !(s->beta >= 0) ||
+        !(s->d_cutoff > 0) || specific->nunits > PARKE_MAX_UNITS)
+        return PARKE_ERR(EINVAL);
+    ParkeTrackParams *t = calloc(1, sizeof(*t));
+    if (!t)
+        return PARKE_ERR(ENOMEM);
+    t->m = specific;
+    t->s = *s;
+    t->s.fit.init = NULL;
+    for (uint32_t u = 0; u < specific->nunits; u++)
+        t->bypass[u] = !strncmp(specific->units[u].name, "AU45", 4);
+    *out = t;
+    return 0;
+}
+
+void parke_track_params_free(ParkeTrackParams **t)
+{
+    free(*t);
+    *t = NULL;
+}
+
+void parke_track_params_reset(ParkeTrackParams *t)
+{
+    t->have = 0;
+}
+
+/* Parameters in the units the speeds are measured in (header). */
+static void to_vector(const ParkeTrackParams *t, const ParkeFitResult *f, double *v)
+{
+    double k = 180 / M_PI;
+    v[0] = f->pose.yaw * k;
+    v[1] = f->pose.pitch * k;
+    v[2] = f->pose.roll * k;
+    v[3] = f->pose.tx * 100 / t->face_w;
+    v[4] = f->pose.ty * 100 / t->face_w;
+    v[5] = log(f->pose.scale) * 100;
+    for (uint32_t u = 0; u < t->m->nunits; u++)
+        v[NPOSE + u] = f->unit[u] * 100;
+}
+
+static void from_vector(const ParkeTrackParams *t, const double *v, ParkeFitResult *f)
+{
+    double k = M_PI / 180;
+    f->pose.yaw = v[0] * k;
+    f->pose.pitch = v[1] * k;
+    f->pose.roll = v[2] * k;
+    f->pose.tx = v[3] * t->face_w / 100;
+    f->pose.ty = v[4] * t->face_w / 100;
+    f->pose.scale = exp(v[5] / 100);
+    for (uint32_t u = 0; u < t->m->nunits; u++)
+        f->unit[u] = v[NPOSE + u] / 100;
+}
+
+static double alpha(double cutoff, double rate)
+{
+    double tau = 1 / (2 * M_PI * cutoff);
+    return 1 / (1 + tau * rate);
+}
+
+/* One-euro step over every parameter (Casiez et al. 2012). */
+static void filter(ParkeTrackParams *t, const double *v)
+{
+    int n = NPOSE + (int)t->m->nunits;
+    double ad = alpha(t->s.d_cutoff, t->s.rate);
+    for (int i = 0; i < n; i++) {
+        if (i >= NPOSE && t->bypass[i - NPOSE]) {
+            t->x[i] = v[i];
+            continue;
+        }
+        double d = (v[i] - t->x[i]) * t->s.rate;
+        t->dx[i] += ad * (d - t->dx[i]);
+        double a = alpha(t->s.min_cutoff + t->s.beta * fabs(t->dx[i]), t->s.rate);
+        t->x[i] += a * (v[i] - t->x[i]);
+    }
+}
+
+int parke_track_params_frame(ParkeTrackParams *t, const float lm[PARKE_NUM_LANDMARKS][2],
+                             ParkeFitResult *raw, ParkeFitResult *out)
+{
+    ParkeFitSettings fs = t->s.fit;
+    fs.init = t->have ? &t->prev : NULL;
+    ParkeFitResult fit;
+    int ret = parke_fit_landmarks(t->m, lm, &fs, &fit);
+    if (ret < 0) {
+        t->have = 0;
+        return ret;
+    }
+    if (raw)
+        *raw = fit;
+    *out = fit;
+    if (t->s.smooth) {
+        double v[NPARAM];
+        if (!t->have) {
+            t->face_w = hypot(lm[16][0] - lm[0][0], lm[16][1] - lm[0][1]);
+            if (!(t->face_w > 1))
+                t->face_w = 1;
+        }
+        to_vector(t, &fit, v);
+        if (!t->have) {
+            memcpy(t->x, v, sizeof(v));
+            memset(t->dx, 0, sizeof(t->dx));
+        } else {
+            filter(t, v);
+        }
+        from_vector(t, t->x, out);
+    }
+    t->prev = fit;
+    t->have = 1;
+    return 0;
+}
