@@ -998,8 +998,10 @@ static void build_mouth_inside(void)
         const double jw = up > 0 ? 1.0 : up < 0 ? 0.0 : 0.5;
         const int fl = F_CAVITY | (up > 0 ? F_LOWER : 0);
         r1[i] = add_part_vert(v->p[0] * 0.92, v->p[1] + 9 * up, v->p[2] + 4, fl, jw);
-        r2[i] = add_part_vert(v->p[0] * 0.8, mid[1] + 14 * up, mid[2] + 20 + 0.01 * v->p[0] * v->p[0],
-                              fl, jw);
+        /* The floor of the bag rises in the middle: the tongue. */
+        const double tongue = up > 0 ? 7.0 * bump(v->p[0] / 20.0) : 0.0;
+        r2[i] = add_part_vert(v->p[0] * 0.8, mid[1] + 14 * up - tongue,
+                              mid[2] + 20 + 0.01 * v->p[0] * v->p[0], fl, jw);
     }
     const int back_v = add_part_vert(0, mid[1] + 3, mid[2] + 42, F_CAVITY, 0.4);
     /* The bag continues the lip surface, so it uses each inner lip edge in
