@@ -4,29 +4,7 @@
  */
 #include "render_internal.h"
 
-/* Bilinear sample without clamping, for (s, r) = (u, v) - 1/2 texel known to
- * be inside [0, (w-1) << 16] x [0, (h-1) << 16]; equals parke_sample_bilinear. */
-static inline uint8_t sample_inside(const uint8_t *tex, ptrdiff_t stride, int64_t s, int64_t r)
-{
-    const uint8_t *p = tex + (r >> 16) * stride + (s >> 16);
-    int fx = (int)(s >> 12) & 15, fy = (int)(r >> 12) & 15;
-    int a = (p[0] << 4) + (p[1] - p[0]) * fx;
-    int b = (p[stride] << 4) + (p[stride + 1] - p[stride]) * fx;
-    return (uint8_t)(((a << 4) + (b - a) * fy + 128) >> 8);
-}
-
-/* Both ends of the span sample inside the texture (the coordinates are
- * affine along the span, so every pixel between does too). */
-static int span_inside(const ParkeTexPlane *t, int64_t u0, int64_t v0, int64_t gu, int64_t gv,
-                       int n)
-{
-    int64_t u1 = u0 + gu * (n - 1), v1 = v0 + gv * (n - 1);
-    int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
-    return u0 >= 32768 && u1 >= 32768 && u0 <= hu && u1 <= hu &&
-           v0 >= 32768 && v1 >= 32768 && v0 <= hv && v1 <= hv;
-}
-
-static void warp_span(void *vc, int y, int x0, int x1)
+void parke_render_warp_span_c(void *vc, int y, int x0, int x1)
 {
     const ParkeWarpSpan *c = vc;
     int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
@@ -34,21 +12,21 @@ static void warp_span(void *vc, int y, int x0, int x1)
     uint8_t *d0 = c->dst[0] + y * c->dst_stride;
     uint8_t *d1 = c->nplanes > 1 ? c->dst[1] + y * c->dst_stride : NULL;
     const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
-    if (span_inside(t0, u, v, gu, gv, x1 - x0)) {
+    if (parke_span_inside(t0, u, v, gu, gv, x1 - x0)) {
         /* locals: the stores through d0 could alias *t0 for the compiler */
         int64_t s = u - 32768, r = v - 32768;
         const uint8_t *p0 = t0->data;
         ptrdiff_t s0 = t0->stride;
         if (!d1) {
             for (int x = x0; x < x1; x++, s += gu, r += gv)
-                d0[x] = sample_inside(p0, s0, s, r);
+                d0[x] = parke_sample_inside(p0, s0, s, r);
             return;
         }
         const uint8_t *p1 = t1->data;
         ptrdiff_t s1 = t1->stride;
         for (int x = x0; x < x1; x++, s += gu, r += gv) {
-            d0[x] = sample_inside(p0, s0, s, r);
-            d1[x] = sample_inside(p1, s1, s, r);
+            d0[x] = parke_sample_inside(p0, s0, s, r);
+            d1[x] = parke_sample_inside(p1, s1, s, r);
         }
         return;
     }
@@ -131,9 +109,17 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     }
 }
 
-void parke_render_dsp_init(ParkeRenderDSP *dsp)
+void parke_render_dsp_init_c(ParkeRenderDSP *dsp)
 {
-    dsp->warp_span = warp_span;
+    dsp->warp_span = parke_render_warp_span_c;
     dsp->head_span_luma = head_span_luma;
     dsp->head_span_chroma = head_span_chroma;
+}
+
+void parke_render_dsp_init(ParkeRenderDSP *dsp)
+{
+    parke_render_dsp_init_c(dsp);
+#if defined(__SSE2__)
+    dsp->warp_span = parke_render_warp_span_sse2;
+#endif
 }

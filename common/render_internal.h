@@ -42,6 +42,28 @@ static inline uint8_t parke_sample_bilinear(const ParkeTexPlane *t, int64_t u, i
     return (uint8_t)((a * (16 - fy) + b * fy + 128) >> 8);
 }
 
+/* Bilinear sample without clamping, for (s, r) = (u, v) - 1/2 texel known to
+ * be inside [0, (w-1) << 16] x [0, (h-1) << 16]; equals parke_sample_bilinear. */
+static inline uint8_t parke_sample_inside(const uint8_t *tex, ptrdiff_t stride, int64_t s, int64_t r)
+{
+    const uint8_t *p = tex + (r >> 16) * stride + (s >> 16);
+    int fx = (int)(s >> 12) & 15, fy = (int)(r >> 12) & 15;
+    int a = (p[0] << 4) + (p[1] - p[0]) * fx;
+    int b = (p[stride] << 4) + (p[stride + 1] - p[stride]) * fx;
+    return (uint8_t)(((a << 4) + (b - a) * fy + 128) >> 8);
+}
+
+/* Both ends of the span sample inside the texture (the coordinates are
+ * affine along the span, so every pixel between does too). */
+static inline int parke_span_inside(const ParkeTexPlane *t, int64_t u0, int64_t v0, int64_t gu, int64_t gv,
+                       int n)
+{
+    int64_t u1 = u0 + gu * (n - 1), v1 = v0 + gv * (n - 1);
+    int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
+    return u0 >= 32768 && u1 >= 32768 && u0 <= hu && u1 <= hu &&
+           v0 >= 32768 && v1 >= 32768 && v0 <= hv && v1 <= hv;
+}
+
 /* State of one head triangle while its spans are drawn. */
 typedef struct ParkeHeadSpan {
     ParkePlane u, v, z, zk;
@@ -71,14 +93,18 @@ typedef struct ParkeWarpSpan {
     const ParkeTexPlane *tex[2];
 } ParkeWarpSpan;
 
-/* Hot kernels, filled by parke_render_dsp_init (C versions; SIMD later). */
+/* Hot kernels, filled by parke_render_dsp_init: the C versions, or SIMD
+ * ones that must give the same bytes (test_raster compares them). */
 typedef struct ParkeRenderDSP {
     ParkeSpanFn warp_span;       /* ctx: ParkeWarpSpan */
     ParkeSpanFn head_span_luma;  /* ctx: ParkeHeadSpan */
     ParkeSpanFn head_span_chroma;
 } ParkeRenderDSP;
 
-void parke_render_dsp_init(ParkeRenderDSP *dsp);
+void parke_render_dsp_init(ParkeRenderDSP *dsp);      /* the best for this CPU */
+void parke_render_dsp_init_c(ParkeRenderDSP *dsp);    /* plain C */
+void parke_render_warp_span_c(void *ctx, int y, int x0, int x1);
+void parke_render_warp_span_sse2(void *ctx, int y, int x0, int x1);
 void parke_head_fill_init(ParkeHeadSpan *c);
 
 struct ParkeRenderer {

@@ -268,17 +268,35 @@ static void test_plane_stepping_and_accuracy(void **state)
     assert_true(drawn > 100);
 }
 
-/* The DSP warp kernel equals direct per-pixel evaluation (checkasm-style). */
-static void test_warp_kernel_matches_direct(void **state)
+/* The DSP warp kernels (C and the one for this CPU) equal direct per-pixel
+ * evaluation (checkasm-style). */
+/* Direct evaluation of both planes of a two-plane warp span. */
+static void direct2_span(void *ctx, int y, int x0, int x1)
 {
-    (void)state;
+    const ParkeWarpSpan *w = ctx;
+    for (int x = x0; x < x1; x++) {
+        int64_t u = parke_plane_at(&w->u, x, y), v = parke_plane_at(&w->v, x, y);
+        w->dst[0][y * w->dst_stride + x] = parke_sample_bilinear(w->tex[0], u, v);
+        w->dst[1][y * w->dst_stride + x] = parke_sample_bilinear(w->tex[1], u, v);
+    }
+}
+
+static void check_warp_kernel(int simd)
+{
     unsigned st = seed_from_env();
-    static uint8_t tex[(GW + 1) * (GH + 1)], d0[GW * GH], d1[GW * GH];
-    for (size_t i = 0; i < sizeof(tex); i++)
+    static uint8_t tex[(GW + 1) * (GH + 1)], tex2[(GW + 1) * (GH + 1)], d0[GW * GH], d1[GW * GH];
+    static uint8_t e0[GW * GH], e1[GW * GH];
+    for (size_t i = 0; i < sizeof(tex); i++) {
         tex[i] = (uint8_t)irand(&st, 0, 255);
-    ParkeTexPlane tp = { tex, GW + 1, GW, GH };
+        tex2[i] = (uint8_t)irand(&st, 0, 255);
+    }
+    ParkeTexPlane tp = { tex, GW + 1, GW, GH }, tp2 = { tex2, GW + 1, GW, GH };
     ParkeRenderDSP dsp;
-    parke_render_dsp_init(&dsp);
+    if (simd)
+        parke_render_dsp_init(&dsp);
+    else
+        parke_render_dsp_init_c(&dsp);
+    printf("warp kernel: %s\n", dsp.warp_span == parke_render_warp_span_c ? "C" : "SIMD");
     for (int i = 0; i < 500; i++) {
         int32_t x[3], y[3], u[3], v[3];
         for (int k = 0; k < 3; k++) {
@@ -303,7 +321,32 @@ static void test_warp_kernel_matches_direct(void **state)
         parke_raster_scan(&rt2, check_span, c);
         free(c);
         assert_memory_equal(d0, d1, sizeof(d0));
+        /* two planes (the chroma case) */
+        ParkeWarpSpan w2 = w;
+        w2.nplanes = 2;
+        w2.dst[0] = d0, w2.dst[1] = d1;
+        w2.tex[1] = &tp2;
+        ParkeRasterTri rt3 = rt2;
+        memset(d0, 0, sizeof(d0));
+        memset(d1, 0, sizeof(d1));
+        parke_raster_setup(&rt, x, y, 4, GW, GH);
+        parke_raster_scan(&rt, dsp.warp_span, &w2);
+        ParkeWarpSpan we = w2;
+        we.dst[0] = e0, we.dst[1] = e1;
+        memset(e0, 0, sizeof(e0));
+        memset(e1, 0, sizeof(e1));
+        parke_raster_setup(&rt3, x, y, 4, GW, GH);
+        parke_raster_scan(&rt3, direct2_span, &we);
+        assert_memory_equal(d0, e0, sizeof(d0));
+        assert_memory_equal(d1, e1, sizeof(d1));
     }
+}
+
+static void test_warp_kernel_matches_direct(void **state)
+{
+    (void)state;
+    check_warp_kernel(0);
+    check_warp_kernel(1);
 }
 
 int main(void)
