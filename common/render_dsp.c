@@ -43,8 +43,8 @@ static int32_t clamp_depth(int64_t z)
                      : z > PARKE_DEPTH_LIMIT ? PARKE_DEPTH_LIMIT : z);
 }
 
-/* Did the keyframe see the surface at luma texel position (u, v) (Q16 luma
- * texels >> shift_extra) with keyframe depth zk (Q17 mm)? */
+/* Did the keyframe see the surface at luma texel (tx, ty), keyframe depth
+ * zk (Q17 mm)?  docs/renderer.md §6.2 step 2. */
 static int seen(const ParkeHeadSpan *c, int64_t tx, int64_t ty, int64_t zk)
 {
     tx = tx < -1 ? -1 : tx > c->dw ? c->dw : tx;
