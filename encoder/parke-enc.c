@@ -290,8 +290,8 @@ static void source_close(Source *src)
     parke_picture_free(&src->photo);
 }
 
-/* Messages of reserved types (5.1): unfragmented (type 0), a texture_patch
- * of a later version (type 8), and a fragmented one (type 9). */
+/* Messages of reserved types (5.1): unfragmented (types 0 and 9) and a
+ * fragmented texture_patch of a later version (type 8). */
 static int send_reserved(ParkeStreamWriter *w)
 {
     static uint8_t junk[2500];
@@ -299,9 +299,9 @@ static int send_reserved(ParkeStreamWriter *w)
         junk[i] = (uint8_t)(i * 37 + (i >> 3));
     int ret = parke_stream_writer_send_raw(w, 0, junk, 40);
     if (ret >= 0)
-        ret = parke_stream_writer_send_raw(w, PARKE_PKT_TEXTURE_PATCH, junk, 300);
+        ret = parke_stream_writer_send_raw(w, PARKE_PKT_TEXTURE_PATCH, junk, sizeof(junk));
     if (ret >= 0)
-        ret = parke_stream_writer_send_raw(w, 9, junk, sizeof(junk));
+        ret = parke_stream_writer_send_raw(w, 9, junk, 300);
     return ret;
 }
 
