@@ -1143,6 +1143,13 @@ static double brow_band(double y)   /* 1 over the brows, fading to the lids and 
     return smooth(-9, -24, y) * smooth(-110, -55, y);
 }
 
+/* 1 inside the ellipse of radius r0 (in units of the ellipse u^2 + w^2 = 1),
+ * falling smoothly to 0 at r1. */
+static double plateau(double u, double w, double r0, double r1)
+{
+    return 1.0 - smooth(r0, r1, sqrt(u * u + w * w));
+}
+
 /* AU1, AU2, AU4, AU5: brows and upper lids. */
 static void upper_face_disp(int u, int i, double *d)
 {
@@ -1180,7 +1187,7 @@ static void lower_face_disp(int u, int i, double *d)
     anchor(i, &x, &y);
     const double ax = fabs(x), sx = x < 0 ? -1 : 1, ym = y_mouth_mid(), xc = lm[64][0];
     const int face = is_face(i), eyeball = V[i].flags & F_EYEBALL;
-    const double lips = ellipse_bump(x, y, 0, ym, xc + 12, 20);
+    const double lips = plateau(x / (xc + 8), (y - ym) / 16, 0.75, 1.3);   /* 0.8 at the corners */
     switch (u) {
     case 4:   /* AU10 upper lip raiser */
         if (face && !eyeball && !lower_side(i) && !(V[i].flags & F_TEETH_UP))
@@ -1190,7 +1197,7 @@ static void lower_face_disp(int u, int i, double *d)
         const double s = u == 5 ? 1 : -1;
         if (face && !eyeball && !(V[i].flags & (F_TEETH_UP | F_TEETH_LO)) && x * s > 0) {
             const double w = gauss(ax - 26.5, y - 67.8, 15), c = gauss(ax - 40, y - 18, 18);
-            d[0] = s * 6.0 * w, d[1] = -5.0 * w - 2.0 * c, d[2] = 2.0 * w - 1.5 * c;
+            d[0] = s * 6.5 * w, d[1] = -5.5 * w - 2.0 * c, d[2] = 2.0 * w - 1.5 * c;
         }
         break;
     }
@@ -1299,7 +1306,7 @@ static void shape_disp(int u, int i, double *d)
         d[1] = 3.0 * smooth(-12, 25, y) * (1 - smooth(36, 46, y)) * bump(x / 22);
         break;
     case 5:   /* SU_nose_width */
-        d[0] = 0.12 * x * ellipse_bump(x, y, 0, 30, 25, 15);
+        d[0] = 0.1 * x * plateau(x / 25, (y - 30) / 15, 0.5, 1.1);
         break;
     case 6:   /* SU_nose_depth */
         if (V[i].flags & F_CHART)
@@ -1312,7 +1319,7 @@ static void shape_disp(int u, int i, double *d)
         d[1] = 3.0 * eye_region(x, y);
         break;
     case 9:   /* SU_mouth_width */
-        d[0] = 0.08 * x * ellipse_bump(x, y, 0, ym, 45, 22);
+        d[0] = 0.075 * x * plateau(x / 40, (y - ym) / 22, 0.75, 1.25);
         break;
     case 10:  /* SU_mouth_height */
         d[1] = 3.0 * ellipse_bump(x, y, 0, ym, 42, 24);
