@@ -1143,6 +1143,17 @@ static double brow_band(double y)   /* 1 over the brows, fading to the lids and 
     return smooth(-9, -24, y) * smooth(-110, -55, y);
 }
 
+/* The mouth corner (subject's left), between the outer and inner corners. */
+static double corner_x(void)
+{
+    return (lm[54][0] + lm[64][0]) / 2;
+}
+
+static double corner_y(void)
+{
+    return (lm[54][1] + lm[64][1]) / 2;
+}
+
 /* 1 inside the ellipse of radius r0 (in units of the ellipse u^2 + w^2 = 1),
  * falling smoothly to 0 at r1. */
 static double plateau(double u, double w, double r0, double r1)
@@ -1196,14 +1207,14 @@ static void lower_face_disp(int u, int i, double *d)
     case 5: case 6: { /* AU12L, AU12R lip corner puller (L: the subject's left, x > 0) */
         const double s = u == 5 ? 1 : -1;
         if (face && !eyeball && !(V[i].flags & (F_TEETH_UP | F_TEETH_LO)) && x * s > 0) {
-            const double w = gauss(ax - 26.5, y - 67.8, 15), c = gauss(ax - 40, y - 18, 18);
+            const double w = gauss(ax - corner_x(), y - corner_y(), 15), c = gauss(ax - 40, y - 14, 18);
             d[0] = s * 6.5 * w, d[1] = -5.5 * w - 2.0 * c, d[2] = 2.0 * w - 1.5 * c;
         }
         break;
     }
     case 7:   /* AU15 lip corner depressor */
         if (face && !eyeball && !(V[i].flags & (F_TEETH_UP | F_TEETH_LO))) {
-            const double w = gauss(ax - 26.5, y - 67.8, 14);
+            const double w = gauss(ax - corner_x(), y - corner_y(), 14);
             d[0] = sx * 1.0 * w, d[1] = 4.5 * w;
         }
         break;

@@ -145,10 +145,21 @@ static void test_builtin_lips_and_lids(void **state)
     moved(m, au26, up, a);
     moved(m, au26, lo, b);
     printf("AU26: lips %.1f mm apart\n", dist(a, b));
-    assert_true(dist(a, b) > 12 && dist(a, b) < 25);
+    assert_true(dist(a, b) >= 15 && dist(a, b) <= 21);   /* 15-20 mm at the incisors */
     moved(m, au25, up, a);
     moved(m, au25, lo, b);
     assert_true(dist(a, b) > 2);
+    /* AU12L pulls the subject's left mouth corner (54, x > 0) 8-10 mm up and
+     * out, and leaves the right one (48) alone. */
+    const int au12l = parke_model_find_unit(m, "AU12L");
+    const int c54 = m->landmarks[54].v[0], c48 = m->landmarks[48].v[0];
+    moved(m, au12l, c54, a);
+    const double p54[3] = { vmm(m, c54, 0), vmm(m, c54, 1), vmm(m, c54, 2) };
+    printf("AU12L: corner moves %.1f mm\n", dist(a, p54));
+    assert_true(dist(a, p54) >= 8 && dist(a, p54) <= 10);
+    assert_true(a[0] > p54[0] && a[1] < p54[1]);
+    moved(m, au12l, c48, a);
+    assert_true(a[0] == vmm(m, c48, 0) && a[1] == vmm(m, c48, 1));
     /* AU45L puts the left upper lid (43, 44) onto the lower lid (47, 46). */
     const int au45l = parke_model_find_unit(m, "AU45L");
     static const int pairs[2][2] = { { 43, 47 }, { 44, 46 } };
