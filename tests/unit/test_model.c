@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -39,6 +40,27 @@ static int face_triangle(const ParkeModel *m, const ParkeTriangle *t)
         x += vmm(m, t->v[k], 0) / 3, y += vmm(m, t->v[k], 1) / 3, z += vmm(m, t->v[k], 2) / 3;
     return (t->material == PARKE_MAT_SKIN || t->material == PARKE_MAT_LIP)
         && y > -80 && y < 110 && z < -25 && x > -80 && x < 80;
+}
+
+static void *get_builtin(void *arg)
+{
+    *(const ParkeModel **)arg = parke_model_builtin();
+    return NULL;
+}
+
+/* Many threads asking at once all get the one model. */
+static void test_builtin_threads(void **state)
+{
+    (void)state;
+    pthread_t th[8];
+    const ParkeModel *got[8];
+    for (int i = 0; i < 8; i++)
+        assert_int_equal(pthread_create(&th[i], NULL, get_builtin, &got[i]), 0);
+    for (int i = 0; i < 8; i++) {
+        pthread_join(th[i], NULL);
+        assert_non_null(got[i]);
+        assert_true(got[i] == got[0]);
+    }
 }
 
 static void test_builtin_counts(void **state)
@@ -638,6 +660,7 @@ static void test_load(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_builtin_threads),
         cmocka_unit_test(test_builtin_counts),
         cmocka_unit_test(test_builtin_landmarks),
         cmocka_unit_test(test_builtin_units),
