@@ -166,6 +166,8 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
     f->t_fit = t1 - t0;
     if (lv->s.refine_every > 0 && lv->face_frames % lv->s.refine_every == 0) {
         parke_face_region_mask(s->res.pts, 0.9, s->pic.w, s->pic.h, lv->mask, NULL);
+        if (!lv->s.refine_mouth)
+            parke_face_region_cut_mouth(s->res.pts, 1.3, s->pic.w, s->pic.h, lv->mask);
         f->refined = parke_refiner_run(lv->refiner, &s->pic, lv->mask, &f->pose, f->au, f->nau,
                                        &f->refine) == 0;
         f->t_refine = now() - t1;

@@ -52,6 +52,8 @@ typedef struct ParkeLiveSettings {
     ParkeTrackSettings track;    /* defaults; rate set from the input */
     ParkeRefineSettings refine;
     int refine_every;            /* refine every n-th face frame, 0 = never; default 1 */
+    int refine_mouth;            /* 0 (default): the mouth opening is left out of the
+                                  * photometric error (refine_abs.h says why) */
     int identity_check;          /* 1 (default): check a returning face */
     double scene_diff;           /* mean |grey difference| of the background thumbnail
                                   * that counts as another scene; default 28 */

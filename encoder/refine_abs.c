@@ -396,37 +396,56 @@ static int inside(const double (*p)[2], int n, double x, double y)
     return in;
 }
 
-long parke_face_region_mask(const float lm[PARKE_NUM_LANDMARKS][2], double shrink, int w, int h,
-                            uint8_t *mask, int box[4])
+/* Rasterise polygon poly (n points) scaled by `scale` about its centroid
+ * into mask with `value`; returns the pixels set and the bounding box. */
+static long fill_polygon(double (*poly)[2], int n, double scale, int w, int h, uint8_t *mask,
+                         uint8_t value, int box[4])
 {
-    double poly[27][2], cx = 0, cy = 0;
-    int n = 0;
-    for (int i = 0; i <= 16; i++, n++)
-        poly[n][0] = lm[i][0], poly[n][1] = lm[i][1];
-    for (int i = 26; i >= 17; i--, n++)
-        poly[n][0] = lm[i][0], poly[n][1] = lm[i][1];
+    double cx = 0, cy = 0;
     for (int i = 0; i < n; i++)
         cx += poly[i][0] / n, cy += poly[i][1] / n;
     double l = INFINITY, t = INFINITY, rr = -INFINITY, b = -INFINITY;
     for (int i = 0; i < n; i++) {
-        poly[i][0] = cx + shrink * (poly[i][0] - cx);
-        poly[i][1] = cy + shrink * (poly[i][1] - cy);
+        poly[i][0] = cx + scale * (poly[i][0] - cx);
+        poly[i][1] = cy + scale * (poly[i][1] - cy);
         l = fmin(l, poly[i][0]), rr = fmax(rr, poly[i][0]);
         t = fmin(t, poly[i][1]), b = fmax(b, poly[i][1]);
     }
-    memset(mask, 0, (size_t)w * h);
     int x0 = isfinite(l) ? (int)fmax(0, floor(l)) : 0, x1 = isfinite(rr) ? (int)fmin(w, ceil(rr)) : 0;
     int y0 = isfinite(t) ? (int)fmax(0, floor(t)) : 0, y1 = isfinite(b) ? (int)fmin(h, ceil(b)) : 0;
     long count = 0;
     for (int y = y0; y < y1; y++) {
         for (int x = x0; x < x1; x++) {
-            uint8_t v = (uint8_t)inside(poly, n, x + 0.5, y + 0.5);
-            mask[(size_t)y * w + x] = v;
-            count += v;
+            if (inside(poly, n, x + 0.5, y + 0.5)) {
+                mask[(size_t)y * w + x] = value;
+                count++;
+            }
         }
     }
     if (box) {
         box[0] = x0, box[1] = y0, box[2] = x1 > x0 ? x1 : x0, box[3] = y1 > y0 ? y1 : y0;
     }
     return count;
+}
+
+long parke_face_region_mask(const float lm[PARKE_NUM_LANDMARKS][2], double shrink, int w, int h,
+                            uint8_t *mask, int box[4])
+{
+    double poly[27][2];
+    int n = 0;
+    for (int i = 0; i <= 16; i++, n++)
+        poly[n][0] = lm[i][0], poly[n][1] = lm[i][1];
+    for (int i = 26; i >= 17; i--, n++)
+        poly[n][0] = lm[i][0], poly[n][1] = lm[i][1];
+    memset(mask, 0, (size_t)w * h);
+    return fill_polygon(poly, n, shrink, w, h, mask, 1, box);
+}
+
+long parke_face_region_cut_mouth(const float lm[PARKE_NUM_LANDMARKS][2], double grow, int w,
+                                 int h, uint8_t *mask)
+{
+    double poly[8][2];
+    for (int i = 0; i < 8; i++)
+        poly[i][0] = lm[60 + i][0], poly[i][1] = lm[60 + i][1];
+    return fill_polygon(poly, 8, grow, w, h, mask, 0, NULL);
 }

@@ -78,5 +78,14 @@ int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t 
  */
 long parke_face_region_mask(const float lm[PARKE_NUM_LANDMARKS][2], double shrink, int w, int h,
                             uint8_t *mask, int box[4]);
+/*
+ * Take the mouth opening out of a mask: the inner-lip polygon (60..67) grown
+ * by `grow` about its centroid (e.g. 1.3) is set to 0.  The model's mouth
+ * interior (fill colours, two rows of teeth) is not the speaker's, so there
+ * the photometric error would favour a closed mouth.  Returns the pixels
+ * cleared.
+ */
+long parke_face_region_cut_mouth(const float lm[PARKE_NUM_LANDMARKS][2], double grow, int w,
+                                 int h, uint8_t *mask);
 
 #endif

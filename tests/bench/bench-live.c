@@ -222,6 +222,10 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--sheet") && i + 1 < argc) sheet = argv[++i];
         else if (!strcmp(argv[i], "--every") && i + 1 < argc) ls.refine_every = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--no-refine")) ls.refine_every = 0;
+        else if (!strcmp(argv[i], "--mouth")) ls.refine_mouth = 1;
+        else if (!strcmp(argv[i], "--aus") && i + 1 < argc) ls.refine.aus = argv[++i];
+        else if (!strcmp(argv[i], "--iter") && i + 1 < argc) ls.refine.iterations = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);
         else data = argv[i];
     }
     header();

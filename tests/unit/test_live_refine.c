@@ -1,0 +1,158 @@
+/*
+ * Analysis by synthesis (encoder/refine_abs.h): on a synthetic frame drawn by
+ * the renderer itself at a known pose and mouth opening, refinement from a
+ * perturbed start lowers the photometric error and moves towards the truth;
+ * it never makes the error worse; the face mask covers the face; bad
+ * arguments are refused.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fit.h"
+#include "project.h"
+#include "refine_abs.h"
+#include "render.h"
+#include "testface.h"
+
+typedef struct Scene {
+    const ParkeModel *m;
+    ParkePicture key, frame;
+    float lm[68][2];
+    ParkePose pose, truth;
+    int32_t au[PARKE_MAX_UNITS], truth_au[PARKE_MAX_UNITS];
+    int nau;
+    uint8_t *mask;
+} Scene;
+
+/* Keyframe: the test face; frame: the renderer's own picture at `truth`. */
+static void make_scene(Scene *s)
+{
+    memset(s, 0, sizeof(*s));
+    s->m = parke_model_builtin();
+    assert_non_null(s->m);
+    assert_int_equal(parke_testface_draw(s->m, 320, 240, NULL, &s->key, s->lm), 0);
+    ParkeFitSettings fs;
+    parke_fit_default_settings(&fs);
+    fs.fit_su = 0;
+    ParkeFitResult fit;
+    assert_int_equal(parke_fit_landmarks(s->m, s->lm, &fs, &fit), 0);
+    s->nau = parke_model_num_aus(s->m);
+    assert_int_equal(parke_fit_to_fixed(s->m, &fit, &s->pose, s->au, s->nau), 0);
+    ParkeRenderer *r;
+    assert_int_equal(parke_renderer_create(NULL, &r), 0);
+    assert_int_equal(parke_renderer_set_keyframe(r, s->m, &s->key, &s->pose, s->au, s->nau, 0), 0);
+    s->truth = s->pose;
+    memcpy(s->truth_au, s->au, sizeof(s->au));
+    s->truth.yaw += 65536 * 3 / 360;          /* 3 degrees */
+    s->truth.tx += 2 * 65536;                 /* 2 pixels */
+    int au26 = parke_model_find_unit(s->m, "AU26");
+    assert_true(au26 >= 0);
+    s->truth_au[au26] = 2048;                 /* mouth half open */
+    assert_int_equal(parke_picture_alloc(&s->frame, 320, 240), 0);
+    assert_int_equal(parke_renderer_draw(r, &s->truth, s->truth_au, s->nau, &s->frame), 0);
+    parke_renderer_free(&r);
+    s->mask = malloc(320 * 240);
+    assert_non_null(s->mask);
+    assert_true(parke_face_region_mask(s->lm, 0.9, 320, 240, s->mask, NULL) > 2000);
+}
+
+static void free_scene(Scene *s)
+{
+    parke_picture_free(&s->key);
+    parke_picture_free(&s->frame);
+    free(s->mask);
+}
+
+static void test_refine_moves_to_truth(void **state)
+{
+    (void)state;
+    Scene s;
+    make_scene(&s);
+    ParkeRefineSettings rs;
+    parke_refine_default_settings(&rs);
+    rs.iterations = 8;
+    rs.prior = 0.01;
+    ParkeRefiner *r;
+    assert_int_equal(parke_refiner_new(&r, &rs), 0);
+    assert_int_equal(parke_refiner_set_keyframe(r, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
+    ParkePose p = s.pose;
+    int32_t au[PARKE_MAX_UNITS];
+    memcpy(au, s.au, sizeof(au));
+    ParkeRefineStats st;
+    assert_int_equal(parke_refiner_run(r, &s.frame, s.mask, &p, au, s.nau, &st), 0);
+    print_message("mse %.2f -> %.2f in %d steps, %d renders; yaw err %d -> %d, tx err %d -> %d\n",
+                  st.mse_before, st.mse_after, st.iterations, st.renders,
+                  abs(s.pose.yaw - s.truth.yaw), abs(p.yaw - s.truth.yaw),
+                  abs(s.pose.tx - s.truth.tx), abs(p.tx - s.truth.tx));
+    assert_true(st.mse_after < 0.5 * st.mse_before);
+    assert_true(abs(p.tx - s.truth.tx) < abs(s.pose.tx - s.truth.tx) / 2);
+    assert_true(abs(p.yaw - s.truth.yaw) < abs(s.pose.yaw - s.truth.yaw));
+    int au26 = parke_model_find_unit(s.m, "AU26");
+    assert_true(au[au26] > 1024);
+    parke_refiner_free(&r);
+    free_scene(&s);
+}
+
+static void test_refine_never_worse(void **state)
+{
+    (void)state;
+    Scene s;
+    make_scene(&s);
+    ParkeRefiner *r;
+    assert_int_equal(parke_refiner_new(&r, NULL), 0);
+    assert_int_equal(parke_refiner_set_keyframe(r, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
+    /* starting at the truth: nothing to gain, the error must not grow */
+    ParkePose p = s.truth;
+    int32_t au[PARKE_MAX_UNITS];
+    memcpy(au, s.truth_au, sizeof(au));
+    ParkeRefineStats st;
+    assert_int_equal(parke_refiner_run(r, &s.frame, s.mask, &p, au, s.nau, &st), 0);
+    assert_true(st.mse_after <= st.mse_before);
+    assert_true(st.mse_before < 1e-9);
+    /* a frame that is not the face at all (flat grey): still never worse */
+    memset(s.frame.data[0], 128, (size_t)s.frame.stride[0] * s.frame.h);
+    p = s.pose;
+    assert_int_equal(parke_refiner_run(r, &s.frame, s.mask, &p, au, s.nau, &st), 0);
+    assert_true(st.mse_after <= st.mse_before);
+    parke_refiner_free(&r);
+    free_scene(&s);
+}
+
+static void test_refine_bad_arguments(void **state)
+{
+    (void)state;
+    ParkeRefineSettings rs;
+    parke_refine_default_settings(&rs);
+    rs.subsample = 0;
+    ParkeRefiner *r;
+    assert_int_equal(parke_refiner_new(&r, &rs), PARKE_ERR(EINVAL));
+    assert_null(r);
+    assert_int_equal(parke_refiner_new(&r, NULL), 0);
+    ParkePicture pic;
+    assert_int_equal(parke_picture_alloc(&pic, 64, 64), 0);
+    uint8_t mask[64 * 64] = { 0 };
+    ParkePose p = { .scale = 65536 };
+    int32_t au[PARKE_MAX_UNITS] = { 0 };
+    ParkeRefineStats st;
+    /* no keyframe yet */
+    assert_int_equal(parke_refiner_run(r, &pic, mask, &p, au, 17, &st), PARKE_ERR(EINVAL));
+    parke_picture_free(&pic);
+    parke_refiner_free(&r);
+    assert_null(r);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_refine_moves_to_truth),
+        cmocka_unit_test(test_refine_never_worse),
+        cmocka_unit_test(test_refine_bad_arguments),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,136 @@
+/*
+ * Tracking on a real clip (encoder/live.h): the decoder's rendering at the
+ * analysed parameters matches the source over the face box (Y-PSNR above a
+ * generous 24 dB), the mouth-opening AUs follow the speaker's mouth (the
+ * fit shares an opening between AU26 jaw drop and AU27 mouth stretch, so
+ * their sum is compared with the inner-lip distance; AU26 alone must move
+ * too),
+ * refinement never raises the photometric error it measures, and the
+ * refined parameters render at least as close to the source on average.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "keyframe_select.h"
+#include "live.h"
+#include "metrics.h"
+#include "render.h"
+#include "live_test_util.h"
+
+typedef struct Track {
+    int frames, faces, refined, worse;
+    uint64_t sse[2], px;
+    double au26[80], open[80], mar[80];
+} Track;
+
+static uint64_t box_sse(const ParkePicture *a, const ParkePicture *b, const float lm[68][2],
+                        uint64_t *px)
+{
+    float l = lm[0][0], r = l, t = lm[0][1], bo = t;
+    for (int i = 1; i < 68; i++) {
+        l = fminf(l, lm[i][0]), r = fmaxf(r, lm[i][0]);
+        t = fminf(t, lm[i][1]), bo = fmaxf(bo, lm[i][1]);
+    }
+    int x0 = (int)fmaxf(0, l), y0 = (int)fmaxf(0, t);
+    int x1 = (int)fminf((float)a->w, r), y1 = (int)fminf((float)a->h, bo);
+    if (px)
+        *px += (uint64_t)(x1 - x0) * (y1 - y0);
+    return parke_plane_sse(a->data[0] + y0 * a->stride[0] + x0, a->stride[0],
+                           b->data[0] + y0 * b->stride[0] + x0, b->stride[0], x1 - x0, y1 - y0);
+}
+
+static void run(const char *path, Track *tr)
+{
+    char err[512];
+    ParkeLiveSettings ls;
+    parke_live_default_settings(&ls);
+    ParkeLive *lv;
+    assert_int_equal(parke_live_open(&lv, path, NULL, &ls, err, sizeof(err)), 0);
+    ParkeRenderer *ren;
+    assert_int_equal(parke_renderer_create(NULL, &ren), 0);
+    const ParkeMediaInfo *mi = parke_live_info(lv);
+    ParkePicture out;
+    assert_int_equal(parke_picture_alloc(&out, mi->w, mi->h), 0);
+    ParkeLiveFrame f;
+    int au26 = -1, au27 = -1;
+    memset(tr, 0, sizeof(*tr));
+    while (tr->frames < 80 && parke_live_next(lv, &f, err, sizeof(err)) == 0) {
+        tr->frames++;
+        if (f.flags & PARKE_LIVE_KEYFRAME) {
+            const ParkeLiveKeyframe *k = parke_live_keyframe(lv);
+            assert_int_equal(parke_renderer_set_keyframe(ren, k->specific, k->pic, &k->pose, k->au,
+                                                         k->nau, 0), 0);
+            au26 = parke_model_find_unit(k->specific, "AU26");
+            au27 = parke_model_find_unit(k->specific, "AU27");
+        }
+        if (!(f.flags & PARKE_LIVE_FACE))
+            continue;
+        assert_int_equal(parke_renderer_draw(ren, &f.pose_lm, f.au_lm, f.nau, &out), 0);
+        tr->sse[0] += box_sse(f.pic, &out, f.lm, &tr->px);
+        assert_int_equal(parke_renderer_draw(ren, &f.pose, f.au, f.nau, &out), 0);
+        tr->sse[1] += box_sse(f.pic, &out, f.lm, NULL);
+        assert_true(au26 >= 0 && au27 >= 0);
+        tr->au26[tr->faces] = f.au[au26] / 4096.0;
+        tr->open[tr->faces] = (f.au[au26] + f.au[au27]) / 4096.0;
+        tr->mar[tr->faces] = parke_mouth_aspect_ratio(f.lm);
+        tr->faces++;
+        tr->refined += f.refined;
+        tr->worse += f.refined && f.refine.mse_after > f.refine.mse_before;
+    }
+    parke_picture_free(&out);
+    parke_renderer_free(&ren);
+    parke_live_close(&lv);
+}
+
+static double correlation(const double *a, const double *b, int n)
+{
+    double ma = 0, mb = 0, sab = 0, saa = 0, sbb = 0;
+    for (int i = 0; i < n; i++)
+        ma += a[i] / n, mb += b[i] / n;
+    for (int i = 0; i < n; i++) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+        sbb += (b[i] - mb) * (b[i] - mb);
+    }
+    return saa > 0 && sbb > 0 ? sab / sqrt(saa * sbb) : 0;
+}
+
+static void test_grid_tracking(void **state)
+{
+    (void)state;
+    char path[1200];
+    need_clip(path, sizeof(path), "video/grid_bbaf2n.mpg");
+    need_face_models();
+    Track tr;
+    run(path, &tr);
+    double p0 = parke_psnr_from_sse(tr.sse[0], tr.px), p1 = parke_psnr_from_sse(tr.sse[1], tr.px);
+    double lo = 1e9, hi = -1e9;
+    for (int i = 0; i < tr.faces; i++)
+        lo = fmin(lo, tr.au26[i]), hi = fmax(hi, tr.au26[i]);
+    double c = correlation(tr.open, tr.mar, tr.faces);
+    print_message("%d/%d face frames; face box Y-PSNR %.2f dB (landmarks) %.2f dB (refined); "
+                  "AU26 %.2f..%.2f, correlation of AU26 + AU27 with the mouth opening %.2f; %d refined\n",
+                  tr.faces, tr.frames, p0, p1, lo, hi, c, tr.refined);
+    assert_int_equal(tr.frames, 75);
+    assert_true(tr.faces >= 70);
+    assert_true(p0 > 24 && p1 > 24);
+    assert_true(p1 >= p0 - 0.05);       /* refinement helps or is neutral */
+    assert_true(hi - lo > 0.15);        /* the jaw moves with speech */
+    assert_true(c > 0.5);
+    assert_int_equal(tr.worse, 0);
+    assert_true(tr.refined >= 70);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_grid_tracking),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
