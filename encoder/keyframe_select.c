@@ -15,8 +15,8 @@ void parke_keyframe_default_settings(ParkeKeyframeSettings *s)
     s->good = 0.6;
     s->min_frames = 5;
     s->window = 50;
-    s->max_su_rms = 0.9;
-    s->min_ncc = 0.5;
+    s->max_su_rms = 0.4;
+    s->min_ncc = 0.92;
 }
 
 static double dist(const float lm[][2], int a, int b)

@@ -24,7 +24,10 @@
  * deviations), and the face region of the frame is compared with the
  * keyframe's texture rendered at the fitted pose (normalised
  * cross-correlation of the luma, which ignores gain and offset).  Either
- * test failing asks for a new keyframe.
+ * test failing asks for a new keyframe.  On the six GRID speakers (a face
+ * after 20 blank frames, against the keyframe of the clip before): the same
+ * person gave SU rms 0.13-0.22 and correlation 0.96-0.99, another one SU rms
+ * 0.50-0.86 and correlation 0.51-0.89 (18 pairs); the defaults sit between.
  */
 #ifndef PARKE_KEYFRAME_SELECT_H
 #define PARKE_KEYFRAME_SELECT_H
@@ -43,9 +46,10 @@ typedef struct ParkeKeyframeSettings {
     double good;          /* stop the window at this score; default 0.6 */
     int min_frames;       /* frames always looked at before an early stop; default 5 */
     int window;           /* frames looked at at most, >= 1; default 50 (2 s at 25 fps) */
-    double max_su_rms;    /* identity: SU difference that means another person; default 0.9 */
+    double max_su_rms;    /* identity: SU difference that means another person;
+                           * default 0.4 */
     double min_ncc;       /* identity: texture correlation below this is another
-                           * person; default 0.5 */
+                           * person; default 0.92 */
 } ParkeKeyframeSettings;
 
 typedef struct ParkeKeyframeScore {
