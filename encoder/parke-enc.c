@@ -3,6 +3,7 @@
  *
  *   parke-enc --photo PHOTO --landmarks FILE.pts --script FILE -o OUT.parke
  *   parke-enc --testface [--size WxH] --script FILE -o OUT.parke
+ *   parke-enc INPUT -o OUT.parke     (video mode: a clip, "-" = y4m on stdin)
  *
  * Script mode (docs/script-format.md): the photograph is the keyframe, the
  * script gives each frame's pose and action units.  The coding itself is the
@@ -16,6 +17,7 @@
 #include <string.h>
 
 #include "container.h"
+#include "live_encode.h"
 #include "packet.h"
 #include "media.h"
 #include "parke/decoder.h"
@@ -28,6 +30,7 @@
 
 typedef struct Options {
     const char *photo, *landmarks, *script, *out, *recon, *model_path;
+    const char *input, *rate_arg;   /* video mode */
     int testface, tf_w, tf_h;
     int rate_num, rate_den;
     int stats, interp, extras;
@@ -49,7 +52,10 @@ static void usage(FILE *f)
     fprintf(f,
         "usage: parke-enc (--photo PHOTO --landmarks FILE.pts | --testface) --script FILE\n"
         "                 [options] -o OUT.parke\n"
-        "Codes the person of a photograph, animated by a parameter script, as a parke stream.\n"
+        "       parke-enc INPUT [options] -o OUT.parke\n"
+        "Codes the person of a photograph, animated by a parameter script, as a parke stream;\n"
+        "or (video mode) tracks the face of INPUT: any file libavformat opens, - for y4m on\n"
+        "stdin, frame%%04d.png; raw .264 needs --rate 30000/1001.\n"
         "  --photo FILE          the keyframe photograph (PNG, JPEG, ...)\n"
         "  --landmarks FILE      its 68 iBUG landmarks (.pts)\n"
         "  --testface            instead: a face parke draws itself\n"
@@ -135,6 +141,7 @@ static int parse_option(Options *o, int c, const char *arg)
             return 0;
         break;
     case 'r':
+        o->rate_arg = arg;
         if (sscanf(arg, "%d/%d", &o->rate_num, &o->rate_den) >= 1 && o->rate_num >= 1 &&
             o->rate_num <= 65535 && o->rate_den >= 1 && o->rate_den <= 65535)
             return 0;
@@ -171,6 +178,11 @@ static int parse_args(int argc, char **argv, Options *o)
         }
         if (c == '?' || parse_option(o, c, optarg) < 0)
             return -1;
+    }
+    if (optind == argc - 1 && !o->script && !o->photo && !o->landmarks && !o->testface &&
+        o->out) {
+        o->input = argv[optind];
+        return 0;
     }
     if (optind != argc || !o->out || !o->script ||
         (o->testface ? o->photo != NULL : !o->photo || !o->landmarks)) {
@@ -379,11 +391,58 @@ static int encode(const Options *o, Source *src, Output *out)
     return ret;
 }
 
+/* Video mode: live analysis into the same writer (encoder/live_encode.h). */
+static int encode_video(Options *o, Output *out)
+{
+    char err[512];
+    ParkeLiveEncoder *e;
+    int ret = parke_live_encoder_open(&e, o->input, o->rate_arg, NULL, err, sizeof(err));
+    if (ret < 0) {
+        fprintf(stderr, "parke-enc: %s\n", err);
+        return ret;
+    }
+    const ParkeMediaInfo *mi = parke_live_encoder_info(e);
+    o->rate_num = mi->rate_num;
+    o->rate_den = mi->rate_den;
+    ParkeStreamSettings ss = o->ss;
+    if (o->recon) {
+        ss.recon = recon_cb;
+        ss.recon_opaque = out;
+        ret = parke_y4m_open(&out->recon, o->recon, mi->w, mi->h, mi->rate_num, mi->rate_den,
+                             err, sizeof(err));
+    }
+    if (ret >= 0 && (ret = parke_live_encoder_run(e, &ss, packet_cb, out, err, sizeof(err))) >= 0 &&
+        o->stats) {
+        const ParkeLiveEncodeStats *st = parke_live_encoder_stats(e);
+        fprintf(stderr, "parke-enc: keyframe = input frame %lld (score %.2f); %lld frames before "
+                "the first face not coded; analysis %.1f frames/s\n", (long long)st->key_index,
+                st->key_score.total, (long long)st->before_face,
+                st->analysis_s > 0 ? st->frames / st->analysis_s : 0);
+        print_stats(parke_live_encoder_writer(e), o);
+    }
+    if (ret < 0)
+        fprintf(stderr, "parke-enc: %s: %s\n", o->input, err);
+    parke_live_encoder_close(&e);
+    return ret;
+}
+
 int main(int argc, char **argv)
 {
     Options o;
     if (parse_args(argc, argv, &o) < 0)
         return 2;
+    if (o.input) {
+        Output vout = { 0 };
+        int vret = output_open(&vout, &o);
+        if (vret >= 0)
+            vret = encode_video(&o, &vout);
+        int vc = output_close(&vout, vret >= 0);
+        if (vret >= 0 && vc < 0)
+            fprintf(stderr, "parke-enc: %s: write error\n", o.out);
+        else if (vret >= 0 && strcmp(o.out, "-"))
+            fprintf(stderr, "parke-enc: wrote %s\n", o.out);
+        return vret < 0 || vc < 0 ? 1 : 0;
+    }
     Source src = { 0 };
     Output out = { 0 };
     int ret = source_open(&src, &o);

@@ -1,0 +1,123 @@
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "live_encode.h"
+#include "syntax.h"
+
+struct ParkeLiveEncoder {
+    ParkeLive *lv;
+    ParkeStreamWriter *w;
+    ParkeLiveEncodeStats st;
+};
+
+int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const char *rate,
+                            const ParkeLiveSettings *ls, char *err, size_t errlen)
+{
+    *out = NULL;
+    ParkeLiveSettings s;
+    if (ls)
+        s = *ls;
+    else
+        parke_live_default_settings(&s);
+    s.identity_check = 0;   /* no mid-stream keyframe in the writer yet (header) */
+    s.scene_frames = 0;
+    ParkeLiveEncoder *e = calloc(1, sizeof(*e));
+    if (!e) {
+        snprintf(err, errlen, "out of memory");
+        return PARKE_ERR(ENOMEM);
+    }
+    int ret = parke_live_open(&e->lv, input, rate, &s, err, errlen);
+    if (ret < 0) {
+        free(e);
+        return ret;
+    }
+    e->st.key_index = -1;
+    *out = e;
+    return 0;
+}
+
+const ParkeMediaInfo *parke_live_encoder_info(const ParkeLiveEncoder *e)
+{
+    return parke_live_info(e->lv);
+}
+
+static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, ParkePacketFn packet,
+                       void *opaque, char *err, size_t errlen)
+{
+    const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
+    const ParkeMediaInfo *mi = parke_live_info(e->lv);
+    ParkeStreamInput in = { .generic = k->generic, .specific = k->specific, .keyframe = k->pic,
+                            .key_pose = k->pose, .key_au = k->au, .rate_num = mi->rate_num,
+                            .rate_den = mi->rate_den };
+    e->st.key_index = k->index;
+    e->st.key_score = k->score;
+    return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
+}
+
+/* One analysed frame to the writer. */
+static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
+{
+    ParkeStreamFrame sf = { .au = f->au };
+    if (f->flags & PARKE_LIVE_FACE) {
+        sf.pose = f->pose;
+        e->st.faces++;
+        e->st.refined += f->refined;
+    } else {
+        sf.flags = PARKE_STREAM_FACE_ABSENT;
+        sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
+        e->st.absent++;
+    }
+    return parke_stream_writer_frame(e->w, &sf);
+}
+
+int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
+                           ParkePacketFn packet, void *opaque, char *err, size_t errlen)
+{
+    ParkeLiveFrame f;
+    int ret;
+    while ((ret = parke_live_next(e->lv, &f, err, errlen)) == 0) {
+        e->st.frames++;
+        e->st.analysis_s += f.t_track + f.t_fit + f.t_refine;
+        if (!e->w && !(f.flags & PARKE_LIVE_KEYFRAME)) {
+            e->st.before_face++;
+            continue;
+        }
+        if (!e->w && (ret = open_writer(e, ss, packet, opaque, err, errlen)) < 0)
+            return ret;
+        if ((ret = code_frame(e, &f)) < 0) {
+            snprintf(err, errlen, "frame %lld: %s", (long long)f.index, parke_strerror(ret));
+            return ret;
+        }
+    }
+    if (ret != PARKE_ERR_EOF)
+        return ret;
+    if (!e->w) {
+        snprintf(err, errlen, "no face in %lld frames", (long long)e->st.frames);
+        return PARKE_ERR_NOFACE;
+    }
+    if ((ret = parke_stream_writer_finish(e->w)) < 0)
+        snprintf(err, errlen, "%s", parke_strerror(ret));
+    return ret;
+}
+
+const ParkeStreamWriter *parke_live_encoder_writer(const ParkeLiveEncoder *e)
+{
+    return e->w;
+}
+
+const ParkeLiveEncodeStats *parke_live_encoder_stats(const ParkeLiveEncoder *e)
+{
+    return &e->st;
+}
+
+void parke_live_encoder_close(ParkeLiveEncoder **pe)
+{
+    ParkeLiveEncoder *e = *pe;
+    if (!e)
+        return;
+    parke_stream_writer_close(&e->w);
+    parke_live_close(&e->lv);
+    free(e);
+    *pe = NULL;
+}

@@ -1,0 +1,51 @@
+/*
+ * The video mode of the encoder: live analysis (live.h) feeding the stream
+ * writer (stream_writer.h).  The writer is opened at the first keyframe;
+ * frames before the first face have nothing to code and are not in the
+ * stream (stats.before_face counts them; the stream's frame 0 is the first
+ * frame with a face).  Frames without a face go out as FACE_ABSENT (the
+ * writer sends face_lost / face_found).
+ *
+ * New keyframes mid-stream (another person, a scene change) need a writer
+ * call that replaces the specific model and the keyframe texture, which
+ * stream_writer.h does not have yet: until it does, the video mode turns the
+ * identity and scene checks off and keeps the first keyframe.
+ */
+#ifndef PARKE_LIVE_ENCODE_H
+#define PARKE_LIVE_ENCODE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "live.h"
+#include "stream_writer.h"
+
+typedef struct ParkeLiveEncoder ParkeLiveEncoder;
+
+typedef struct ParkeLiveEncodeStats {
+    int64_t frames;             /* input frames */
+    int64_t before_face;        /* dropped: before the first keyframe */
+    int64_t faces, absent;      /* coded with a face / as absent */
+    int64_t refined;
+    int64_t key_index;          /* input frame of the keyframe, -1 none */
+    ParkeKeyframeScore key_score;
+    double analysis_s;          /* tracking + fit + refinement */
+} ParkeLiveEncodeStats;
+
+/* Open the input and the analysis (ls may be NULL for the defaults). */
+int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const char *rate,
+                            const ParkeLiveSettings *ls, char *err, size_t errlen);
+const ParkeMediaInfo *parke_live_encoder_info(const ParkeLiveEncoder *e);
+/*
+ * Analyse and code the whole input, then finish the stream.  Packets go to
+ * packet(opaque, ...).  PARKE_ERR_NOFACE when no frame had a face (nothing
+ * was written).  err receives a one-line reason on failure.
+ */
+int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
+                           ParkePacketFn packet, void *opaque, char *err, size_t errlen);
+/* The writer after run (NULL when nothing was coded). */
+const ParkeStreamWriter *parke_live_encoder_writer(const ParkeLiveEncoder *e);
+const ParkeLiveEncodeStats *parke_live_encoder_stats(const ParkeLiveEncoder *e);
+void parke_live_encoder_close(ParkeLiveEncoder **e);
+
+#endif
