@@ -17,7 +17,7 @@ static const AVCodec *find_decoder(int codec)
 }
 
 /* Run one packet through a fresh decoder and keep the single picture. */
-static int decode_one(const AVCodec *codec, const uint8_t *data, size_t size,
+static int decode_one(const AVCodec *codec, const uint8_t *data, size_t size, int64_t max_pixels,
                       AVFrame *frame, char *err, size_t errlen)
 {
     AVCodecContext *ctx = avcodec_alloc_context3(codec);
@@ -26,6 +26,9 @@ static int decode_one(const AVCodec *codec, const uint8_t *data, size_t size,
     if (!ctx || !pkt)
         goto end;
     ctx->thread_count = 1;
+    /* the picture may only be as large as the texture we expect: a hostile
+     * payload must not make the codec allocate for a larger one */
+    ctx->max_pixels = max_pixels;
     if (avcodec_open2(ctx, codec, NULL) < 0) {
         snprintf(err, errlen, "cannot open the %s decoder", codec->name);
         ret = PARKE_ERR_UNSUPPORTED;
@@ -107,7 +110,8 @@ int parke_texture_decode(int codec, const uint8_t *data, size_t size, int w, int
     AVFrame *frame = av_frame_alloc();
     if (!frame)
         return PARKE_ERR(ENOMEM);
-    int ret = decode_one(codec_impl, data, size, frame, err, errlen);
+    /* PNG packs the chroma planes below the luma: twice the rows at most */
+    int ret = decode_one(codec_impl, data, size, (int64_t)(w + 128) * (2 * h + 128), frame, err, errlen);
     if (ret >= 0)
         ret = unpack(frame, codec, w, h, out, err, errlen);
     av_frame_free(&frame);
