@@ -73,7 +73,8 @@ static void mark_skipped(ParkeStreamWriter *w)
     for (int k = 0; k < g->count; k++) {
         if (k == 0 && g->absolute)
             g->skipped[k] = 0;
-        else if (every > 1 && k % every != 0 && (k != g->count - 1 || w->s.skip_last))
+        else if (every > 1 && (w->group_start + (uint32_t)k) % (uint32_t)every != 0 &&
+                 ((k != 0 && k != g->count - 1) || w->s.skip_last))
             g->skipped[k] = 1;
         skipped += g->skipped[k];
     }

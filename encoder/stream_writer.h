@@ -49,10 +49,13 @@ typedef struct ParkeStreamSettings {
     int group_frames;           /* frames per frames message, 1..64; default 10 */
     int absolute_interval;      /* an absolute group at least every N frames, 0 = only
                                  * when needed; default 50 (2 s at 25 fps) */
-    int code_every;             /* code every Nth frame of a group (and its last),
-                                 * skip the others; 1..64, default 1 (code all) */
-    int skip_last;              /* with code_every > 1: skip a group's last frame too when
-                                 * the pattern says so (the decoder holds it); default 0 */
+    int code_every;             /* code the frames whose number is a multiple of N (and
+                                 * each group's first and last), skip the others; 1..64,
+                                 * default 1 (code all) */
+    int skip_last;              /* with code_every > 1: skip a group's first (unless
+                                 * absolute) and last frames too when the pattern says so
+                                 * (the decoder interpolates from the frame before the group,
+                                 * or holds); default 0 */
     int repeat_setup;           /* resend header, model and keyframe every N frames for
                                  * late joiners (each followed by an absolute group);
                                  * 0 = never (default) */
