@@ -39,6 +39,9 @@ enum ParkePacketType {
     PARKE_PKT_FACE_FOUND = 6,
     PARKE_PKT_END_OF_STREAM = 7,
     PARKE_PKT_TEXTURE_PATCH = 8,    /* reserved for a later version */
+    /* Back channel, receiver to sender (docs/bitstream.md 5.9); a decoder
+     * skips it like a reserved type (parke_packet_type_known() is 0). */
+    PARKE_PKT_REFRESH_REQUEST = 9,
     /* 0 and 9..255 are reserved: a decoder skips them. */
 };
 

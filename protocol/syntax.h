@@ -247,4 +247,17 @@ int parke_msg_face_lost_write(ParkeBitWriter *bw, const ParkeMsgFaceLost *m);
 int parke_msg_face_lost_parse(ParkeBitReader *br, ParkeMsgFaceLost *m);
 /* face_found and end_of_stream have empty payloads (no functions needed). */
 
+/* ---- back channel (5.9) ---- */
+enum {
+    PARKE_REFRESH_SYNC = 1,     /* send an absolute group */
+    PARKE_REFRESH_SETUP = 2,    /* send sequence header, specific model, keyframe texture */
+};
+typedef struct ParkeMsgRefreshRequest {
+    uint8_t need;               /* PARKE_REFRESH_* bits, at least one; others reserved (0) */
+    uint32_t last_frame;        /* last frame the receiver decoded, 0xFFFFFFFF for none */
+} ParkeMsgRefreshRequest;
+int parke_msg_refresh_request_write(ParkeBitWriter *bw, const ParkeMsgRefreshRequest *m);
+/* Reserved need bits are ignored; need == 0 after that is PARKE_ERR_DATA. */
+int parke_msg_refresh_request_parse(ParkeBitReader *br, ParkeMsgRefreshRequest *m);
+
 #endif
