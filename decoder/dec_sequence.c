@@ -64,6 +64,8 @@ int parke_dec_sequence_header(ParkeDecoder *d, const ParkeMessage *m)
     ParkeSequenceHeader sh;
     ParkeBitReader br;
     parke_br_init(&br, m->data, m->size);
+    if (m->size > sizeof(d->seq_bytes))     /* cannot be: the type is never fragmented */
+        return refuse(d, m, PARKE_DEC_POISON_SEQUENCE, PARKE_ERR_DATA, "oversized sequence header");
     int had = d->have_seq || d->joined;
     parke_dec_reset_sequence(d);
     int ret = parke_msg_sequence_header_parse(&br, &sh);
