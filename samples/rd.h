@@ -1,0 +1,74 @@
+/* parke-rd internals: results, measurement, the parke runs and the plots. */
+#ifndef PARKE_RD_H
+#define PARKE_RD_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "cascade.h"
+#include "parke/common.h"
+
+#define RD_MAX_CODECS 8
+
+/* One clip x codec x rate. */
+typedef struct RdRow {
+    char clip[64], codec[16];
+    int64_t target;           /* bit/s */
+    int ok;                   /* 0: the run failed (note says why) */
+    int reached;              /* actual <= 1.15 x target */
+    int64_t frames;
+    uint64_t bytes;
+    double actual;            /* bit/s, all bytes over the duration */
+    double psnr_y, ssim, ssim_y, face_psnr_y;
+    double enc_fps, dec_fps;
+    char note[160];
+} RdRow;
+
+/* Quality of a run, accumulated frame by frame. */
+typedef struct RdMeasure {
+    ParkeRect face;           /* face region (Y) */
+    uint64_t sse_y, sse_face, n_y, n_face;
+    double ssim_sum, ssim_y_sum;
+    int64_t frames;
+    int64_t strip_index;      /* copy the picture shown for this frame into strip */
+    ParkePicture *strip;      /* allocated by the callback when it copies; may be NULL */
+    int64_t total;            /* for the progress bar; 0 = unknown */
+    const char *label;        /* progress bar text */
+    int quiet;
+} RdMeasure;
+
+/* The ParkeCompareFrameCallback of compare_codec.h. */
+int rd_measure_frame(void *opaque, int64_t index, const ParkePicture *src, const ParkePicture *dec);
+/* PSNR / SSIM of the run into row. */
+void rd_measure_finish(const RdMeasure *m, RdRow *row);
+void rd_progress(const char *label, int64_t done, int64_t total, int quiet);
+
+/* The parke codec through build/bin/parke-enc and parke-dec. */
+typedef struct RdParke {
+    char enc[4096], dec[4096];
+    char *enc_help;           /* parke-enc --help, to see which options it takes */
+    int available;
+    char why[256];            /* when not available */
+} RdParke;
+
+typedef struct RdClip {
+    const char *path, *rate;  /* rate: --rate for raw streams, may be NULL */
+    int64_t max_frames;       /* 0 = all */
+    int w, h, rate_num, rate_den;
+} RdClip;
+
+void rd_parke_probe(RdParke *p);
+void rd_parke_free(RdParke *p);
+/* Whether parke-enc accepts the option (the text "--NAME" in its help). */
+int rd_parke_accepts(const RdParke *p, const char *option);
+/* Code the clip with parke at the target rate, decode it, measure into m and row. */
+int rd_parke_run(const RdParke *p, const RdClip *clip, int64_t bitrate, const char *const *extra,
+                 const char *tmp_dir, RdMeasure *m, RdRow *row, char *err, size_t errlen);
+
+/* Plots (cairo).  Return 0 or a negative error with the reason in err. */
+int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,
+                   const char *clip, int ssim, char *err, size_t errlen);
+int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
+                  char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,269 @@
+/*
+ * Plots of parke-rd with cairo: rate-quality curves (log rate axis, every
+ * codec of a clip on one chart, legend) and a strip of decoded frames.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "rd.h"
+
+#ifdef PARKE_HAVE_CAIRO
+#include <cairo.h>
+
+#include "render.h"
+
+enum { W = 720, H = 440, ML = 70, MR = 150, MT = 40, MB = 56 };
+
+static const double palette[][3] = {
+    { 0.85, 0.10, 0.10 }, { 0.10, 0.35, 0.80 }, { 0.10, 0.60, 0.20 }, { 0.90, 0.55, 0.00 },
+    { 0.50, 0.20, 0.70 }, { 0.20, 0.65, 0.70 }, { 0.45, 0.45, 0.45 }, { 0.75, 0.40, 0.60 },
+};
+
+typedef struct Axes {
+    double x0, x1, y0, y1; /* x in log10(kbit/s) */
+} Axes;
+
+static double px(const Axes *a, double kbps)
+{
+    return ML + (log10(kbps) - a->x0) / (a->x1 - a->x0) * (W - ML - MR);
+}
+
+static double py(const Axes *a, double v)
+{
+    return H - MB - (v - a->y0) / (a->y1 - a->y0) * (H - MT - MB);
+}
+
+static double metric(const RdRow *r, int ssim)
+{
+    return ssim ? r->ssim : r->psnr_y;
+}
+
+static int find_range(const RdRow *rows, size_t n, const char *clip, int ssim, Axes *a)
+{
+    double lo = 1e30, hi = -1e30, vlo = 1e30, vhi = -1e30;
+    for (size_t i = 0; i < n; i++) {
+        if (!rows[i].ok || strcmp(rows[i].clip, clip) || rows[i].actual <= 0)
+            continue;
+        double k = rows[i].actual / 1000, v = metric(&rows[i], ssim);
+        lo = fmin(lo, k), hi = fmax(hi, k), vlo = fmin(vlo, v), vhi = fmax(vhi, v);
+    }
+    if (lo > hi)
+        return -1;
+    a->x0 = floor(log10(lo) * 4) / 4 - 0.05;
+    a->x1 = ceil(log10(hi) * 4) / 4 + 0.05;
+    double step = ssim ? 0.02 : 1.0;
+    a->y0 = floor(vlo / step) * step - step;
+    a->y1 = ceil(vhi / step) * step + step;
+    if (ssim && a->y1 > 1.0)
+        a->y1 = 1.0;
+    return 0;
+}
+
+static void text(cairo_t *cr, double x, double y, const char *s, double align)
+{
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, s, &e);
+    cairo_move_to(cr, x - e.width * align, y);
+    cairo_show_text(cr, s);
+}
+
+/* Ticks at 1, 2, 5 x 10^k kbit/s on x; every step on y. */
+static void draw_axes(cairo_t *cr, const Axes *a, int ssim, const char *title)
+{
+    char s[32];
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 1);
+    cairo_rectangle(cr, ML, MT, W - ML - MR, H - MT - MB);
+    cairo_stroke(cr);
+    cairo_set_font_size(cr, 12);
+    for (int e = -1; e <= 6; e++)
+        for (int m = 1; m <= 5; m += m == 1 ? 1 : 3) {
+            double k = m * pow(10, e);
+            if (log10(k) < a->x0 || log10(k) > a->x1)
+                continue;
+            double x = px(a, k);
+            cairo_move_to(cr, x, H - MB);
+            cairo_line_to(cr, x, H - MB + 5);
+            cairo_stroke(cr);
+            snprintf(s, sizeof(s), "%g", k);
+            text(cr, x, H - MB + 18, s, 0.5);
+        }
+    double step = ssim ? 0.02 : 1.0;
+    if ((a->y1 - a->y0) / step > 12)
+        step *= ssim ? 2.5 : 2;
+    for (double v = ceil(a->y0 / step) * step; v <= a->y1 + 1e-9; v += step) {
+        double y = py(a, v);
+        cairo_move_to(cr, ML - 5, y);
+        cairo_line_to(cr, ML, y);
+        cairo_stroke(cr);
+        snprintf(s, sizeof(s), ssim ? "%.2f" : "%.0f", v);
+        text(cr, ML - 8, y + 4, s, 1.0);
+    }
+    text(cr, ML + (W - ML - MR) / 2.0, H - 14, "bitrate (kbit/s, all bytes, log scale)", 0.5);
+    cairo_save(cr);
+    cairo_move_to(cr, 18, MT + (H - MT - MB) / 2.0);
+    cairo_rotate(cr, -M_PI / 2);
+    text(cr, 0, 0, ssim ? "SSIM (Y, U, V)" : "Y-PSNR (dB)", 0.5);
+    cairo_restore(cr);
+    cairo_set_font_size(cr, 14);
+    text(cr, ML + (W - ML - MR) / 2.0, 24, title, 0.5);
+}
+
+/* One codec's points, by rate, joined; unreached targets drawn hollow. */
+static void draw_codec(cairo_t *cr, const Axes *a, const RdRow *rows, size_t n, const char *clip,
+                       const char *codec, int ssim, int colour, int legend_row)
+{
+    const double *c = palette[colour % 8];
+    int first = 1;
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+    cairo_set_line_width(cr, 2);
+    for (double last = 0;;) {
+        const RdRow *best = NULL;
+        for (size_t i = 0; i < n; i++)
+            if (rows[i].ok && !strcmp(rows[i].clip, clip) && !strcmp(rows[i].codec, codec) &&
+                rows[i].actual > last && (!best || rows[i].actual < best->actual))
+                best = &rows[i];
+        if (!best)
+            break;
+        last = best->actual;
+        double x = px(a, best->actual / 1000), y = py(a, metric(best, ssim));
+        if (first)
+            cairo_move_to(cr, x, y);
+        else
+            cairo_line_to(cr, x, y);
+        cairo_stroke(cr);
+        cairo_arc(cr, x, y, 4, 0, 2 * M_PI);
+        if (best->reached)
+            cairo_fill(cr);
+        else
+            cairo_stroke(cr);
+        cairo_move_to(cr, x, y);
+        first = 0;
+    }
+    double ly = MT + 16 + 20 * legend_row;
+    cairo_move_to(cr, W - MR + 12, ly - 4);
+    cairo_line_to(cr, W - MR + 36, ly - 4);
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_font_size(cr, 12);
+    text(cr, W - MR + 42, ly, codec, 0);
+}
+
+int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,
+                   const char *clip, int ssim, char *err, size_t errlen)
+{
+    Axes a;
+    if (find_range(rows, n, clip, ssim, &a) < 0) {
+        snprintf(err, errlen, "%s: no results to plot", clip);
+        return PARKE_ERR(EINVAL);
+    }
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    cairo_t *cr = cairo_create(s);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    draw_axes(cr, &a, ssim, title);
+    const char *seen[RD_MAX_CODECS * 4];
+    int ns = 0;
+    for (size_t i = 0; i < n && ns < (int)(sizeof(seen) / sizeof(seen[0])); i++) {
+        int dup = !rows[i].ok || strcmp(rows[i].clip, clip);
+        for (int j = 0; j < ns && !dup; j++)
+            dup = !strcmp(seen[j], rows[i].codec);
+        if (!dup) {
+            draw_codec(cr, &a, rows, n, clip, rows[i].codec, ssim, ns, ns);
+            seen[ns++] = rows[i].codec;
+        }
+    }
+    cairo_set_font_size(cr, 10);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    text(cr, W - MR + 12, MT + 30 + 20 * ns, "hollow: target", 0);
+    text(cr, W - MR + 12, MT + 43 + 20 * ns, "not reached", 0);
+    cairo_status_t st = cairo_surface_write_to_png(s, path);
+    cairo_destroy(cr);
+    cairo_surface_destroy(s);
+    if (st != CAIRO_STATUS_SUCCESS) {
+        snprintf(err, errlen, "%s: %s", path, cairo_status_to_string(st));
+        return PARKE_ERR(EIO);
+    }
+    return 0;
+}
+
+/* A picture into the surface at (x0, y0), scaled down by `div` (box filter). */
+static void blit(cairo_surface_t *s, const ParkePicture *pic, int x0, int y0, int div)
+{
+    uint8_t *rgb = malloc((size_t)pic->w * (size_t)pic->h * 3);
+    if (!rgb)
+        return;
+    parke_picture_to_rgb24(pic, rgb, (ptrdiff_t)pic->w * 3);
+    cairo_surface_flush(s);
+    uint8_t *d = cairo_image_surface_get_data(s);
+    int ds = cairo_image_surface_get_stride(s);
+    for (int y = 0; y < pic->h / div; y++)
+        for (int x = 0; x < pic->w / div; x++) {
+            unsigned acc[3] = { 0, 0, 0 };
+            for (int j = 0; j < div; j++)
+                for (int i = 0; i < div; i++)
+                    for (int c = 0; c < 3; c++)
+                        acc[c] += rgb[((size_t)(y * div + j) * pic->w + x * div + i) * 3 + c];
+            uint32_t v = 0;
+            for (int c = 0; c < 3; c++)
+                v = v << 8 | (acc[c] / (unsigned)(div * div));
+            memcpy(d + (size_t)(y0 + y) * ds + (size_t)(x0 + x) * 4, &v, 4);
+        }
+    cairo_surface_mark_dirty(s);
+    free(rgb);
+}
+
+int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
+                  char *err, size_t errlen)
+{
+    if (n <= 0 || !pics[0].data[0]) {
+        snprintf(err, errlen, "no frames for the strip");
+        return PARKE_ERR(EINVAL);
+    }
+    int div = pics[0].w > 240 ? 2 : 1, tw = pics[0].w / div, th = pics[0].h / div, lh = 34;
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (tw + 4) + 4, th + lh + 4);
+    cairo_t *cr = cairo_create(s);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    for (int i = 0; i < n; i++) {
+        int x = 4 + i * (tw + 4);
+        if (pics[i].data[0] && pics[i].w == pics[0].w && pics[i].h == pics[0].h)
+            blit(s, &pics[i], x, lh, div);
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        cairo_set_font_size(cr, 11);
+        const char *l = labels[i], *nl = strchr(l, '\n');
+        char first[96];
+        snprintf(first, sizeof(first), "%.*s", nl ? (int)(nl - l) : (int)strlen(l), l);
+        text(cr, x, 14, first, 0);
+        if (nl)
+            text(cr, x, 28, nl + 1, 0);
+    }
+    cairo_status_t st = cairo_surface_write_to_png(s, path);
+    cairo_destroy(cr);
+    cairo_surface_destroy(s);
+    if (st != CAIRO_STATUS_SUCCESS) {
+        snprintf(err, errlen, "%s: %s", path, cairo_status_to_string(st));
+        return PARKE_ERR(EIO);
+    }
+    return 0;
+}
+
+#else
+
+int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,
+                   const char *clip, int ssim, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "plots need cairo (libcairo2-dev) at build time");
+    return PARKE_ERR_UNSUPPORTED;
+}
+
+int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
+                  char *err, size_t errlen)
+{
+    snprintf(err, errlen, "plots need cairo (libcairo2-dev) at build time");
+    return PARKE_ERR_UNSUPPORTED;
+}
+
+#endif
