@@ -261,17 +261,29 @@ static void find_face(ClipRun *cr, const ParkePicture *pic)
     if (cr->face.y + cr->face.h > pic->h) cr->face.h = pic->h - cr->face.y;
 }
 
+/* Back to the first frame of the clip. */
+static int reopen(ParkeMediaIn **m, const ClipRun *cr, const ParkePicture **pic, char *err,
+                  size_t errlen)
+{
+    parke_media_close(m);
+    int ret = parke_media_open(m, cr->clip.path, cr->clip.rate, err, errlen);
+    return ret < 0 ? ret : parke_media_read(*m, pic, err, errlen);
+}
+
 /* Open the clip once: its size, rate, frame count, face box and the source
  * frame of the strip. */
 static int probe_clip(const Options *o, const char *path, ClipRun *cr)
 {
-    ParkeMediaIn *m;
+    ParkeMediaIn *m = NULL;
     const ParkePicture *pic;
     char err[256];
     int ret = parke_media_open(&m, path, o->rate, err, sizeof(err));
     if (ret < 0 || (ret = parke_media_read(m, &pic, err, sizeof(err))) < 0) {
-        fprintf(stderr, "parke-rd: %s: %s: skipped\n", path, ret == PARKE_ERR_EOF ? "no frames" : err);
-        if (ret != PARKE_ERR_EOF || m)
+        if (ret == PARKE_ERR_EOF)
+            fprintf(stderr, "parke-rd: %s: no frames: skipped\n", path);
+        else
+            fprintf(stderr, "parke-rd: %s: skipped\n", err);
+        if (m)
             parke_media_close(&m);
         return -1;
     }
@@ -289,6 +301,16 @@ static int probe_clip(const Options *o, const char *path, ClipRun *cr)
     if (cr->clip.max_frames && (!cr->total || cr->clip.max_frames < cr->total))
         cr->total = cr->clip.max_frames;
     find_face(cr, pic);
+    if (!cr->total) { /* no count in the file: count (the strip shows the middle frame) */
+        for (cr->total = 1; (!cr->clip.max_frames || cr->total < cr->clip.max_frames) &&
+                            parke_media_read(m, &pic, err, sizeof(err)) >= 0;)
+            cr->total++;
+        if (reopen(&m, cr, &pic, err, sizeof(err)) < 0) {
+            fprintf(stderr, "parke-rd: %s: %s: skipped\n", path, err);
+            parke_media_close(&m);
+            return -1;
+        }
+    }
     cr->strip_frame = o->strip_frame ? o->strip_frame : cr->total / 2;
     cr->strip_rate = o->strip_rate ? o->strip_rate : o->rates[0];
     int64_t i = 0;

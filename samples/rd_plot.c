@@ -78,15 +78,20 @@ static void draw_axes(cairo_t *cr, const Axes *a, int ssim, const char *title)
     cairo_rectangle(cr, ML, MT, W - ML - MR, H - MT - MB);
     cairo_stroke(cr);
     cairo_set_font_size(cr, 12);
+    /* every 1..9 x 10^k gets a tick; labels at 1, 2, 5 unless the range is narrow */
+    int narrow = a->x1 - a->x0 < 0.8;
     for (int e = -1; e <= 6; e++)
-        for (int m = 1; m <= 5; m += m == 1 ? 1 : 3) {
+        for (int m = 1; m <= 9; m++) {
             double k = m * pow(10, e);
             if (log10(k) < a->x0 || log10(k) > a->x1)
                 continue;
             double x = px(a, k);
+            int label = narrow || m == 1 || m == 2 || m == 5;
             cairo_move_to(cr, x, H - MB);
-            cairo_line_to(cr, x, H - MB + 5);
+            cairo_line_to(cr, x, H - MB + (label ? 6 : 3));
             cairo_stroke(cr);
+            if (!label)
+                continue;
             snprintf(s, sizeof(s), "%g", k);
             text(cr, x, H - MB + 18, s, 0.5);
         }
