@@ -1,0 +1,46 @@
+#!/bin/bash
+# parke-rd on bad input: a clip that does not open, a rate that makes no
+# sense, a codec that is unknown: one message each, the rest of the
+# experiment still runs and its CSV, table and plots are written.
+# usage: rd_bad_input.sh BINDIR   (env PARKE_SHARED_DATA: the shared clips)
+set -u
+bin=$1
+data=${PARKE_SHARED_DATA:-}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+rd=$bin/parke-rd
+
+"$rd" --help | grep -q -- '--no-refine' || fail "parke-rd --help does not list the ablations"
+"$rd" 2>/dev/null; [ $? = 2 ] || fail "no arguments: not exit 2"
+"$rd" x.mp4 --rates abc,-1,0 -o "$tmp/o" 2>"$tmp/err"; [ $? = 2 ] || fail "no usable rate: not exit 2"
+grep -q "rate 'abc' makes no sense" "$tmp/err" || fail "no message for rate abc"
+grep -q "no usable rate" "$tmp/err" || fail "no message for 'no usable rate'"
+"$rd" "$tmp/none.mp4" --rates 8k --codecs av1 -o "$tmp/o2" --quiet 2>"$tmp/err"
+[ $? = 1 ] || fail "only a missing clip: not exit 1"
+grep -q "none.mp4.*skipped" "$tmp/err" || fail "no message for the missing clip"
+echo "not a video" > "$tmp/junk.mp4"
+
+clip=$data/video/grid_bbaf2n.mpg
+if [ -z "$data" ] || [ ! -r "$clip" ]; then
+    echo "skipped the runs on a clip: ../shared/data not found"
+    exit $((fails > 0))
+fi
+"$rd" "$tmp/none.mp4" "$tmp/junk.mp4" "$clip" --frames 12 --rates 20k,1x,30000 \
+    --codecs av1,mpeg9,x264 -o "$tmp/out" --quiet 2>"$tmp/err" ||
+    fail "mixed good and bad input: exit $? ($(cat "$tmp/err"))"
+grep -q "none.mp4.*skipped" "$tmp/err" || fail "no message for the missing clip"
+grep -q "junk.mp4.*skipped" "$tmp/err" || fail "no message for the clip that is not a video"
+grep -q "rate '1x' makes no sense" "$tmp/err" || fail "no message for rate 1x"
+grep -q "unknown codec 'mpeg9'" "$tmp/err" || fail "no message for codec mpeg9"
+rows=$(tail -n +2 "$tmp/out/rd.csv" | wc -l)
+[ "$rows" = 4 ] || fail "rd.csv has $rows rows, want 4 (grid x av1,x264 x 20k,30k)"
+grep -q '^grid_bbaf2n,av1,20000,' "$tmp/out/rd.csv" || fail "no av1 20k row"
+grep -q '^grid_bbaf2n,x264,30000,.*,12,' "$tmp/out/rd.csv" || fail "no x264 30k row of 12 frames"
+grep -q '| grid_bbaf2n | x264 | 30.00 |' "$tmp/out/rd.md" || fail "rd.md has no x264 row"
+for p in psnr ssim strip; do
+    f=$tmp/out/grid_bbaf2n-$p.png
+    [ "$(head -c 4 "$f" 2>/dev/null | tail -c 3)" = PNG ] || fail "$f is not a PNG"
+done
+exit $((fails > 0))
