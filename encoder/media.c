@@ -130,11 +130,13 @@ int parke_media_open(ParkeMediaIn **out, const char *path, const char *rate,
         return ret == AVERROR(ENOENT) ? PARKE_ERR(ENOENT) : PARKE_ERR_UNSUPPORTED;
     }
     /* libavcodec refuses bigger frames itself, so no probe allocates without bound */
-    AVDictionary **sopts = calloc(m->fmt->nb_streams ? m->fmt->nb_streams : 1, sizeof(*sopts));
-    for (unsigned i = 0; sopts && i < m->fmt->nb_streams; i++)
+    /* probing may add streams (MPEG program streams): free only the nopts made */
+    unsigned nopts = m->fmt->nb_streams;
+    AVDictionary **sopts = calloc(nopts ? nopts : 1, sizeof(*sopts));
+    for (unsigned i = 0; sopts && i < nopts; i++)
         av_dict_set_int(&sopts[i], "max_pixels", MAX_PIXELS, 0);
     ret = avformat_find_stream_info(m->fmt, sopts);
-    for (unsigned i = 0; sopts && i < m->fmt->nb_streams; i++)
+    for (unsigned i = 0; sopts && i < nopts; i++)
         av_dict_free(&sopts[i]);
     free(sopts);
     if (ret < 0) {
