@@ -25,12 +25,15 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;
+    s->haar_fallback = 25;
 }
 
 static int open_parts(ParkeLive *lv, const char *path, const char *rate, char *err, size_t errlen)
 {
     int ret;
-    if ((ret = parke_face_cascade_open(&lv->cascade, lv->s.cascade_path, 0, err, errlen)) < 0 ||
+    lv->haar_on = lv->s.haar;
+    if ((ret = parke_face_cascade_open(&lv->cascade, lv->s.cascade_path, lv->s.haar, err,
+                                       errlen)) < 0 ||
         (ret = parke_face_landmarks_open(&lv->sp, lv->s.landmarks_path, err, errlen)) < 0 ||
         (ret = parke_media_open(&lv->media, path, rate, err, errlen)) < 0)
         return ret;
@@ -119,6 +122,20 @@ const ParkeLiveKeyframe *parke_live_keyframe(const ParkeLive *lv)
     return lv->have_key ? &lv->key : NULL;
 }
 
+/* The default LBP cascade found nothing for a while: try the Haar one. */
+static int haar_fallback(ParkeLive *lv, char *err, size_t errlen)
+{
+    ParkeCascade *c;
+    int ret = parke_face_cascade_open(&c, NULL, 1, err, errlen);
+    if (ret < 0)
+        return ret;
+    parke_face_tracker_free(&lv->tracker);
+    parke_cascade_free(&lv->cascade);
+    lv->cascade = c;
+    lv->haar_on = 1;
+    return parke_face_tracker_new(&lv->tracker, lv->cascade, lv->sp, &lv->s.tracker);
+}
+
 int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen)
 {
     const ParkePicture *pic;
@@ -130,6 +147,9 @@ int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen)
         snprintf(err, errlen, "frame %lld changes size", (long long)lv->frames_read);
         return PARKE_ERR_UNSUPPORTED;
     }
+    if (!lv->ever_found && !lv->haar_on && !lv->s.cascade_path && lv->s.haar_fallback > 0 &&
+        lv->frames_read == lv->s.haar_fallback && (ret = haar_fallback(lv, err, errlen)) < 0)
+        return ret;
     LiveSlot *s = &lv->slots[lv->nbuf];
     if (!s->pic.data[0] && (ret = parke_picture_alloc(&s->pic, pic->w, pic->h)) < 0)
         return ret;
@@ -143,6 +163,7 @@ int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen)
         snprintf(err, errlen, "face tracker: %s", parke_strerror(ret));
         return ret;
     }
+    lv->ever_found |= s->res.found;
     lv->nbuf++;
     return 0;
 }

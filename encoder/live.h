@@ -46,6 +46,11 @@ typedef struct ParkeLive ParkeLive;
 typedef struct ParkeLiveSettings {
     const char *cascade_path;    /* NULL: the Debian LBP cascade (face_models.h) */
     const char *landmarks_path;  /* NULL: the Debian dlib model */
+    int haar;                    /* 1: the Haar cascade from the start; default 0 (LBP) */
+    int haar_fallback;           /* with the default LBP cascade: when it has found no face
+                                  * in this many frames, switch to the Debian Haar cascade
+                                  * (LBP misses small soft faces such as akiyo's); 0 = never;
+                                  * default 25 */
     const ParkeModel *generic;   /* NULL: parke_model_builtin() */
     ParkeFaceTrackerSettings tracker;  /* defaults; rate set from the input */
     ParkeKeyframeSettings key;
