@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "dec_internal.h"
+#include "keyframe_place.h"
 #include "md5.h"
 #include "project.h"
 #include "texture.h"
@@ -135,25 +136,11 @@ int parke_dec_specific_model(ParkeDecoder *d, const ParkeMessage *m)
 /* The decoded crop, placed into a black frame (docs/bitstream.md 5.4). */
 static int place_keyframe(ParkeDecoder *d, const ParkePicture *crop)
 {
-    ParkePicture *k = &d->keyframe;
-    parke_picture_free(k);
-    int ret = parke_picture_alloc(k, d->sh.frame_width, d->sh.frame_height);
-    if (ret < 0)
-        return ret;
-    for (int p = 0; p < 3; p++) {
-        int w = p ? (k->w + 1) / 2 : k->w, h = p ? (k->h + 1) / 2 : k->h;
-        int cw = p ? (crop->w + 1) / 2 : crop->w, ch = p ? (crop->h + 1) / 2 : crop->h;
-        int x0 = p ? d->sh.crop_x >> 1 : d->sh.crop_x, y0 = p ? d->sh.crop_y >> 1 : d->sh.crop_y;
-        for (int y = 0; y < h; y++)
-            memset(k->data[p] + y * k->stride[p], p ? 128 : 16, (size_t)w);
-        if (cw > w - x0)
-            cw = w - x0;
-        for (int y = 0; y < ch && y0 + y < h; y++)
-            memcpy(k->data[p] + (y0 + y) * k->stride[p] + x0, crop->data[p] + y * crop->stride[p],
-                   (size_t)cw);
-    }
-    parke_md5_picture(k, d->keyframe_md5);
-    return 0;
+    parke_picture_free(&d->keyframe);
+    int ret = parke_keyframe_place(&d->sh, crop, &d->keyframe);
+    if (ret >= 0)
+        parke_md5_picture(&d->keyframe, d->keyframe_md5);
+    return ret;
 }
 
 int parke_dec_keyframe_texture(ParkeDecoder *d, const ParkeMessage *m)

@@ -79,6 +79,8 @@ static void usage(FILE *f)
         "                        skip (conformance streams)\n"
         "  --pred2 pose|au|both  second-order prediction (default: first order)\n"
         "  --focal PX            perspective camera with this focal length (default orthographic)\n"
+        "  --crop WxH+X+Y        send only this rectangle of the keyframe (X, Y even; the rest\n"
+        "                        of the decoder's keyframe is black)\n"
         "  --model FILE          a head model file instead of the built-in one\n"
         "  --recon OUT.y4m       write exactly what a decoder will show (- = stdout)\n"
         "  --stats               bits per frame and bitrate on stderr\n"
@@ -135,6 +137,12 @@ static int parse_option(Options *o, int c, const char *arg)
         else if (!strcmp(arg, "both")) ss->seq_flags = PARKE_SEQ_FLAG_PRED2_POSE | PARKE_SEQ_FLAG_PRED2_AU;
         else break;
         return 0;
+    case 'c':
+        if (sscanf(arg, "%dx%d+%d+%d", &o->ss.crop_w, &o->ss.crop_h, &o->ss.crop_x, &o->ss.crop_y) == 4 &&
+            o->ss.crop_w >= 16 && o->ss.crop_h >= 16 && o->ss.crop_x >= 0 && o->ss.crop_y >= 0 &&
+            !((o->ss.crop_x | o->ss.crop_y) & 1))
+            return 0;
+        break;
     case 'z':
         if (sscanf(arg, "%dx%d", &o->tf_w, &o->tf_h) == 2 && o->tf_w >= 64 && o->tf_h >= 64 &&
             o->tf_w <= 4096 && o->tf_h <= 4096)
@@ -162,7 +170,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
-        { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+        { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' }, { "crop", 1, 0, 'c' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
     o->rate_num = 25;

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "fixed.h"
+#include "keyframe_place.h"
 #include "md5.h"
 #include "packet.h"
 #include "parke/decoder.h"
@@ -89,6 +90,15 @@ static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
     for (int j = 0; j < sh->num_aus; j++)
         sh->au_unit[j] = (uint8_t)j;
     sh->flags = w->s.seq_flags;
+    if (w->s.crop_w) {
+        if ((w->s.crop_x | w->s.crop_y) & 1 || w->s.crop_x < 0 || w->s.crop_y < 0 ||
+            w->s.crop_w > 65535 || w->s.crop_h > 65535 || w->s.crop_x > 65535 || w->s.crop_y > 65535)
+            return PARKE_ERR(EINVAL);
+        sh->crop_x = (uint16_t)w->s.crop_x;
+        sh->crop_y = (uint16_t)w->s.crop_y;
+        sh->crop_w = (uint16_t)w->s.crop_w;
+        sh->crop_h = (uint16_t)w->s.crop_h;
+    }
     int ret = parke_sequence_header_check(sh);
     if (ret >= 0)
         ret = parke_sequence_header_check_model(sh, in->generic);
@@ -156,20 +166,37 @@ static int send_model(ParkeStreamWriter *w, const ParkeStreamInput *in, ParkeMsg
     return ret;
 }
 
-/* Code the keyframe, and decode it as the receiver will. */
+/* The crop rectangle of the keyframe (chroma at half the even offsets). */
+static int cut_crop(const ParkeSequenceHeader *sh, const ParkePicture *pic, ParkePicture *crop)
+{
+    int ret = parke_picture_alloc(crop, sh->crop_w, sh->crop_h);
+    for (int p = 0; p < 3 && ret >= 0; p++) {
+        int cw = p ? (crop->w + 1) / 2 : crop->w, ch = p ? (crop->h + 1) / 2 : crop->h;
+        int sw = p ? (pic->w + 1) / 2 : pic->w;
+        int x0 = p ? sh->crop_x >> 1 : sh->crop_x, y0 = p ? sh->crop_y >> 1 : sh->crop_y;
+        int n = cw < sw - x0 ? cw : sw - x0;
+        for (int y = 0; y < ch; y++)
+            memcpy(crop->data[p] + y * crop->stride[p], pic->data[p] + (y0 + y) * pic->stride[p] + x0,
+                   (size_t)n);
+    }
+    return ret;
+}
+
+/* Code the keyframe crop, and decode and place it as the receiver will. */
 static int send_texture(ParkeStreamWriter *w, const ParkePicture *pic, char *err, size_t errlen)
 {
-    uint8_t *data = NULL;
+    uint8_t *data = NULL, *buf = NULL;
     size_t size = 0;
-    int ret = parke_texture_encode(pic, &w->s.texture, &data, &size, err, errlen);
-    if (ret < 0)
-        return ret;
+    ParkePicture crop = { 0 }, dec = { 0 };
+    int ret = cut_crop(&w->sh, pic, &crop);
+    if (ret >= 0)
+        ret = parke_texture_encode(&crop, &w->s.texture, &data, &size, err, errlen);
     ParkeMsgKeyframeTexture t = { .codec_id = (uint8_t)w->s.texture.codec, .width = w->sh.crop_w,
                                   .height = w->sh.crop_h, .data = data, .size = size };
     size_t cap = size + 16;
-    uint8_t *buf = malloc(cap);
+    if (ret >= 0 && !(buf = malloc(cap)))
+        ret = PARKE_ERR(ENOMEM);
     ParkeBitWriter bw;
-    ret = buf ? 0 : PARKE_ERR(ENOMEM);
     if (ret >= 0) {
         parke_bw_init(&bw, buf, cap);
         ret = parke_msg_keyframe_texture_write(&bw, &t, &w->sh);
@@ -179,11 +206,13 @@ static int send_texture(ParkeStreamWriter *w, const ParkePicture *pic, char *err
     if (ret >= 0)
         ret = parke_stream_send(w, PARKE_PKT_KEYFRAME_TEXTURE, 0, buf, (size_t)ret,
                                 &w->stats.setup_bytes);
-    if (ret >= 0 &&
-        (ret = parke_texture_decode(t.codec_id, data, size, t.width, t.height, &w->keyframe,
-                                    err, errlen)) >= 0)
+    if (ret >= 0)
+        ret = parke_texture_decode(t.codec_id, data, size, t.width, t.height, &dec, err, errlen);
+    if (ret >= 0 && (ret = parke_keyframe_place(&w->sh, &dec, &w->keyframe)) >= 0)
         parke_md5_picture(&w->keyframe, w->keyframe_md5);
     w->stats.texture_bytes = size;
+    parke_picture_free(&crop);
+    parke_picture_free(&dec);
     free(buf);
     free(data);
     return ret;

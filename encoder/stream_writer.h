@@ -62,6 +62,8 @@ typedef struct ParkeStreamSettings {
     uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order); default 0 */
     uint8_t stream_id;          /* default 0 */
     int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
+    int crop_x, crop_y;         /* keyframe crop: only this rectangle of the keyframe is sent */
+    int crop_w, crop_h;         /* (x, y even); crop_w = 0: the whole frame (default) */
     ParkeReconFn recon;         /* default NULL: no reconstruction (cheaper) */
     void *recon_opaque;
 } ParkeStreamSettings;
