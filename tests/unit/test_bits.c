@@ -13,23 +13,7 @@
 #include "parke/common.h"
 #include "bits.h"
 
-static uint64_t rng;
-
-static uint32_t rnd(void)
-{
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return (uint32_t)(rng >> 16);
-}
-
-static void seed_rng(void)
-{
-    const char *s = getenv("PARKE_SEED");
-    uint64_t seed = s ? strtoull(s, NULL, 0) : (uint64_t)time(NULL);
-    printf("PARKE_SEED=%llu\n", (unsigned long long)seed);
-    rng = seed * 2654435761u + 1;
-}
+#include "test_rng.h"
 
 enum { OP_U, OP_S, OP_UE, OP_SE, OP_ALIGN, OP_COUNT };
 
