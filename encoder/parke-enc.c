@@ -170,7 +170,8 @@ static int parse_args(int argc, char **argv, Options *o)
         { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
-        { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' }, { "crop", 1, 0, 'c' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+        { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
+        { "crop", 1, 0, 'c' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
     o->rate_num = 25;

@@ -274,7 +274,9 @@ int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings 
     w->packet = packet;
     w->opaque = opaque;
     if ((ret = make_header(w, in)) < 0)
-        snprintf(err, errlen, "the sequence header is out of range (frame size, rate, model)");
+        snprintf(err, errlen, "the sequence header is out of range (frame size %dx%d, rate, "
+                 "crop %dx%d+%d+%d inside the frame with even offsets, model)", in->keyframe->w,
+                 in->keyframe->h, w->sh.crop_w, w->sh.crop_h, w->sh.crop_x, w->sh.crop_y);
     else if ((ret = send_header(w)) < 0 || (ret = send_model(w, in, m)) < 0)
         snprintf(err, errlen, "cannot write the specific model: %s", parke_strerror(ret));
     else if ((ret = send_texture(w, in->keyframe, err, errlen)) >= 0 &&

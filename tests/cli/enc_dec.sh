@@ -45,5 +45,20 @@ mkdir "$tmp/png"
 [ "$(ls "$tmp/png" | wc -l)" = "$frames" ] || fail "PNG pattern: not one file per frame"
 [ -s "$tmp/png/f000.png" ] || fail "PNG pattern: no f000.png"
 
+# Photo mode on a real photo (skipped without ../shared/data).
+img=${PARKE_SHARED_DATA:-}/images
+if [ -f "$img/takeo.ppm" ]; then
+    head -6 "$script" >"$tmp/short.txt"
+    "$bin/parke-enc" --photo "$img/takeo.ppm" --landmarks "$img/takeo.pts" --script "$tmp/short.txt" \
+        -o "$tmp/photo.parke" --recon "$tmp/photo_r.y4m" 2>"$tmp/err" || fail "photo mode: $(cat "$tmp/err")"
+    "$bin/parke-dec" "$tmp/photo.parke" -o "$tmp/photo_d.y4m" && cmp -s "$tmp/photo_r.y4m" "$tmp/photo_d.y4m" ||
+        fail "photo mode: the decoder does not show the encoder's --recon"
+    "$bin/parke-enc" --photo "$img/takeo.ppm" --landmarks "$tmp/short.txt" --script "$tmp/short.txt" \
+        -o "$tmp/bad.parke" 2>/dev/null && fail "photo mode accepts a script as landmarks"
+    [ -e "$tmp/bad.parke" ] && fail "photo mode left an output after failing"
+else
+    echo "enc_dec: no shared data, photo mode skipped"
+fi
+
 echo "enc_dec: $fails failures"
 [ "$fails" = 0 ]
