@@ -74,7 +74,16 @@ int parke_channel_open(ParkeChannel **out, const ParkeChannelSettings *s)
     for (int i = 0; i < s->max_packets; i++)
         ch->free_list[i] = s->max_packets - 1 - i;
     ch->nfree = s->max_packets;
-    ch->rng = s->seed * 0x9E3779B97F4A7C15ull + 0x2545F4914F6CDD1Dull;
+    /* the seed is hashed, so that seeds n and n + 1 start far apart in the
+     * generator's sequence (a plain offset would shift one stream into the
+     * other by a few packets) */
+    uint64_t z = s->seed ^ 0x6A09E667F3BCC909ull;
+    for (int i = 0; i < 2; i++) {
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        z ^= z >> 31;
+    }
+    ch->rng = z;
     ch->st.delay_min_us = INT64_MAX;
     *out = ch;
     return 0;

@@ -23,6 +23,7 @@ struct ParkeJitter {
     Held late[LATE_MAX];        /* late copies to hand out first */
     int nlate;
     int started;
+    int pass_setup;
     uint16_t next_seq;          /* the seq to hand out next */
     uint16_t hist_seq[PARKE_JITTER_HISTORY];
     uint8_t hist_have[PARKE_JITTER_HISTORY];   /* 1: seq hist_seq arrived */
@@ -115,7 +116,8 @@ int parke_jitter_push(ParkeJitter *j, int64_t now_us, const uint8_t *packet, siz
         j->started = 1;
         j->next_seq = h.seq;
     }
-    if (seen(j, h.seq)) {
+    int setup = h.type >= PARKE_PKT_SEQUENCE_HEADER && h.type <= PARKE_PKT_KEYFRAME_TEXTURE;
+    if (seen(j, h.seq) && !(setup && j->pass_setup && seq_diff(h.seq, j->next_seq) < 0)) {
         j->st.duplicates++;
         return 1;
     }
@@ -202,6 +204,12 @@ int64_t parke_jitter_next(const ParkeJitter *j)
     if (k < 0)
         return INT64_MAX;
     return j->held[k].seq == j->next_seq ? INT64_MIN : gap_deadline(j);
+}
+
+void parke_jitter_pass_setup(ParkeJitter *j, int on)
+{
+    if (j)
+        j->pass_setup = on != 0;
 }
 
 const ParkeJitterStats *parke_jitter_stats(const ParkeJitter *j)

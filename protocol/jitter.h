@@ -32,7 +32,8 @@ typedef struct ParkeJitterStats {
     uint64_t pushed;            /* packets given */
     uint64_t released;          /* handed out */
     uint64_t duplicates;        /* a seq already held or handed out */
-    uint64_t late;              /* released after its seq was given up (not frames) */
+    uint64_t late;              /* released after its seq was given up (not frames), or
+                                 * a setup copy passed again (parke_jitter_pass_setup) */
     uint64_t late_dropped;      /* frames groups that came after their seq was given up */
     uint64_t lost;              /* seq values given up */
     uint64_t reordered;         /* handed out after a higher seq had arrived */
@@ -57,6 +58,12 @@ int parke_jitter_pop(ParkeJitter *j, int64_t now_us, uint8_t *buf, size_t cap, i
 /* When pop may next give something: now or earlier when ready, INT64_MAX
  * when nothing is held. */
 int64_t parke_jitter_next(const ParkeJitter *j);
+/* While on, a copy of a setup packet (sequence header, specific model,
+ * keyframe texture) already seen is handed out again instead of dropped:
+ * a receiver that has not joined turns it on, because the first copy may
+ * have been refused (a model before its sequence header); once joined it
+ * turns it off, as a repeated model would desynchronise it.  Default off. */
+void parke_jitter_pass_setup(ParkeJitter *j, int on);
 const ParkeJitterStats *parke_jitter_stats(const ParkeJitter *j);
 
 #endif

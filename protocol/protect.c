@@ -8,6 +8,7 @@
 
 #include "parke/common.h"
 #include "protect.h"
+#include "syntax.h"
 
 typedef struct Copy {
     int64_t due;
@@ -29,6 +30,7 @@ void parke_protect_default_settings(ParkeProtectSettings *s)
 {
     s->copies = 2;
     s->eos_copies = 3;
+    s->absolute_copies = 2;
     s->spacing_us = 300000;
     s->max_held = 256;
 }
@@ -37,7 +39,7 @@ int parke_protect_open(ParkeProtect **out, const ParkeProtectSettings *s, ParkeP
                        void *opaque)
 {
     if (!out || !s || !fn || s->copies < 1 || s->copies > 8 || s->eos_copies < 1 ||
-        s->eos_copies > 8 || s->spacing_us < 0 || s->spacing_us > 60000000 || s->max_held < 1 ||
+        s->eos_copies > 8 || s->absolute_copies < 1 || s->absolute_copies > 8 || s->spacing_us < 0 || s->spacing_us > 60000000 || s->max_held < 1 ||
         s->max_held > 4096)
         return PARKE_ERR(EINVAL);
     ParkeProtect *p = calloc(1, sizeof(*p));
@@ -101,7 +103,17 @@ int parke_protect_packet(ParkeProtect *p, int64_t now_us, const uint8_t *packet,
     int copies = copies_for(p, h.type);
     if (copies > 1)
         schedule(p, now_us + p->s.spacing_us, copies - 2, packet, size);
-    return p->fn(p->opaque, packet, size);
+    ret = p->fn(p->opaque, packet, size);
+    int absolute = 0, count;
+    if (h.type == PARKE_PKT_FRAMES && !(h.flags & PARKE_PKT_FLAG_FRAG) &&
+        parke_msg_frames_peek(packet + PARKE_PACKET_HEADER, h.payload_length, &absolute,
+                              &count) < 0)
+        absolute = 0;
+    for (int k = 1; absolute && k < p->s.absolute_copies && ret >= 0; k++) {
+        p->st.repeats++;
+        ret = p->fn(p->opaque, packet, size);
+    }
+    return ret;
 }
 
 /* Send the copy at the head; reschedule it when more remain. */

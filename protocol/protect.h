@@ -9,6 +9,9 @@
  * by its seq).  With independent loss p a fragment is lost with p^copies:
  * at 20 % loss and 2 copies, a 3-packet setup arrives whole with
  * probability (1 - 0.04)^3 = 88 % without any back channel (62 % unprotected).
+ * Absolute frames groups (the sync points a receiver recovers at) go out
+ * `absolute_copies` times back to back: they must arrive before the next
+ * group to be of use.
  *
  *   parke_protect_packet(p, now, packet, size);   every packet the writer makes
  *   parke_protect_poll(p, now);                   copies due by now
@@ -28,6 +31,9 @@ typedef int (*ParkeProtectOutFn)(void *opaque, const uint8_t *packet, size_t siz
 typedef struct ParkeProtectSettings {
     int copies;                 /* setup packets go out this many times, 1..8; default 2 */
     int eos_copies;             /* end_of_stream, 1..8; default 3 */
+    int absolute_copies;        /* a frames packet with an absolute group, 1..8, sent
+                                 * right after each other (a late group is of no use to
+                                 * a receiver that has concealed it); default 2 */
     int64_t spacing_us;         /* between copies, default 300000 (300 ms) */
     int max_held;               /* copies waiting at most (1..4096), default 256 */
 } ParkeProtectSettings;

@@ -1,0 +1,174 @@
+/* The sending end of a call (call.h). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "call.h"
+#include "parke/common.h"
+
+struct ParkeCallSender {
+    ParkeCallSenderSettings s;
+    ParkeCallSenderStats st;
+    ParkeStreamWriter *w;
+    ParkeProtect *prot;
+    ParkeCallPacketFn fn;
+    void *opaque;
+    int64_t now;
+    int direct;                 /* answers go out once, without repetition */
+    int pending_sync;
+    int64_t last_sync, last_setup;
+};
+
+void parke_call_sender_default_settings(ParkeCallSenderSettings *s)
+{
+    memset(s, 0, sizeof(*s));
+    parke_stream_writer_default_settings(&s->stream);
+    s->stream.group_frames = 5;     /* 200 ms at 25 fps: latency over packet overhead */
+    parke_protect_default_settings(&s->protect);
+    s->min_answer_us = 500000;
+    s->min_setup_answer_us = 1000000;
+}
+
+static int writer_packet(void *opaque, const uint8_t *packet, size_t size)
+{
+    ParkeCallSender *cs = opaque;
+    if (cs->direct)
+        return cs->fn(cs->opaque, packet, size);
+    return parke_protect_packet(cs->prot, cs->now, packet, size);
+}
+
+int parke_call_sender_open(ParkeCallSender **out, const ParkeCallSenderSettings *s,
+                           const ParkeStreamInput *in, int64_t now_us, ParkeCallPacketFn fn,
+                           void *opaque, char *err, size_t errlen)
+{
+    if (!out || !s || !in || !fn || s->min_answer_us < 0 || s->min_setup_answer_us < 0)
+        return PARKE_ERR(EINVAL);
+    *out = NULL;
+    ParkeCallSender *cs = calloc(1, sizeof(*cs));
+    if (!cs)
+        return PARKE_ERR(ENOMEM);
+    cs->s = *s;
+    cs->fn = fn;
+    cs->opaque = opaque;
+    cs->now = now_us;
+    cs->last_sync = cs->last_setup = INT64_MIN / 2;
+    int ret = parke_protect_open(&cs->prot, &s->protect, fn, opaque);
+    if (ret < 0)
+        snprintf(err, errlen, "call: bad protection settings");
+    else
+        ret = parke_stream_writer_open(&cs->w, &s->stream, in, writer_packet, cs, err, errlen);
+    if (ret < 0) {
+        parke_call_sender_close(&cs);
+        return ret;
+    }
+    *out = cs;
+    return 0;
+}
+
+void parke_call_sender_close(ParkeCallSender **cs)
+{
+    if (!cs || !*cs)
+        return;
+    parke_stream_writer_close(&(*cs)->w);
+    parke_protect_close(&(*cs)->prot);
+    free(*cs);
+    *cs = NULL;
+}
+
+int parke_call_sender_frame(ParkeCallSender *cs, int64_t now_us, const ParkeStreamFrame *f)
+{
+    if (!cs || !f)
+        return PARKE_ERR(EINVAL);
+    cs->now = now_us;
+    int ret = parke_protect_poll(cs->prot, now_us);
+    if (ret < 0)
+        return ret;
+    ParkeStreamFrame g = *f;
+    if (cs->pending_sync && !(g.flags & PARKE_STREAM_FACE_ABSENT)) {
+        g.flags |= PARKE_STREAM_RESYNC;
+        cs->pending_sync = 0;
+    }
+    cs->st.frames++;
+    return parke_stream_writer_frame(cs->w, &g);
+}
+
+static int answer_setup(ParkeCallSender *cs)
+{
+    if (cs->now - cs->last_setup < cs->s.min_setup_answer_us) {
+        cs->st.ignored++;
+        return 0;
+    }
+    cs->last_setup = cs->last_sync = cs->now;
+    cs->st.setup_answers++;
+    cs->direct = 1;
+    int ret = parke_stream_writer_repeat_setup(cs->w);     /* the next group is absolute */
+    cs->direct = 0;
+    return ret;
+}
+
+int parke_call_sender_back(ParkeCallSender *cs, int64_t now_us, const uint8_t *packet,
+                           size_t size)
+{
+    if (!cs || !packet)
+        return PARKE_ERR(EINVAL);
+    cs->now = now_us;
+    ParkePacketHeader h;
+    const uint8_t *payload;
+    ParkeMsgRefreshRequest m;
+    ParkeBitReader br;
+    int n = parke_packet_parse(packet, size, &h, &payload);
+    if (n >= 0 && (size_t)n == size && h.type == PARKE_PKT_REFRESH_REQUEST &&
+        !(h.flags & PARKE_PKT_FLAG_FRAG)) {
+        parke_br_init(&br, payload, h.payload_length);
+        n = parke_msg_refresh_request_parse(&br, &m);
+    } else {
+        n = PARKE_ERR_DATA;
+    }
+    if (n < 0) {
+        cs->st.bad_back++;
+        return 0;                   /* not ours to act on; never an error of the call */
+    }
+    cs->st.requests++;
+    if (m.need & PARKE_REFRESH_SETUP)
+        return answer_setup(cs);
+    if (now_us - cs->last_sync < cs->s.min_answer_us) {
+        cs->st.ignored++;
+        return 0;
+    }
+    cs->last_sync = now_us;
+    cs->pending_sync = 1;
+    cs->st.sync_answers++;
+    return 0;
+}
+
+int parke_call_sender_poll(ParkeCallSender *cs, int64_t now_us)
+{
+    if (!cs)
+        return PARKE_ERR(EINVAL);
+    cs->now = now_us;
+    return parke_protect_poll(cs->prot, now_us);
+}
+
+int64_t parke_call_sender_next(const ParkeCallSender *cs)
+{
+    return cs ? parke_protect_next(cs->prot) : INT64_MAX;
+}
+
+int parke_call_sender_finish(ParkeCallSender *cs, int64_t now_us)
+{
+    if (!cs)
+        return PARKE_ERR(EINVAL);
+    cs->now = now_us;
+    int ret = parke_protect_poll(cs->prot, now_us);
+    return ret < 0 ? ret : parke_stream_writer_finish(cs->w);
+}
+
+const ParkeCallSenderStats *parke_call_sender_stats(const ParkeCallSender *cs)
+{
+    return cs ? &cs->st : NULL;
+}
+
+ParkeStreamWriter *parke_call_sender_writer(ParkeCallSender *cs)
+{
+    return cs ? cs->w : NULL;
+}
