@@ -69,7 +69,8 @@ static void usage(FILE *f)
         "  --crf N               AV1: fixed quality 0..63 instead of a byte target\n"
         "  --group N             frames per frames packet, 1..64 (default 10)\n"
         "  --absolute-interval N an absolute (resync) group at least every N frames\n"
-        "                        (default 50; 0 = only at the start and after events)\n"
+        "                        (default 50; 0 = only at the start and after events);\n"
+        "                        --resync-interval is the same option\n"
         "  --code-every N        code every Nth frame of a group, the decoder\n"
         "                        interpolates the others (default 1: code all)\n"
         "  --skip-last           with --code-every: a group's last frame may be skipped too\n"
@@ -171,7 +172,8 @@ static int parse_args(int argc, char **argv, Options *o)
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
-        { "crop", 1, 0, 'c' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+        { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
+        { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
     o->rate_num = 25;
