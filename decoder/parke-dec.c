@@ -37,6 +37,7 @@ typedef struct Run {
     FILE *ref;
     int ref_line;
     int failed;                 /* verify mismatch, output error */
+    char last_hex[33];          /* MD5 of the last output picture */
 } Run;
 
 static void usage(FILE *f)
@@ -174,8 +175,14 @@ static int output_frame(Run *run, const ParkePicture *pic, const ParkeFrameInfo 
     if (run->o->verbose)
         report_events(run, fi);
     if (run->o->md5 || run->o->verify) {
-        parke_md5_picture(pic, digest);
-        parke_md5_hex(digest, hex);
+        /* a repeated frame is the last picture again: its MD5 too */
+        int repeat = run->frames && (fi->kind == PARKE_FRAME_CONCEALED ||
+                                     fi->kind == PARKE_FRAME_FACE_ABSENT);
+        if (!repeat) {
+            parke_md5_picture(pic, digest);
+            parke_md5_hex(digest, run->last_hex);
+        }
+        memcpy(hex, run->last_hex, sizeof(hex));
         if (run->o->md5)
             printf("frame, %" PRIu32 ", %s\n", fi->frame_number, hex);
         if (run->o->verify && (ret = check_frame(run, fi->frame_number, hex)) < 0)
