@@ -22,6 +22,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     parke_track_default_settings(&s->track);
     parke_refine_default_settings(&s->refine);
     s->refine_every = 1;
+    s->refine_region = 1.15;
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;
@@ -186,7 +187,7 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
     double t1 = now();
     f->t_fit = t1 - t0;
     if (lv->s.refine_every > 0 && lv->face_frames % lv->s.refine_every == 0) {
-        parke_face_region_mask(s->res.pts, 0.9, s->pic.w, s->pic.h, lv->mask, NULL);
+        parke_face_region_mask(s->res.pts, lv->s.refine_region, s->pic.w, s->pic.h, lv->mask, NULL);
         if (!lv->s.refine_mouth)
             parke_face_region_cut_mouth(s->res.pts, 1.3, s->pic.w, s->pic.h, lv->mask);
         f->refined = parke_refiner_run(lv->refiner, &s->pic, lv->mask, &f->pose, f->au, f->nau,

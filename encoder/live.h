@@ -57,6 +57,10 @@ typedef struct ParkeLiveSettings {
     ParkeTrackSettings track;    /* defaults; rate set from the input */
     ParkeRefineSettings refine;
     int refine_every;            /* refine every n-th face frame, 0 = never; default 1 */
+    double refine_region;        /* the face region compared: the landmark outline scaled
+                                  * about its centre by this (refine_abs.h); default 1.15:
+                                  * the jaw line inside (it pins position and scale; on
+                                  * GRID 0.9 gained 0.4-1.2 dB less, 1.25 0.1 dB more) */
     int refine_mouth;            /* 0 (default): the mouth opening is left out of the
                                   * photometric error (refine_abs.h says why) */
     int identity_check;          /* 1 (default): check a returning face */

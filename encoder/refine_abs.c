@@ -41,6 +41,7 @@ typedef struct Work {
 void parke_refine_default_settings(ParkeRefineSettings *s)
 {
     s->iterations = 3;
+    s->broyden = 1;
     s->refine_pose = 1;
     s->aus = "AU26,AU25,AU12L,AU12R";
     s->prior = 2;
@@ -316,6 +317,31 @@ static double try_steps(ParkeRefiner *r, Work *w, const double *a0, const double
     return cost;
 }
 
+/* Broyden's rank-one update of the Jacobian after an accepted step from
+ * `before` (the residuals moved from res1 to res0), in the parameters scaled
+ * by their finite-difference steps so that no unit dominates the norm. */
+static void broyden_update(ParkeRefiner *r, const Work *w, const int32_t *before)
+{
+    double d[MAXP], dd = 0;
+    for (int j = 0; j < w->np; j++) {
+        d[j] = (double)*w->par[j].p - before[j];
+        dd += (d[j] / w->par[j].h) * (d[j] / w->par[j].h);
+    }
+    if (!(dd > 0))
+        return;
+    float coef[MAXP];
+    for (int j = 0; j < w->np; j++)
+        coef[j] = (float)(d[j] / (w->par[j].h * w->par[j].h) / dd);
+    for (long i = 0; i < w->n; i++) {
+        double pred = 0;
+        for (int j = 0; j < w->np; j++)
+            pred += (double)r->jac[(size_t)j * w->n + i] * d[j];
+        float miss = (float)((r->res0[i] - r->res1[i]) - pred);
+        for (int j = 0; j < w->np; j++)
+            r->jac[(size_t)j * w->n + i] += miss * coef[j];
+    }
+}
+
 /* The compared pixels: mask, subsampled; camera luma into ref. */
 static long gather(ParkeRefiner *r, const ParkePicture *frame, const uint8_t *mask)
 {
@@ -360,20 +386,37 @@ int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t 
     if (!isfinite(cost))
         return PARKE_ERR(EINVAL);
     st->mse_before = cost / w.n;
+    int fresh = 1;   /* the Jacobian must be measured (not updated) */
     for (int it = 0; it < r->s.iterations && w.np > 0; it++) {
         double hstep[MAXP], a[MAXP * MAXP], g[MAXP];
-        if (jacobian(r, &w, hstep) < 0)
-            break;
-        st->renders += w.np;
+        int32_t before[MAXP];
+        if (fresh) {
+            if (jacobian(r, &w, hstep) < 0)
+                break;
+            st->renders += w.np;
+        }
         normal_equations(r, &w, a, g);
+        for (int j = 0; j < w.np; j++)
+            before[j] = *w.par[j].p;
         double c = try_steps(r, &w, a, g, cost, &lambda, &st->renders);
-        if (!(c < cost))
-            break;
+        if (!(c < cost)) {
+            if (fresh)
+                break;
+            fresh = 1;   /* the updated Jacobian misled: measure it again */
+            continue;
+        }
         st->iterations++;
         double gain = (cost - c) / cost;
         cost = c;
-        if (gain < r->s.min_gain)
-            break;
+        if (gain < r->s.min_gain) {
+            if (fresh)
+                break;
+            fresh = 1;   /* slow progress on an updated Jacobian: measure it */
+            continue;
+        }
+        if (r->s.broyden)
+            broyden_update(r, &w, before);
+        fresh = !r->s.broyden;
     }
     double sse = 0;
     for (long i = 0; i < w.n; i++)

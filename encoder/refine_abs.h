@@ -7,8 +7,8 @@
  *      + N * prior * sum_j ((p_j - start_j) / sigma_j)^2
  * (N = number of pixels, so the prior is "grey levels^2 per pixel per
  * sigma^2").  Minimised by Levenberg-Marquardt-damped Gauss-Newton with
- * forward-difference Jacobians: one render per parameter per iteration plus
- * one per tried step.  A step that does not lower the cost is refused and
+ * forward-difference Jacobians: one render per parameter for the Jacobian,
+ * then (broyden) rank-one updates, plus one render per tried step.  A step that does not lower the cost is refused and
  * the damping raised; the loop ends after `iterations`, or when an accepted
  * step gains less than min_gain of the cost.  The result is never worse than
  * the start (the start is kept when nothing helps).
@@ -33,6 +33,10 @@ typedef struct ParkeRefiner ParkeRefiner;
 
 typedef struct ParkeRefineSettings {
     int iterations;         /* Gauss-Newton iterations, 0..20; default 3 */
+    int broyden;            /* 1 (default): after the first step, update the Jacobian
+                             * by Broyden's rank-one formula (one render per step
+                             * instead of one per parameter); it is measured again
+                             * when an updated one gives no descent */
     int refine_pose;        /* refine the 6 pose parameters; default 1 */
     const char *aus;        /* comma-separated AU names to refine (at most
                              * PARKE_REFINE_MAX_AUS; names the model lacks are

@@ -44,6 +44,7 @@ typedef struct Acc {
     double ssim[2];
     double mse_before, mse_after;
     int worse;
+    int64_t renders;
 } Acc;
 
 typedef struct Sheet {
@@ -136,6 +137,7 @@ static int on_frame(Run *r, ParkeLive *lv, const ParkeLiveFrame *f)
         a->mse_before += f->refine.mse_before;
         a->mse_after += f->refine.mse_after;
         a->worse += f->refine.mse_after > f->refine.mse_before;
+        a->renders += f->refine.renders;
     }
     return 0;
 }
@@ -185,14 +187,15 @@ static void print_row(const char *name, int64_t limit, const Acc *a)
     double n = a->faces ? (double)a->faces : 1;
     double t = a->t_track + a->t_fit + a->t_refine;
     printf("| %s | %lld/%lld | %lld | %.0f | %.1f / %.1f / %.1f | %.2f / %.2f | %.2f / %.2f |"
-           " %.4f / %.4f | %.1f%% (%d worse) |\n",
+           " %.4f / %.4f | %.1f%% (%d worse), %.1f renders |\n",
            name, (long long)a->faces, (long long)a->frames, (long long)a->keyframes,
            t > 0 ? a->frames / t : 0, 1e3 * a->t_track / (a->frames ? a->frames : 1),
            1e3 * a->t_fit / n, 1e3 * a->t_refine / n,
            parke_psnr_from_sse(a->sse[0], a->px), parke_psnr_from_sse(a->sse[1], a->px),
            parke_psnr_from_sse(a->box_sse[0], a->box_px), parke_psnr_from_sse(a->box_sse[1], a->box_px),
            a->ssim[0] / n, a->ssim[1] / n,
-           a->mse_before > 0 ? 100 * (1 - a->mse_after / a->mse_before) : 0, a->worse);
+           a->mse_before > 0 ? 100 * (1 - a->mse_after / a->mse_before) : 0, a->worse,
+           a->refined ? (double)a->renders / a->refined : 0);
     (void)limit;
 }
 
@@ -203,7 +206,7 @@ static void header(void)
            "frames with a face only. PSNR from the summed SSE (ffmpeg's average), SSIM All "
            "(ffmpeg's ssim filter), both `landmark fit / refined`. ms: tracking per frame / "
            "landmark fit / refinement per face frame. Last column: photometric error reduction "
-           "of the refinement over the face region.\n\n"
+           "of the refinement over the face region, and renders per refined frame.\n\n"
            "| clip | face/frames | keyframes | analysis fps | ms track / fit / refine |"
            " Y-PSNR frame dB | Y-PSNR face box dB | SSIM | refinement |\n"
            "|---|---|---|---|---|---|---|---|---|\n");
@@ -224,6 +227,8 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--no-refine")) ls.refine_every = 0;
         else if (!strcmp(argv[i], "--mouth")) ls.refine_mouth = 1;
         else if (!strcmp(argv[i], "--aus") && i + 1 < argc) ls.refine.aus = argv[++i];
+        else if (!strcmp(argv[i], "--region") && i + 1 < argc) ls.refine_region = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--no-broyden")) ls.refine.broyden = 0;
         else if (!strcmp(argv[i], "--iter") && i + 1 < argc) ls.refine.iterations = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);
         else data = argv[i];

@@ -69,33 +69,48 @@ static void free_scene(Scene *s)
     free(s->mask);
 }
 
+/* Refine from the fitted pose towards the truth; returns the refined AU26. */
+static int32_t refine_to_truth(Scene *s, int broyden, ParkeRefineStats *st, ParkePose *p)
+{
+    ParkeRefineSettings rs;
+    parke_refine_default_settings(&rs);
+    rs.iterations = 8;
+    rs.prior = 0.01;
+    rs.broyden = broyden;
+    ParkeRefiner *r;
+    assert_int_equal(parke_refiner_new(&r, &rs), 0);
+    assert_int_equal(parke_refiner_set_keyframe(r, s->m, &s->key, &s->pose, s->au, s->nau, 0), 0);
+    *p = s->pose;
+    int32_t au[PARKE_MAX_UNITS];
+    memcpy(au, s->au, sizeof(au));
+    assert_int_equal(parke_refiner_run(r, &s->frame, s->mask, p, au, s->nau, st), 0);
+    print_message("broyden %d: mse %.2f -> %.2f in %d steps, %d renders; yaw err %d -> %d, "
+                  "tx err %d -> %d\n", broyden, st->mse_before, st->mse_after, st->iterations,
+                  st->renders, abs(s->pose.yaw - s->truth.yaw), abs(p->yaw - s->truth.yaw),
+                  abs(s->pose.tx - s->truth.tx), abs(p->tx - s->truth.tx));
+    parke_refiner_free(&r);
+    return au[parke_model_find_unit(s->m, "AU26")];
+}
+
 static void test_refine_moves_to_truth(void **state)
 {
     (void)state;
     Scene s;
     make_scene(&s);
-    ParkeRefineSettings rs;
-    parke_refine_default_settings(&rs);
-    rs.iterations = 8;
-    rs.prior = 0.01;
-    ParkeRefiner *r;
-    assert_int_equal(parke_refiner_new(&r, &rs), 0);
-    assert_int_equal(parke_refiner_set_keyframe(r, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
-    ParkePose p = s.pose;
-    int32_t au[PARKE_MAX_UNITS];
-    memcpy(au, s.au, sizeof(au));
     ParkeRefineStats st;
-    assert_int_equal(parke_refiner_run(r, &s.frame, s.mask, &p, au, s.nau, &st), 0);
-    print_message("mse %.2f -> %.2f in %d steps, %d renders; yaw err %d -> %d, tx err %d -> %d\n",
-                  st.mse_before, st.mse_after, st.iterations, st.renders,
-                  abs(s.pose.yaw - s.truth.yaw), abs(p.yaw - s.truth.yaw),
-                  abs(s.pose.tx - s.truth.tx), abs(p.tx - s.truth.tx));
-    assert_true(st.mse_after < 0.5 * st.mse_before);
+    ParkePose p;
+    /* measured Jacobians every step: close to the truth */
+    int32_t au26 = refine_to_truth(&s, 0, &st, &p);
+    assert_true(st.mse_after < 0.2 * st.mse_before);
     assert_true(abs(p.tx - s.truth.tx) < abs(s.pose.tx - s.truth.tx) / 2);
+    assert_true(abs(p.yaw - s.truth.yaw) < abs(s.pose.yaw - s.truth.yaw) / 2);
+    assert_true(au26 > 1024);
+    /* Broyden updates: fewer renders, still well on the way */
+    ParkeRefineStats sb;
+    refine_to_truth(&s, 1, &sb, &p);
+    assert_true(sb.mse_after < 0.5 * sb.mse_before);
+    assert_true(abs(p.tx - s.truth.tx) < abs(s.pose.tx - s.truth.tx));
     assert_true(abs(p.yaw - s.truth.yaw) < abs(s.pose.yaw - s.truth.yaw));
-    int au26 = parke_model_find_unit(s.m, "AU26");
-    assert_true(au[au26] > 1024);
-    parke_refiner_free(&r);
     free_scene(&s);
 }
 
