@@ -4,7 +4,8 @@
  * generous 24 dB), the mouth-opening AUs follow the speaker's mouth (the
  * fit shares an opening between AU26 jaw drop and AU27 mouth stretch, so
  * their sum is compared with the inner-lip distance; AU26 alone must move
- * too),
+ * too), a blink (the frame with the smallest eye opening) comes through the
+ * parameter filter as AU45 > 0.5 while open eyes stay below 0.3,
  * refinement never raises the photometric error it measures, and the
  * refined parameters render at least as close to the source on average.
  */
@@ -26,7 +27,7 @@
 typedef struct Track {
     int frames, faces, refined, worse;
     uint64_t sse[2], px;
-    double au26[80], open[80], mar[80];
+    double au26[80], open[80], mar[80], au45[80], ear[80];
 } Track;
 
 static uint64_t box_sse(const ParkePicture *a, const ParkePicture *b, const float lm[68][2],
@@ -58,7 +59,7 @@ static void run(const char *path, Track *tr)
     ParkePicture out;
     assert_int_equal(parke_picture_alloc(&out, mi->w, mi->h), 0);
     ParkeLiveFrame f;
-    int au26 = -1, au27 = -1;
+    int au26 = -1, au27 = -1, au45 = -1;
     memset(tr, 0, sizeof(*tr));
     while (tr->frames < 80 && parke_live_next(lv, &f, err, sizeof(err)) == 0) {
         tr->frames++;
@@ -68,6 +69,7 @@ static void run(const char *path, Track *tr)
                                                          k->nau, 0), 0);
             au26 = parke_model_find_unit(k->specific, "AU26");
             au27 = parke_model_find_unit(k->specific, "AU27");
+            au45 = parke_model_find_unit(k->specific, "AU45L");
         }
         if (!(f.flags & PARKE_LIVE_FACE))
             continue;
@@ -79,6 +81,9 @@ static void run(const char *path, Track *tr)
         tr->au26[tr->faces] = f.au[au26] / 4096.0;
         tr->open[tr->faces] = (f.au[au26] + f.au[au27]) / 4096.0;
         tr->mar[tr->faces] = parke_mouth_aspect_ratio(f.lm);
+        assert_true(au45 >= 0);
+        tr->au45[tr->faces] = f.au[au45] / 4096.0;
+        tr->ear[tr->faces] = parke_eye_aspect_ratio(f.lm);
         tr->faces++;
         tr->refined += f.refined;
         tr->worse += f.refined && f.refine.mse_after > f.refine.mse_before;
@@ -124,6 +129,15 @@ static void test_grid_tracking(void **state)
     assert_true(hi - lo > 0.15);        /* the jaw moves with speech */
     assert_true(c > 0.5);
     assert_int_equal(tr.worse, 0);
+    int blink = 0, open = 0;
+    for (int i = 1; i < tr.faces; i++) {
+        blink = tr.ear[i] < tr.ear[blink] ? i : blink;
+        open = tr.ear[i] > tr.ear[open] ? i : open;
+    }
+    print_message("blink at face frame %d: EAR %.2f AU45L %.2f; widest eyes EAR %.2f AU45L %.2f\n",
+                  blink, tr.ear[blink], tr.au45[blink], tr.ear[open], tr.au45[open]);
+    assert_true(tr.au45[blink] > 0.5);
+    assert_true(tr.au45[open] < 0.3);
     assert_true(tr.refined >= 70);
 }
 
