@@ -54,6 +54,8 @@ static int check_packet(ParkeDecoder *d, const uint8_t *data, size_t size,
         return refuse_packet(d, data, size, PARKE_ERR_DATA, "shorter than a packet header");
     if (ret == PARKE_ERR_UNSUPPORTED)
         return refuse_packet(d, data, size, ret, "unsupported packet version or flags");
+    if (ret == PARKE_ERR_LIMIT)
+        return refuse_packet(d, data, size, ret, "longer than 1200 bytes");
     if (ret < 0)
         return refuse_packet(d, data, size, ret, "bad sync word or header");
     if ((size_t)ret != size)
