@@ -169,6 +169,34 @@ int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen)
     return 0;
 }
 
+static void pose_delta(const ParkePose *a, const ParkePose *b, ParkePose *d)
+{
+    d->yaw = a->yaw - b->yaw;
+    d->pitch = a->pitch - b->pitch;
+    d->roll = a->roll - b->roll;
+    d->tx = a->tx - b->tx;
+    d->ty = a->ty - b->ty;
+    d->scale = a->scale - b->scale;
+}
+
+static int32_t add_clamped(int32_t v, int32_t d, int32_t lo, int32_t hi)
+{
+    int64_t s = (int64_t)v + d;
+    return (int32_t)(s < lo ? lo : s > hi ? hi : s);
+}
+
+/* Frames between refinements keep the last refinement's pose correction, so
+ * that the picture does not jump between refined and plain frames. */
+static void add_correction(ParkePose *p, const ParkePose *c)
+{
+    p->yaw = add_clamped(p->yaw, c->yaw, -16384, 16384);
+    p->pitch = add_clamped(p->pitch, c->pitch, -16384, 16384);
+    p->roll = add_clamped(p->roll, c->roll, -16384, 16384);
+    p->tx = add_clamped(p->tx, c->tx, INT32_MIN, INT32_MAX);
+    p->ty = add_clamped(p->ty, c->ty, INT32_MIN, INT32_MAX);
+    p->scale = add_clamped(p->scale, c->scale, 1, INT32_MAX);
+}
+
 /* Pose and AUs of a face frame: landmark fit, then (every refine_every-th
  * face frame) analysis by synthesis.  Returns 0, or 1 when the fit failed
  * (the frame is then treated as faceless). */
@@ -193,6 +221,11 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         f->refined = parke_refiner_run(lv->refiner, &s->pic, lv->mask, &f->pose, f->au, f->nau,
                                        &f->refine) == 0;
         f->t_refine = now() - t1;
+        if (f->refined)
+            pose_delta(&f->pose, &f->pose_lm, &lv->corr);
+        lv->have_corr = f->refined;
+    } else if (lv->have_corr) {
+        add_correction(&f->pose, &lv->corr);
     }
     lv->face_frames++;
     return 0;
@@ -209,6 +242,7 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         f->flags |= PARKE_LIVE_KEYFRAME;
         lv->key_pending = 0;
         lv->face_prev = 0;
+        lv->have_corr = 0;
         parke_track_params_reset(lv->track);
     }
     int face = lv->have_key && s->res.found && analyse(lv, s, f) == 0;
@@ -222,6 +256,7 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
             f->flags |= PARKE_LIVE_LOST;
         if (lv->track)
             parke_track_params_reset(lv->track);
+        lv->have_corr = 0;
     }
     lv->face_prev = face;
 }

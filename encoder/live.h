@@ -56,7 +56,9 @@ typedef struct ParkeLiveSettings {
     ParkeKeyframeSettings key;
     ParkeTrackSettings track;    /* defaults; rate set from the input */
     ParkeRefineSettings refine;
-    int refine_every;            /* refine every n-th face frame, 0 = never; default 1 */
+    int refine_every;            /* refine every n-th face frame (the frames between keep
+                                  * the last refinement's pose correction), 0 = never;
+                                  * default 1 */
     double refine_region;        /* the face region compared: the landmark outline scaled
                                   * about its centre by this (refine_abs.h); default 1.15:
                                   * the jaw line inside (it pins position and scale; on
