@@ -379,8 +379,8 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
     snprintf(row->clip, sizeof(row->clip), "%s", cr->name);
     snprintf(row->codec, sizeof(row->codec), "%s", codec);
     row->target = rate;
-    snprintf(label, sizeof(label), "%s %s %.4g kbit/s", cr->name, codec, rate / 1000.0);
-    int want_strip = rate == cr->strip_rate && cr->nstrip > 0 && cr->nstrip <= RD_MAX_CODECS;
+    snprintf(label, sizeof(label), "%s %s %.4g kbit/s", cr->name, codec, rate / 1000.0); /* 0: own */
+    int want_strip = (rate == cr->strip_rate || rate == 0) && cr->nstrip > 0 && cr->nstrip <= RD_MAX_CODECS;
     RdMeasure m = { .face = cr->face, .strip_index = cr->strip_frame, .total = cr->total,
                     .label = label, .quiet = ex->o->quiet,
                     .strip = want_strip ? &cr->strip[cr->nstrip] : NULL };
@@ -398,15 +398,20 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
     }
     rd_measure_finish(&m, row);
     row->ok = 1;
-    row->reached = row->actual <= PARKE_COMPARE_RATE_TOLERANCE * (double)rate;
-    if (!row->reached)
+    row->reached = !rate || row->actual <= PARKE_COMPARE_RATE_TOLERANCE * (double)rate;
+    if (!rate)
+        snprintf(row->note, sizeof(row->note), "parke-enc has no --bitrate: its own rate");
+    else if (!row->reached)
         snprintf(row->note, sizeof(row->note), "target not reached: lowest reached %.2f kbit/s",
                  row->actual / 1000);
     if (m.strip && m.strip->data[0])
         snprintf(cr->strip_label[cr->nstrip++], sizeof(cr->strip_label[0]), "%s %.2f kbit/s\n%.2f dB, SSIM %.3f",
                  codec, row->actual / 1000, row->psnr_y, row->ssim);
-    fprintf(stderr, "parke-rd: %s %-5s target %7.2f kbit/s: %7.2f kbit/s, %.2f dB, SSIM %.4f%s\n",
-            cr->name, codec, rate / 1000.0, row->actual / 1000, row->psnr_y, row->ssim,
+    char target[32] = "its own rate";
+    if (rate)
+        snprintf(target, sizeof(target), "%7.2f kbit/s", rate / 1000.0);
+    fprintf(stderr, "parke-rd: %s %-5s target %s: %7.2f kbit/s, %.2f dB, SSIM %.4f%s\n",
+            cr->name, codec, target, row->actual / 1000, row->psnr_y, row->ssim,
             row->reached ? "" : " (target not reached)");
     return row;
 }
@@ -418,6 +423,9 @@ static int codec_usable(Experiment *ex, const char *codec)
     if (!strcmp(codec, "parke")) {
         if (!ex->parke.available)
             fprintf(stderr, "parke-rd: parke: %s: skipped\n", ex->parke.why);
+        else if (!ex->parke.has_bitrate)
+            fprintf(stderr, "parke-rd: parke-enc has no --bitrate: parke runs once per clip at "
+                    "its own rate\n");
         return ex->parke.available;
     }
     if (parke_compare_available(codec, err, sizeof(err)) < 0) {
@@ -433,8 +441,9 @@ static void run_clip(Experiment *ex, ClipRun *cr, const int *usable)
     for (int c = 0; c < o->ncodecs; c++) {
         if (!usable[c])
             continue;
-        for (int r = 0; r < o->nrates; r++) {
-            RdRow *row = run_one(ex, cr, o->codecs[c], o->rates[r]);
+        int own_rate = !strcmp(o->codecs[c], "parke") && !ex->parke.has_bitrate;
+        for (int r = 0; r < (own_rate ? 1 : o->nrates); r++) {
+            RdRow *row = run_one(ex, cr, o->codecs[c], own_rate ? 0 : o->rates[r]);
             if (!row)
                 return;
             if (o->lowest && row->ok && row->reached)
@@ -471,12 +480,15 @@ static int write_md(const Experiment *ex, const char *path)
                "| enc fps | dec fps | note |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
     for (size_t i = 0; i < ex->nrows; i++) {
         const RdRow *r = &ex->rows[i];
+        char target[32] = "-";
+        if (r->target)
+            snprintf(target, sizeof(target), "%.2f", r->target / 1000.0);
         if (!r->ok)
-            fprintf(f, "| %s | %s | %.2f | | | | | | | %s |\n", r->clip, r->codec, r->target / 1000.0, r->note);
+            fprintf(f, "| %s | %s | %s | | | | | | | %s |\n", r->clip, r->codec, target, r->note);
         else
-            fprintf(f, "| %s | %s | %.2f | %.2f | %.2f | %.4f | %.2f | %.0f | %.0f | %s |\n", r->clip,
-                    r->codec, r->target / 1000.0, r->actual / 1000, r->psnr_y, r->ssim,
-                    r->face_psnr_y, r->enc_fps, r->dec_fps, r->note);
+            fprintf(f, "| %s | %s | %s | %.2f | %.2f | %.4f | %.2f | %.0f | %.0f | %s |\n", r->clip,
+                    r->codec, target, r->actual / 1000, r->psnr_y, r->ssim, r->face_psnr_y,
+                    r->enc_fps, r->dec_fps, r->note);
     }
     return fclose(f);
 }
@@ -529,8 +541,6 @@ static void filter_ablations(Experiment *ex)
         fprintf(stderr, "parke-rd: parke-enc does not accept --aus: ignored\n");
     else if (o->aus && n + 2 <= MAX_EXTRA)
         o->extra[n++] = "--aus", o->extra[n++] = o->aus;
-    if (o->rate && n + 2 <= MAX_EXTRA)
-        o->extra[n++] = "--rate", o->extra[n++] = o->rate;
     o->extra[n] = NULL;
     o->nextra = n;
 }

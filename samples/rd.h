@@ -47,7 +47,8 @@ void rd_progress(const char *label, int64_t done, int64_t total, int quiet);
 typedef struct RdParke {
     char enc[4096], dec[4096];
     char *enc_help;           /* parke-enc --help, to see which options it takes */
-    int available;
+    int available;            /* parke-enc has a video mode */
+    int has_bitrate;          /* ... and takes --bitrate (else: one run at its own rate) */
     char why[256];            /* when not available */
 } RdParke;
 

@@ -86,11 +86,12 @@ void rd_parke_probe(RdParke *p)
     }
     char *argv[] = { p->enc, "--help", NULL };
     p->enc_help = capture(argv);
-    if (!p->enc_help || !rd_parke_accepts(p, "bitrate")) {
-        snprintf(p->why, sizeof(p->why), "not available in this build (parke-enc has no --bitrate video mode)");
+    if (!p->enc_help || !strstr(p->enc_help, "video mode")) {
+        snprintf(p->why, sizeof(p->why), "not available in this build (parke-enc has no video mode)");
         return;
     }
     p->available = 1;
+    p->has_bitrate = rd_parke_accepts(p, "bitrate");
 }
 
 void rd_parke_free(RdParke *p)
@@ -178,10 +179,14 @@ static int wait_child(pid_t pid, double *cpu)
     return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? 0 : -1;
 }
 
-static pid_t spawn(char *const argv[], int in_fd, const char *log)
+/* in_fd becomes the child's stdin; close_fd (our end of its pipe) is closed
+ * in the child, or its stdin would never see the end. */
+static pid_t spawn(char *const argv[], int in_fd, int close_fd, const char *log)
 {
     pid_t pid = fork();
     if (pid == 0) {
+        if (close_fd >= 0)
+            close(close_fd);
         int lf = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
         if (in_fd >= 0)
             dup2(in_fd, 0);
@@ -195,7 +200,7 @@ static pid_t spawn(char *const argv[], int in_fd, const char *log)
     return pid;
 }
 
-/* parke-enc - -o OUT --bitrate R [extra...], the clip on its stdin. */
+/* parke-enc - -o OUT [--bitrate R] [extra...], the clip on its stdin (R 0: its own rate). */
 static int encode(const RdParke *p, const RdClip *clip, int64_t bitrate, const char *const *extra,
                   const char *out, const char *log, int64_t *frames, double *cpu, char *err,
                   size_t errlen)
@@ -207,14 +212,16 @@ static int encode(const RdParke *p, const RdClip *clip, int64_t bitrate, const c
     argv[a++] = "-";
     argv[a++] = "-o";
     argv[a++] = (char *)out;
-    argv[a++] = "--bitrate";
-    argv[a++] = rate;
+    if (bitrate > 0) {
+        argv[a++] = "--bitrate";
+        argv[a++] = rate;
+    }
     for (int i = 0; extra && extra[i] && a < 46; i++)
         argv[a++] = (char *)extra[i];
     argv[a] = NULL;
     if (pipe(fd) < 0)
         return PARKE_ERR(errno);
-    pid_t pid = spawn(argv, fd[0], log);
+    pid_t pid = spawn(argv, fd[0], fd[1], log);
     close(fd[0]);
     if (pid < 0) {
         close(fd[1]);
@@ -283,7 +290,7 @@ int rd_parke_run(const RdParke *p, const RdClip *clip, int64_t bitrate, const ch
     }
     if (ret >= 0) {
         char *argv[] = { (char *)p->dec, stream, "-o", y4m, NULL };
-        pid_t pid = spawn(argv, -1, log);
+        pid_t pid = spawn(argv, -1, -1, log);
         if (pid < 0 || wait_child(pid, &dec_cpu) < 0) {
             snprintf(err, errlen, "parke-dec failed (see %s)", log);
             ret = PARKE_ERR_DATA;
