@@ -1,0 +1,220 @@
+/*
+ * bench-rd: parke against the codecs a call would use (real-time libaom AV1,
+ * libvpx VP9, x264 zerolatency) on the shared clips, through parke-rd (next
+ * to this program).  Each codec runs a ladder of target rates upwards and
+ * stops at the first one it reaches within 15 % (parke-rd --lowest): the
+ * rows show both the lowest rate it can be held to and, for the targets it
+ * misses, the floor it cannot go under.
+ *
+ * Clips: fgnet_franck (first 60 s), every GRID clip, akiyo, foreman (first
+ * 230 frames, before it pans away from the face; raw .264 at 30000/1001),
+ * webcam_talking.  Markdown on stdout; plots and rd.csv in docs/results/.
+ *
+ * Usage: bench-rd [DATA_DIR] [--out DIR] [--rates LIST] [--codecs LIST]
+ */
+#include <errno.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+extern char **environ;
+
+typedef struct Group {
+    const char *title;
+    const char *clips[7];
+    const char *limit_opt, *limit; /* --seconds 60, --frames 230 */
+    const char *rate;
+} Group;
+
+static const Group groups[] = {
+    { "fgnet_franck, first 60 s", { "video/fgnet_franck.webm" }, "--seconds", "60", NULL },
+    { "GRID", { "video/grid_bbaf2n.mpg", "video/grid_brbk7n.mpg", "video/grid_lbax4n.mpg",
+                "video/grid_lrwp9a.mpg", "video/grid_pwij3p.mpg", "video/grid_sbwe5n.mpg" },
+      NULL, NULL, NULL },
+    { "akiyo", { "video/akiyo_qcif.mp4" }, NULL, NULL, NULL },
+    { "foreman, first 230 frames", { "video/foreman_cif.264" }, "--frames", "230", "30000/1001" },
+    { "webcam_talking", { "video/webcam_talking.mp4" }, NULL, NULL, NULL },
+};
+
+static int run(char *const argv[])
+{
+    pid_t pid;
+    int status;
+    if (posix_spawn(&pid, argv[0], NULL, NULL, argv, environ) != 0)
+        return -1;
+    if (waitpid(pid, &status, 0) < 0)
+        return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/* Append the lines of path to out, leaving off the first `skip` lines. */
+static void append(FILE *out, const char *path, int skip)
+{
+    char line[4096];
+    FILE *f = fopen(path, "r");
+    for (int n = 0; f && fgets(line, sizeof(line), f); n++)
+        if (n >= skip)
+            fputs(line, out);
+    if (f)
+        fclose(f);
+}
+
+static int copy_file(const char *from, const char *to)
+{
+    FILE *a = fopen(from, "rb"), *b = a ? fopen(to, "wb") : NULL;
+    char buf[65536];
+    size_t n;
+    int ret = a && b ? 0 : -1;
+    while (!ret && (n = fread(buf, 1, sizeof(buf), a)) > 0)
+        if (fwrite(buf, 1, n, b) != n)
+            ret = -1;
+    if (a)
+        fclose(a);
+    if (b && fclose(b))
+        ret = -1;
+    return ret;
+}
+
+static void clip_base(const char *path, char *name, size_t len)
+{
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    snprintf(name, len, "%.*s", (int)strcspn(b, "."), b);
+}
+
+/* The plots of each clip from the run folder into out. */
+static void keep_plots(const Group *g, const char *tmp, const char *out)
+{
+    static const char *kinds[] = { "psnr", "ssim", "strip" };
+    char name[128], from[4200], to[4200];
+    for (int c = 0; c < 7 && g->clips[c]; c++) {
+        clip_base(g->clips[c], name, sizeof(name));
+        for (int k = 0; k < 3; k++) {
+            snprintf(from, sizeof(from), "%s/%s-%s.png", tmp, name, kinds[k]);
+            snprintf(to, sizeof(to), "%s/%s-%s.png", out, name, kinds[k]);
+            if (access(from, R_OK) == 0 && copy_file(from, to) < 0)
+                fprintf(stderr, "bench-rd: cannot write %s\n", to);
+            unlink(from);
+        }
+    }
+}
+
+static int run_group(const Group *g, const char *rd, const char *data, const char *tmp,
+                     const char *rates, const char *codecs)
+{
+    char paths[7][4096];
+    char *argv[32];
+    int a = 0;
+    argv[a++] = (char *)rd;
+    for (int c = 0; c < 7 && g->clips[c]; c++) {
+        snprintf(paths[c], sizeof(paths[c]), "%s/%s", data, g->clips[c]);
+        argv[a++] = paths[c];
+    }
+    argv[a++] = "--lowest";
+    argv[a++] = "--rates";
+    argv[a++] = (char *)rates;
+    argv[a++] = "--codecs";
+    argv[a++] = (char *)codecs;
+    if (g->limit_opt) {
+        argv[a++] = (char *)g->limit_opt;
+        argv[a++] = (char *)g->limit;
+    }
+    if (g->rate) {
+        argv[a++] = "--rate";
+        argv[a++] = (char *)g->rate;
+    }
+    argv[a++] = "-o";
+    argv[a++] = (char *)tmp;
+    argv[a] = NULL;
+    fprintf(stderr, "bench-rd: %s\n", g->title);
+    return run(argv);
+}
+
+static void print_intro(const char *rates)
+{
+    printf("## Rate and quality: parke against real-time AV1, VP9 and x264 (bench-rd)\n\n"
+           "`parke-rd --lowest --rates %s`: each codec tries the target rates upwards and stops at\n"
+           "the first it reaches within 15 %%; a missed target shows the lowest rate the codec\n"
+           "reached. AV1 = libaom usage=realtime cpu-used=8, VP9 = libvpx deadline=realtime\n"
+           "cpu-used=8, both CBR without look-ahead; x264 = veryfast, tune=zerolatency, VBV of\n"
+           "one second; one keyframe, one thread. Bitrate = all bytes (headers and first frame\n"
+           "included) over the clip's duration. Y-PSNR from the summed MSE and SSIM (All) as\n"
+           "ffmpeg's psnr/ssim filters; face = the first frame's face detection box. Speeds are\n"
+           "frames per CPU second; parke's include the start-up of parke-enc/parke-dec\n"
+           "(model loading) and y4m input/output. Full data: [results/rd.csv](results/rd.csv).\n\n",
+           rates);
+}
+
+int main(int argc, char **argv)
+{
+    const char *data = getenv("PARKE_SHARED_DATA"), *out = PARKE_SOURCE_DIR "/docs/results";
+    const char *rates = "1k,2k,4k,8k,12k,16k,24k,32k", *codecs = "parke,av1,vp9,x264";
+    char rd[4096], tmp[] = "/tmp/bench-rd-XXXXXX", path[4200];
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--out") && i + 1 < argc)
+            out = argv[++i];
+        else if (!strcmp(argv[i], "--rates") && i + 1 < argc)
+            rates = argv[++i];
+        else if (!strcmp(argv[i], "--codecs") && i + 1 < argc)
+            codecs = argv[++i];
+        else
+            data = argv[i];
+    }
+    if (!data)
+        data = PARKE_SOURCE_DIR "/../shared/data";
+    ssize_t n = readlink("/proc/self/exe", rd, sizeof(rd) - 16);
+    if (n <= 0 || !strrchr(rd, '/') || !mkdtemp(tmp)) {
+        fprintf(stderr, "bench-rd: cannot find parke-rd or make a temporary folder\n");
+        return 1;
+    }
+    rd[n] = 0;
+    strcpy(strrchr(rd, '/'), "/parke-rd");
+    if (mkdir(out, 0755) < 0 && errno != EEXIST) {
+        fprintf(stderr, "bench-rd: cannot create %s\n", out);
+        return 1;
+    }
+    snprintf(path, sizeof(path), "%s/rd.csv", out);
+    FILE *csv = fopen(path, "w");
+    FILE *md = tmpfile();
+    if (!csv || !md) {
+        fprintf(stderr, "bench-rd: cannot write %s\n", path);
+        return 1;
+    }
+    int failed = 0;
+    for (size_t g = 0; g < sizeof(groups) / sizeof(groups[0]); g++) {
+        int ret = run_group(&groups[g], rd, data, tmp, rates, codecs);
+        if (ret != 0) {
+            fprintf(stderr, "bench-rd: parke-rd on %s: exit %d\n", groups[g].title, ret);
+            failed = 1;
+        }
+        snprintf(path, sizeof(path), "%s/rd.csv", tmp);
+        append(csv, path, g == 0 ? 0 : 1);
+        unlink(path);
+        snprintf(path, sizeof(path), "%s/rd.md", tmp);
+        append(md, path, g == 0 ? 0 : 2);
+        unlink(path);
+        keep_plots(&groups[g], tmp, out);
+    }
+    rmdir(tmp);
+    fclose(csv);
+    print_intro(rates);
+    rewind(md);
+    char line[4096];
+    while (fgets(line, sizeof(line), md))
+        fputs(line, stdout);
+    fclose(md);
+    printf("\n");
+    for (size_t g = 0; g < sizeof(groups) / sizeof(groups[0]); g++)
+        for (int c = 0; c < 7 && groups[g].clips[c]; c++) {
+            char name[128];
+            clip_base(groups[g].clips[c], name, sizeof(name));
+            printf("%s:\n\n![%s Y-PSNR](results/%s-psnr.png) ![%s SSIM](results/%s-ssim.png)\n"
+                   "![%s frames](results/%s-strip.png)\n\n",
+                   name, name, name, name, name, name, name);
+        }
+    return failed;
+}
