@@ -9,7 +9,7 @@
 
 void parke_render_default_settings(ParkeRenderSettings *s)
 {
-    s->depth_tolerance = 3 << 16;
+    s->depth_tolerance = 16 << 16;
     s->ring_scale = 98304;
     s->outer_scale = 131072;
     s->border_nx = 8;

@@ -28,7 +28,7 @@ typedef struct ParkeRenderer ParkeRenderer;
 /* Every field changes pixels, so a conforming decoder uses the defaults
  * unless the bitstream says otherwise. */
 typedef struct ParkeRenderSettings {
-    int32_t depth_tolerance;   /* texture depth test tolerance, Q16 mm; default 196608 (3 mm) */
+    int32_t depth_tolerance;   /* texture depth test tolerance, Q16 mm; default 1048576 (16 mm) */
     int32_t ring_scale;        /* inner warp ring about its centroid, Q16; default 98304 (1.5) */
     int32_t outer_scale;       /* outer (half-moving) ring, Q16; default 131072 (2.0) */
     int border_nx, border_ny;  /* border control points: segments per edge; default 8, 6 */

@@ -170,7 +170,7 @@ def main(fn):
     W, H, focal = d['W'], d['H'], d['focal']; cw, ch = (W + 1) // 2, (H + 1) // 2
     K = [d['kY'], d['kU'], d['kV']]; dims = [(W, H), (cw, ch), (cw, ch)]
     tris = d['tris']; nv = len(d['verts'])
-    tol = 196608
+    tol = 1048576
     # keyframe
     key = project(deform(d, d['kau']), d['kp'], focal)
     kfront = [area2([key[t[k]][0] for k in range(3)], [key[t[k]][1] for k in range(3)]) > 0 for t in tris]

@@ -122,7 +122,7 @@ static void test_pinned_md5(void **state)
         printf("synthetic model differs from the pinned one (libm?): skipped\n");
         skip();
     }
-    static const char *want[2] = { "16d02a72842eee32e98e24e7e79e0c30", "975467a50760845a2f7f3142709962f5" };
+    static const char *want[2] = { "ddcb2620656b823264b4b7d29eb7b870", "bfeacd3755bf8bf482f148de5f748356" };
     int32_t focal[2] = { 0, 500 << 16 };
     for (int i = 0; i < 2; i++) {
         assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, focal[i]), 0);
