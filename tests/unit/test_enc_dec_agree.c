@@ -86,7 +86,9 @@ static void script_frame(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, in
         f->flags = PARKE_STREAM_RESYNC;
 }
 
-static void encode(Capture *c, int code_every)
+typedef void (*FrameFn)(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int32_t *au);
+
+static void encode_with(Capture *c, int code_every, int group, FrameFn frame_fn)
 {
     const ParkeModel *generic = parke_model_builtin();
     assert_non_null(generic);
@@ -100,8 +102,8 @@ static void encode(Capture *c, int code_every)
     ParkeStreamSettings s;
     parke_stream_writer_default_settings(&s);
     s.texture.codec = PARKE_TEXTURE_PNG;
-    s.group_frames = 5;
-    s.absolute_interval = 20;
+    s.group_frames = group;
+    s.absolute_interval = group > 5 ? 0 : 20;
     s.code_every = code_every;
     s.recon = recon_cb;
     s.recon_opaque = c;
@@ -112,7 +114,7 @@ static void encode(Capture *c, int code_every)
     int32_t au[PARKE_MAX_UNITS];
     for (int i = 0; i < NFRAMES; i++) {
         ParkeStreamFrame f;
-        script_frame(&pf, i, &f, au);
+        frame_fn(&pf, i, &f, au);
         assert_int_equal(parke_stream_writer_frame(w, &f), 0);
     }
     assert_int_equal(parke_stream_writer_finish(w), 0);
@@ -120,6 +122,31 @@ static void encode(Capture *c, int code_every)
     parke_photo_fit_free(&pf);
     parke_picture_free(&photo);
     assert_int_equal(c->nrecon, NFRAMES);
+}
+
+static void encode(Capture *c, int code_every)
+{
+    encode_with(c, code_every, 5, script_frame);
+}
+
+/* Every frame jumps between the extremes: a group of 64 such frames does not
+ * fit one packet, so the writer splits it. */
+static void jumpy_frame(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int32_t *au)
+{
+    ParkeScriptFrame sf;
+    parke_photo_fit_start(pf, &sf);
+    int odd = i & 1;
+    sf.yaw = odd ? 90 : -90;
+    sf.pitch = odd ? -90 : 90;
+    sf.roll = odd ? 90 : -90;
+    sf.dx = odd ? 16384 : -16384;
+    sf.dy = odd ? -16384 : 16384;
+    sf.zoom = odd ? 10 : 0.1;
+    for (int u = 0; u < pf->nau; u++)
+        sf.au[u] = (odd + u) & 1;
+    memset(f, 0, sizeof(*f));
+    f->au = au;
+    parke_photo_fit_params(pf, &sf, &f->pose, au);
 }
 
 static void free_capture(Capture *c)
@@ -248,12 +275,31 @@ static void agree_after_loss(void **state)
     free_capture(&c);
 }
 
+/* A group too large for one packet is split; both sides still agree. */
+static void agree_when_groups_split(void **state)
+{
+    (void)state;
+    Capture c = { 0 };
+    Decoded d;
+    encode_with(&c, 1, 64, jumpy_frame);
+    int frames_packets = 0;
+    for (int i = 0; i < c.npackets; i++)
+        frames_packets += c.packet[i][3] == PARKE_PKT_FRAMES;
+    assert_true(frames_packets > 2);    /* 80 frames in groups of at most 64: split */
+    decode(&c, -1, &d);
+    assert_int_equal(d.n, NFRAMES);
+    for (int i = 0; i < NFRAMES; i++)
+        assert_agree(&c.recon[i], &d, i);
+    free_capture(&c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(agree_every_frame),
         cmocka_unit_test(agree_with_skipped_frames),
         cmocka_unit_test(agree_after_loss),
+        cmocka_unit_test(agree_when_groups_split),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
