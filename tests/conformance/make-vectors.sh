@@ -28,6 +28,7 @@ vectors=(
   "perspective|--size 128x96 --focal 300 --group 10"
   "repeat_setup|--size 96x80 --group 5 --repeat-setup 15 --reserved-messages"
   "crop|--size 128x96 --crop 80x80+24+8 --group 10"
+  "jumpy|--size 96x80 --group 64 --absolute-interval 0"
   "long_group|--size 96x80 --group 64 --absolute-interval 0 --crf 50"
 )
 
