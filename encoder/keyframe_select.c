@@ -12,6 +12,7 @@ void parke_keyframe_default_settings(ParkeKeyframeSettings *s)
     s->mar_open = 0.20;
     s->sharp_half = 40;
     s->fit_half = 0.08;
+    s->smile_half = 0.05;
     s->good = 0.6;
     s->min_frames = 5;
     s->window = 50;
@@ -107,6 +108,9 @@ void parke_keyframe_score(const ParkeKeyframeSettings *s, const ParkePicture *pi
     o->mar = parke_mouth_aspect_ratio(lm);
     o->laplacian_var = parke_laplacian_variance(pic, box);
     o->mean_norm = fit->mean_norm;
+    double eye = dist(lm, 36, 45);
+    o->mouth_width = eye > 0 ? dist(lm, 48, 54) / eye : 0;
+    o->neutral = 1;
     double a2 = o->yaw_deg * o->yaw_deg + o->pitch_deg * o->pitch_deg;
     o->frontal = exp(-a2 / (2 * s->sigma_angle * s->sigma_angle));
     o->eyes = ramp(o->ear, s->ear_closed, s->ear_open);
@@ -128,10 +132,22 @@ void parke_keyframe_choice_reset(ParkeKeyframeChoice *c)
 int parke_keyframe_choice_offer(ParkeKeyframeChoice *c, const ParkeKeyframeSettings *s,
                                 int index, const ParkeKeyframeScore *score)
 {
-    c->seen++;
-    if (c->best < 0 || score->total > c->best_score.total) {
-        c->best = index;
-        c->best_score = *score;
+    if (c->seen >= PARKE_KEYFRAME_MAX_WINDOW)
+        return 1;
+    if (c->seen == 0 || score->mouth_width < c->min_width)
+        c->min_width = score->mouth_width;
+    c->index[c->seen] = index;
+    c->score[c->seen++] = *score;
+    c->best = -1;
+    for (int i = 0; i < c->seen; i++) {
+        ParkeKeyframeScore sc = c->score[i];
+        double wide = fmax(0, sc.mouth_width - c->min_width) / s->smile_half;
+        sc.neutral = exp(-wide * wide);
+        sc.total *= sc.neutral;
+        if (c->best < 0 || sc.total > c->best_score.total) {
+            c->best = c->index[i];
+            c->best_score = sc;
+        }
     }
     return c->seen >= s->window || (c->seen >= s->min_frames && c->best_score.total >= s->good);
 }

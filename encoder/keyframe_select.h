@@ -15,8 +15,15 @@
  *             of the luma over the central half of the landmark box
  *   fit     = 1 / (1 + (mean_norm / fit_half)^2), the fit's mean landmark
  *             error over the outer-eye-corner distance
- * with ramp(x; a, b) = clamp((x - a) / (b - a), 0, 1).  The selector keeps
- * the best frame of a window and stops early at a score of `good`.
+ * with ramp(x; a, b) = clamp((x - a) / (b - a), 0, 1), and a sixth factor the
+ * selector adds, since a smile cannot be told from one frame:
+ *   neutral = exp(-(max(0, W - W_min) / smile_half)^2)
+ *             W = |p48 p54| / |p36 p45|, mouth width over the outer-eye-corner
+ *             distance; W_min the smallest W of the window so far
+ * (a smile widens the mouth by 0.1-0.15 eye distances; the specific model is
+ * neutral by construction, so a smiling keyframe smiles in every rendered
+ * frame, and AU12 cannot go below 0).  The selector keeps the best frame of
+ * a window and stops early at a score of `good`.
  *
  * Identity check, for a face that comes back after a loss: the returning
  * face is fitted with free shape units against the generic model and its SU
@@ -43,19 +50,23 @@ typedef struct ParkeKeyframeSettings {
     double mar_closed, mar_open;   /* default 0.04, 0.20 */
     double sharp_half;    /* grey levels^2; default 40 */
     double fit_half;      /* default 0.08 */
+    double smile_half;    /* default 0.05 */
     double good;          /* stop the window at this score; default 0.6 */
     int min_frames;       /* frames always looked at before an early stop; default 5 */
-    int window;           /* frames looked at at most, >= 1; default 50 (2 s at 25 fps) */
+    int window;           /* frames looked at at most, 1..PARKE_KEYFRAME_MAX_WINDOW;
+                           * default 50 (2 s at 25 fps) */
     double max_su_rms;    /* identity: SU difference that means another person;
                            * default 0.4 */
     double min_ncc;       /* identity: texture correlation below this is another
                            * person; default 0.92 */
 } ParkeKeyframeSettings;
 
+#define PARKE_KEYFRAME_MAX_WINDOW 250
+
 typedef struct ParkeKeyframeScore {
-    double total;                       /* the product */
-    double frontal, eyes, mouth, sharp, fit;
-    double yaw_deg, pitch_deg, ear, mar, laplacian_var, mean_norm;
+    double total;                       /* the product (neutral: 1 until the selector sets it) */
+    double frontal, eyes, mouth, sharp, fit, neutral;
+    double yaw_deg, pitch_deg, ear, mar, laplacian_var, mean_norm, mouth_width;
 } ParkeKeyframeScore;
 
 void parke_keyframe_default_settings(ParkeKeyframeSettings *s);
@@ -78,12 +89,16 @@ void parke_keyframe_score(const ParkeKeyframeSettings *s, const ParkePicture *pi
 typedef struct ParkeKeyframeChoice {
     int seen;             /* frames offered (with a face) */
     int best;             /* index of the best offer, -1 before the first */
-    ParkeKeyframeScore best_score;
+    ParkeKeyframeScore best_score;   /* with its neutral factor */
+    int index[PARKE_KEYFRAME_MAX_WINDOW];
+    ParkeKeyframeScore score[PARKE_KEYFRAME_MAX_WINDOW];
+    double min_width;
 } ParkeKeyframeChoice;
 
 void parke_keyframe_choice_reset(ParkeKeyframeChoice *c);
 /* Offer frame `index` with its score; returns 1 when the window is complete
- * (good enough after min_frames, or window frames seen). */
+ * (good enough after min_frames, or window frames seen).  The best is chosen
+ * again over all offers with the neutral factor of the window so far. */
 int parke_keyframe_choice_offer(ParkeKeyframeChoice *c, const ParkeKeyframeSettings *s,
                                 int index, const ParkeKeyframeScore *score);
 

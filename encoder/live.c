@@ -65,7 +65,7 @@ int parke_live_open(ParkeLive **out, const char *path, const char *rate,
                     const ParkeLiveSettings *s, char *err, size_t errlen)
 {
     *out = NULL;
-    if (!path || (s && (s->key.window < 1 || s->key.window > 1000 || s->refine_every < 0))) {
+    if (!path || (s && (s->key.window < 1 || s->key.window > PARKE_KEYFRAME_MAX_WINDOW || s->refine_every < 0))) {
         snprintf(err, errlen, "bad arguments");
         return PARKE_ERR(EINVAL);
     }

@@ -1,7 +1,8 @@
 /*
  * Keyframe selection (encoder/keyframe_select.h): the score's factors react
  * to what they measure (closed eyes, open mouth, a turned head, blur), the
- * window logic stops early on a good frame, and on a GRID clip the live
+ * window logic stops early on a good frame and prefers a neutral mouth to a
+ * smile, and on a GRID clip the live
  * pipeline picks a frontal frame with open eyes and a closed mouth.
  */
 #include <setjmp.h>
@@ -87,6 +88,15 @@ static void test_choice_window(void **state)
     }
     assert_int_equal(i, 10);
     assert_int_equal(c.best, 4);
+    /* a smile (mouth 0.15 eye distances wider) loses to a plainer neutral frame */
+    parke_keyframe_choice_reset(&c);
+    ParkeKeyframeScore smile = { .total = 0.5, .mouth_width = 0.80 };
+    ParkeKeyframeScore plain = { .total = 0.4, .mouth_width = 0.65 };
+    parke_keyframe_choice_offer(&c, &ks, 0, &smile);
+    assert_int_equal(c.best, 0);
+    parke_keyframe_choice_offer(&c, &ks, 1, &plain);
+    assert_int_equal(c.best, 1);
+    assert_true(c.best_score.neutral == 1 && c.best_score.total == 0.4);
 }
 
 static void test_grid_keyframe(void **state)
