@@ -40,6 +40,10 @@ grep -q 'frame 6: MD5' "$tmp/err" || fail "--verify does not name the frame: $(c
 head -5 "$tmp/ref.md5" >"$tmp/short.md5"
 "$bin/parke-dec" "$tmp/s.parke" --verify "$tmp/short.md5" 2>/dev/null && fail "--verify accepts a short reference"
 
+# pipes: parke-enc -o - | parke-dec - (stdin), same frames as from the file
+"$bin/parke-enc" --testface --size 128x96 --texture png --script "$script" --group 5 --code-every 2 \
+    -o - 2>/dev/null | "$bin/parke-dec" - --md5 | cmp -s - "$tmp/ref.md5" || fail "parke-enc -o - | parke-dec -"
+
 mkdir "$tmp/png"
 "$bin/parke-dec" "$tmp/s.parke" -o "$tmp/png/f%03d.png" || fail "PNG pattern output"
 [ "$(ls "$tmp/png" | wc -l)" = "$frames" ] || fail "PNG pattern: not one file per frame"
