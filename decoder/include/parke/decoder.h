@@ -138,8 +138,10 @@ void parke_decoder_close(ParkeDecoder **dec);
  *   PARKE_ERR_DATA / _LIMIT / _UNSUPPORTED
  *                          the packet or its message was refused (the reason
  *                          went to the log callback); the decoder goes on;
- *   PARKE_ERR(ENOMEM)      out of memory (the message is lost; the decoder
- *                          is poisoned until the next keyframe).
+ *   PARKE_ERR(ENOMEM)      out of memory: the message is lost as if its
+ *                          packets were (a specific model or keyframe that
+ *                          cannot be held poisons the sequence until it
+ *                          arrives again).
  * After parke_decoder_drain() or an end_of_stream message further packets
  * are ignored (0) until a new sequence header arrives.
  */
