@@ -103,7 +103,7 @@ int parke_decoder_send_packet(ParkeDecoder *d, const uint8_t *data, size_t size)
         parke_dec_log(d, PARKE_LOG_WARNING, "packet seq %u (%s, fragment %u of %u): %s: the message is lost",
                       h.seq, parke_packet_type_name(h.type), h.frag_index, h.frag_count,
                       ret == PARKE_ERR_LIMIT ? "message larger than max_message_size"
-                                             : "fragments that disagree");
+                      : ret == PARKE_ERR(ENOMEM) ? "out of memory" : "fragments that disagree");
         return ret;
     }
     if (ret == 0)
