@@ -83,8 +83,11 @@ typedef struct ParkeCallReceiverSettings {
     ParkeDecoderSettings decoder;   /* decoder defaults */
     ParkeJitterSettings jitter;     /* jitter.h defaults */
     int back_channel;               /* 1 (default): send refresh requests */
-    int64_t setup_wait_us;          /* first SETUP request after this long without
-                                     * joining (from the first call), default 500000 */
+    int64_t setup_wait_us;          /* not joined: a SETUP request after this long
+                                     * without any packet (a thin link takes seconds
+                                     * for a keyframe, so a silence is the sign, not
+                                     * the time), at once after a seq gap; default
+                                     * 2000000 */
     int64_t setup_retry_us;         /* then this, doubling up to 8 s; default 1000000 */
     int64_t sync_retry_us;          /* SYNC requests while lost, default 500000 */
 } ParkeCallReceiverSettings;

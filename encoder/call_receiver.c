@@ -38,7 +38,7 @@ void parke_call_receiver_default_settings(ParkeCallReceiverSettings *s)
     parke_jitter_default_settings(&s->jitter);
     s->back_channel = 1;
     s->stream_id = 0;
-    s->setup_wait_us = 500000;
+    s->setup_wait_us = 2000000;
     s->setup_retry_us = 1000000;
     s->sync_retry_us = 500000;
 }

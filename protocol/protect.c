@@ -24,6 +24,7 @@ struct ParkeProtect {
     void *opaque;
     Copy *ring;
     int head, count;
+    int64_t paced_until;        /* the paced copies use the link until then */
 };
 
 void parke_protect_default_settings(ParkeProtectSettings *s)
@@ -33,6 +34,7 @@ void parke_protect_default_settings(ParkeProtectSettings *s)
     s->absolute_copies = 2;
     s->spacing_us = 300000;
     s->max_held = 256;
+    s->copy_rate_bps = 0;
 }
 
 int parke_protect_open(ParkeProtect **out, const ParkeProtectSettings *s, ParkeProtectOutFn fn,
@@ -40,7 +42,7 @@ int parke_protect_open(ParkeProtect **out, const ParkeProtectSettings *s, ParkeP
 {
     if (!out || !s || !fn || s->copies < 1 || s->copies > 8 || s->eos_copies < 1 ||
         s->eos_copies > 8 || s->absolute_copies < 1 || s->absolute_copies > 8 || s->spacing_us < 0 || s->spacing_us > 60000000 || s->max_held < 1 ||
-        s->max_held > 4096)
+        s->max_held > 4096 || s->copy_rate_bps < 0)
         return PARKE_ERR(EINVAL);
     ParkeProtect *p = calloc(1, sizeof(*p));
     if (!p || !(p->ring = malloc(sizeof(Copy) * (size_t)s->max_held))) {
@@ -80,6 +82,13 @@ static void schedule(ParkeProtect *p, int64_t due, int left, const uint8_t *pack
     if (p->count == p->s.max_held) {
         p->st.dropped++;
         return;
+    }
+    ParkePacketHeader h;
+    if (p->s.copy_rate_bps > 0 && parke_packet_peek(packet, size, &h) > 0 &&
+        h.type != PARKE_PKT_END_OF_STREAM) {
+        if (due < p->paced_until)
+            due = p->paced_until;
+        p->paced_until = due + (int64_t)size * 8000000 / p->s.copy_rate_bps;
     }
     Copy *c = &p->ring[(p->head + p->count++) % p->s.max_held];
     c->due = due;

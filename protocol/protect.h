@@ -36,6 +36,12 @@ typedef struct ParkeProtectSettings {
                                  * a receiver that has concealed it); default 2 */
     int64_t spacing_us;         /* between copies, default 300000 (300 ms) */
     int max_held;               /* copies waiting at most (1..4096), default 256 */
+    /* Pace the setup copies to at most this many bit/s (0: no pacing,
+     * the default), so that on a thin link they do not queue up in front of
+     * the frames: a 1.3 KB setup copied at once adds 2 s of delay at 4.8
+     * kbit/s, paced at a quarter of the rate it adds little.  end_of_stream
+     * and absolute-group copies are not paced. */
+    int64_t copy_rate_bps;
 } ParkeProtectSettings;
 
 typedef struct ParkeProtectStats {
