@@ -15,7 +15,7 @@ option(PARKE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(PARKE_FUZZ "Build libFuzzer targets (clang only)" OFF)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-                    -Wno-unused-parameter -D_DEFAULT_SOURCE)
+                    -Wno-unused-parameter -Wno-format-truncation -D_DEFAULT_SOURCE)
 if(PARKE_WERROR)
   add_compile_options(-Werror)
 endif()
