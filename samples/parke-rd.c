@@ -26,7 +26,7 @@
 #include "rd.h"
 
 #define MAX_RATES 32
-#define MAX_EXTRA 24
+#define MAX_EXTRA 40
 
 typedef struct Options {
     const char *out, *rate;
@@ -38,9 +38,11 @@ typedef struct Options {
     double seconds;
     int64_t frames, strip_frame;
     int64_t strip_rate;
-    const char *extra[MAX_EXTRA]; /* ablation switches for parke-enc */
+    const char *extra[MAX_EXTRA + 1]; /* ablation switches for parke-enc, NULL-terminated */
     int nextra;
     const char *aus;
+    const char *raw[MAX_EXTRA / 2]; /* --parke-arg: given to parke-enc as they are */
+    int nraw;
 } Options;
 
 /* All results of the experiment. */
@@ -65,7 +67,8 @@ static void usage(FILE *f)
         "  --best            comparison codecs in their best two-pass settings instead of\n"
         "                    real time (libaom good/cpu-used 2, libvpx good/1, x264 veryslow)\n"
         "  --lowest          per codec, try the rates in increasing order and stop at the first\n"
-        "                    one it reaches (within 15 %%): its lowest workable rate\n"
+        "                    one it reaches (within 15 %%): its lowest workable rate; targets\n"
+        "                    below what a lower target came out at (/1.15) are not tried\n"
         "  --seconds S       only the first S seconds of each clip\n"
         "  --frames N        only the first N frames\n"
         "  --rate N[/D]      frame rate of raw streams (foreman_cif.264: 30000/1001)\n"
@@ -78,6 +81,8 @@ static void usage(FILE *f)
         "  --no-interp       code every frame (no interpolation of skipped frames)\n"
         "  --no-texture      no texture patches\n"
         "  --aus GROUPS      only these groups of action units\n"
+        "  --parke-arg ARG   give ARG to parke-enc as it is (repeatable), e.g.\n"
+        "                    --parke-arg=--code-every --parke-arg=2\n"
         "  -o DIR            output folder (created)\n");
 }
 
@@ -135,6 +140,7 @@ static int parse_args(Options *o, int argc, char **argv)
         { "rate", 1, 0, 'F' }, { "strip-rate", 1, 0, 'S' }, { "strip-frame", 1, 0, 'f' },
         { "quiet", 0, 0, 'q' }, { "no-refine", 0, 0, 1 }, { "no-filter", 0, 0, 2 },
         { "no-interp", 0, 0, 3 }, { "no-texture", 0, 0, 4 }, { "aus", 1, 0, 'a' },
+        { "parke-arg", 1, 0, 'P' },
         { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     static const char *ablation[] = { NULL, "--no-refine", "--no-filter", "--no-interp", "--no-texture" };
@@ -152,6 +158,10 @@ static int parse_args(Options *o, int argc, char **argv)
         case 'q': o->quiet = 1; break;
         case 'F': o->rate = optarg; break;
         case 'a': o->aus = optarg; break;
+        case 'P':
+            if (o->nraw < MAX_EXTRA / 2)
+                o->raw[o->nraw++] = optarg;
+            break;
         case 1: case 2: case 3: case 4:
             if (o->nextra < MAX_EXTRA)
                 o->extra[o->nextra++] = ablation[c];
@@ -318,8 +328,8 @@ static int probe_clip(const Options *o, const char *path, ClipRun *cr)
         i++;
     if (i == cr->strip_frame && parke_picture_alloc(&cr->strip[0], pic->w, pic->h) >= 0) {
         parke_picture_copy(&cr->strip[0], pic);
-        snprintf(cr->strip_label[0], sizeof(cr->strip_label[0]), "source, frame %lld\n%s",
-                 (long long)cr->strip_frame, cr->name);
+        snprintf(cr->strip_label[0], sizeof(cr->strip_label[0]), "%s\nsource, frame %lld",
+                 cr->name, (long long)cr->strip_frame);
         cr->nstrip = 1;
     }
     parke_media_close(&m);
@@ -442,12 +452,20 @@ static void run_clip(Experiment *ex, ClipRun *cr, const int *usable)
         if (!usable[c])
             continue;
         int own_rate = !strcmp(o->codecs[c], "parke") && !ex->parke.has_bitrate;
+        double floor_bps = 0; /* --lowest: the rate a missed target came out at */
         for (int r = 0; r < (own_rate ? 1 : o->nrates); r++) {
+            /* a target far below what a lower target already gave is out of reach too:
+             * the codec is at its floor (saves runs that repeat the same row) */
+            if (o->lowest && PARKE_COMPARE_RATE_TOLERANCE * (double)o->rates[r] < floor_bps &&
+                o->rates[r] != cr->strip_rate && r + 1 < o->nrates)
+                continue;
             RdRow *row = run_one(ex, cr, o->codecs[c], own_rate ? 0 : o->rates[r]);
             if (!row)
                 return;
             if (o->lowest && row->ok && row->reached)
                 break;
+            if (row->ok)
+                floor_bps = row->actual;
         }
     }
 }
@@ -493,6 +511,20 @@ static int write_md(const Experiment *ex, const char *path)
     return fclose(f);
 }
 
+/* A square around the face box, 1.6 times its size, inside the picture. */
+static ParkeRect strip_crop(const ClipRun *cr)
+{
+    int w = cr->clip.w, h = cr->clip.h;
+    int side = (int)(1.6 * (cr->face.w > cr->face.h ? cr->face.w : cr->face.h));
+    side = side < 16 ? 16 : side;
+    side = side > w ? w : side;
+    side = side > h ? h : side;
+    int x = cr->face.x + cr->face.w / 2 - side / 2, y = cr->face.y + cr->face.h / 2 - side / 2;
+    x = x < 0 ? 0 : x + side > w ? w - side : x;
+    y = y < 0 ? 0 : y + side > h ? h - side : y;
+    return (ParkeRect){ x, y, side, side };
+}
+
 static void write_plots(const Experiment *ex, const ClipRun *cr)
 {
     char path[4200], title[160], err[256];
@@ -509,7 +541,7 @@ static void write_plots(const Experiment *ex, const ClipRun *cr)
         for (int i = 0; i < cr->nstrip; i++)
             labels[i] = cr->strip_label[i];
         snprintf(path, sizeof(path), "%s/%s-strip.png", dir, cr->name);
-        if (rd_plot_strip(path, cr->strip, labels, cr->nstrip, err, sizeof(err)) < 0)
+        if (rd_plot_strip(path, cr->strip, labels, cr->nstrip, strip_crop(cr), err, sizeof(err)) < 0)
             fprintf(stderr, "parke-rd: %s\n", err);
     }
 }
@@ -540,7 +572,9 @@ static void filter_ablations(Experiment *ex)
     if (o->aus && ex->parke.available && !rd_parke_accepts(&ex->parke, "aus"))
         fprintf(stderr, "parke-rd: parke-enc does not accept --aus: ignored\n");
     else if (o->aus && n + 2 <= MAX_EXTRA)
-        o->extra[n++] = "--aus", o->extra[n++] = o->aus;
+        o->extra[n++] = "--aus", o->extra[n++] = o->aus; /* n + 2 <= MAX_EXTRA */
+    for (int i = 0; i < o->nraw && n < MAX_EXTRA - 1; i++)
+        o->extra[n++] = o->raw[i];
     o->extra[n] = NULL;
     o->nextra = n;
 }

@@ -1,6 +1,7 @@
 /*
  * Plots of parke-rd with cairo: rate-quality curves (log rate axis, every
- * codec of a clip on one chart, legend) and a strip of decoded frames.
+ * codec of a clip on one chart, legend) and a strip of decoded frames (the
+ * face region of each, scaled to one tile size, so that the strips stay small).
  */
 #include <math.h>
 #include <stdio.h>
@@ -194,50 +195,67 @@ int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_
     return 0;
 }
 
-/* A picture into the surface at (x0, y0), scaled down by `div` (box filter). */
-static void blit(cairo_surface_t *s, const ParkePicture *pic, int x0, int y0, int div)
+/* The picture as a cairo image (RGB24). */
+static cairo_surface_t *picture_surface(const ParkePicture *pic)
 {
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, pic->w, pic->h);
     uint8_t *rgb = malloc((size_t)pic->w * (size_t)pic->h * 3);
-    if (!rgb)
-        return;
+    if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS || !rgb) {
+        free(rgb);
+        cairo_surface_destroy(img);
+        return NULL;
+    }
     parke_picture_to_rgb24(pic, rgb, (ptrdiff_t)pic->w * 3);
-    cairo_surface_flush(s);
-    uint8_t *d = cairo_image_surface_get_data(s);
-    int ds = cairo_image_surface_get_stride(s);
-    for (int y = 0; y < pic->h / div; y++)
-        for (int x = 0; x < pic->w / div; x++) {
-            unsigned acc[3] = { 0, 0, 0 };
-            for (int j = 0; j < div; j++)
-                for (int i = 0; i < div; i++)
-                    for (int c = 0; c < 3; c++)
-                        acc[c] += rgb[((size_t)(y * div + j) * pic->w + x * div + i) * 3 + c];
-            uint32_t v = 0;
-            for (int c = 0; c < 3; c++)
-                v = v << 8 | (acc[c] / (unsigned)(div * div));
-            memcpy(d + (size_t)(y0 + y) * ds + (size_t)(x0 + x) * 4, &v, 4);
+    cairo_surface_flush(img);
+    uint8_t *d = cairo_image_surface_get_data(img);
+    int ds = cairo_image_surface_get_stride(img);
+    for (int y = 0; y < pic->h; y++)
+        for (int x = 0; x < pic->w; x++) {
+            const uint8_t *p = rgb + ((size_t)y * pic->w + x) * 3;
+            uint32_t v = (uint32_t)p[0] << 16 | (uint32_t)p[1] << 8 | p[2];
+            memcpy(d + (size_t)y * ds + (size_t)x * 4, &v, 4);
         }
-    cairo_surface_mark_dirty(s);
+    cairo_surface_mark_dirty(img);
     free(rgb);
+    return img;
+}
+
+/* The crop of pic, scaled to a tile x tile square at (x, y). */
+static void draw_tile(cairo_t *cr, const ParkePicture *pic, ParkeRect crop, int x, int y, int tile)
+{
+    cairo_surface_t *img = picture_surface(pic);
+    if (!img)
+        return;
+    cairo_save(cr);
+    cairo_rectangle(cr, x, y, tile, tile);
+    cairo_clip(cr);
+    cairo_translate(cr, x, y);
+    cairo_scale(cr, (double)tile / crop.w, (double)tile / crop.h);
+    cairo_set_source_surface(cr, img, -crop.x, -crop.y);
+    cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_GOOD);
+    cairo_paint(cr);
+    cairo_restore(cr);
+    cairo_surface_destroy(img);
 }
 
 int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
-                  char *err, size_t errlen)
+                  ParkeRect crop, char *err, size_t errlen)
 {
-    if (n <= 0 || !pics[0].data[0]) {
+    if (n <= 0 || !pics[0].data[0] || crop.w <= 0 || crop.h <= 0) {
         snprintf(err, errlen, "no frames for the strip");
         return PARKE_ERR(EINVAL);
     }
-    int div = pics[0].w > 240 ? 2 : 1, tw = pics[0].w / div, th = pics[0].h / div, lh = 34;
-    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (tw + 4) + 4, th + lh + 4);
+    enum { TILE = 128, LH = 34 };
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (TILE + 4) + 4, TILE + LH + 4);
     cairo_t *cr = cairo_create(s);
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_paint(cr);
     for (int i = 0; i < n; i++) {
-        int x = 4 + i * (tw + 4);
+        int x = 4 + i * (TILE + 4);
         if (pics[i].data[0] && pics[i].w == pics[0].w && pics[i].h == pics[0].h)
-            blit(s, &pics[i], x, lh, div);
+            draw_tile(cr, &pics[i], crop, x, LH, TILE);
         cairo_set_source_rgb(cr, 0, 0, 0);
-        cairo_set_font_size(cr, 11);
+        cairo_set_font_size(cr, 10);
         const char *l = labels[i], *nl = strchr(l, '\n');
         char first[96];
         snprintf(first, sizeof(first), "%.*s", nl ? (int)(nl - l) : (int)strlen(l), l);
@@ -265,7 +283,7 @@ int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_
 }
 
 int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
-                  char *err, size_t errlen)
+                  ParkeRect crop, char *err, size_t errlen)
 {
     snprintf(err, errlen, "plots need cairo (libcairo2-dev) at build time");
     return PARKE_ERR_UNSUPPORTED;

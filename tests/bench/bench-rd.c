@@ -152,7 +152,7 @@ static void print_intro(const char *rates)
 int main(int argc, char **argv)
 {
     const char *data = getenv("PARKE_SHARED_DATA"), *out = PARKE_SOURCE_DIR "/docs/results";
-    const char *rates = "1k,2k,4k,8k,12k,16k,24k,32k", *codecs = "parke,av1,vp9,x264";
+    const char *rates = "1k,2k,4k,8k,12k,16k,24k,32k,48k,64k", *codecs = "parke,av1,vp9,x264";
     char rd[4096], tmp[] = "/tmp/bench-rd-XXXXXX", path[4200];
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--out") && i + 1 < argc)
