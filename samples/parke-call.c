@@ -385,7 +385,7 @@ static const char *state_name(const Call *c)
 
 static void status_line(Call *c, int last)
 {
-    if (c->o->quiet) {
+    if (c->o->quiet || (!c->cr && !c->cs)) {
         c->next_status = INT64_MAX;     /* no status: no wake-ups for it either */
         return;
     }
@@ -406,7 +406,7 @@ static void status_line(Call *c, int last)
         const ParkeCallSenderStats *ss = parke_call_sender_stats(c->cs);
         fprintf(stderr, "%s%7.1f s  sent %llu frames, %.2f kbit/s  requests %llu%s",
                 c->status_tty ? "\r" : "", c->now / 1e6, (unsigned long long)c->sent,
-                c->now > 0 ? c->tx_bytes * 8e3 / c->now : 0.0, (unsigned long long)ss->requests,
+                c->now > 100000 ? c->tx_bytes * 8e3 / c->now : 0.0, (unsigned long long)ss->requests,
                 c->status_tty && !last ? "" : "\n");
     }
 }
@@ -686,12 +686,15 @@ static int sender_wait(Call *c, int64_t start, int64_t until)
 
 static int run_connect(Call *c, Source *src, char *err, size_t errlen)
 {
+    /* always a channel (a perfect one without --channel): the setup that the
+     * writer makes while it opens waits in it and leaves when the clock
+     * starts, together with the first frames */
     int ret = open_transport(c, c->o->connect, PARKE_TRANSPORT_CONNECT);
-    if (ret >= 0 && c->o->channel)
+    if (ret >= 0)
         ret = open_channels(c, 0, err, errlen);
-    int64_t start = clock_us();
     if (ret >= 0)
         ret = open_sender(c, src, err, errlen);
+    int64_t start = clock_us();     /* the call starts with the setup sent */
     while (ret >= 0 && !stop) {
         if ((ret = sender_wait(c, start, c->sent * c->frame_us)) < 0)
             break;
@@ -725,22 +728,41 @@ static int receiver_service(Call *c, int64_t *last_packet)
     return ret;
 }
 
+/* Wait for the first packet; the receiver's clock starts at its arrival
+ * (times are then from the first packet, the two ends having no common
+ * clock: latency does not include the first packet's own delay). */
+static int first_packet(Call *c, uint8_t *p, size_t cap)
+{
+    int64_t give_up = clock_us() + (int64_t)(c->o->wait_s * 1e6);
+    while (!stop) {
+        int64_t left = give_up - clock_us();
+        if (left <= 0)
+            break;
+        int n = parke_transport_recv(c->tp, p, cap, left > 200000 ? 200 : (int)(left / 1000));
+        if (n > 0)
+            return n;
+        if (n != PARKE_ERR(EAGAIN))
+            return n;
+    }
+    if (!stop)
+        fprintf(stderr, "parke-call: nothing came in %.0f s\n", c->o->wait_s);
+    return PARKE_ERR(ETIMEDOUT);
+}
+
 static int run_listen(Call *c)
 {
-    int ret = open_transport(c, c->o->listen, PARKE_TRANSPORT_LISTEN);
-    int64_t start = clock_us(), last_packet = -1;
-    if (ret >= 0)
+    uint8_t p[PARKE_PACKET_MAX];
+    int ret = open_transport(c, c->o->listen, PARKE_TRANSPORT_LISTEN), n = 0;
+    if (ret >= 0 && (n = ret = first_packet(c, p, sizeof(p))) > 0)
         ret = open_receiver(c);
+    int64_t start = clock_us(), last_packet = 0;
+    if (ret >= 0)
+        ret = to_receiver(c, p, (size_t)n);
     while (ret >= 0 && !stop) {
         unsigned s = parke_decoder_status(parke_call_receiver_decoder(c->cr));
         if (s & PARKE_STATUS_ENDED)
             break;
-        if (last_packet < 0 && c->now > c->o->wait_s * 1e6) {
-            fprintf(stderr, "parke-call: nothing came in %.0f s\n", c->o->wait_s);
-            ret = PARKE_ERR(ETIMEDOUT);
-            break;
-        }
-        if ((last_packet >= 0 && c->now - last_packet > c->o->idle_s * 1e6) ||
+        if (c->now - last_packet > c->o->idle_s * 1e6 ||
             (c->o->max_s > 0 && c->now > c->o->max_s * 1e6)) {
             if (!c->o->quiet)
                 fprintf(stderr, "\nparke-call: no packet for %.1f s: the sender has gone\n",
