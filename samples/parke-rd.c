@@ -621,6 +621,7 @@ int main(int argc, char **argv)
     rmdir(ex.tmp);
     rd_parke_free(&ex.parke);
     free(ex.rows);
+    rd_plot_shutdown();
     if (!nusable || !clips) {
         fprintf(stderr, "parke-rd: nothing to measure (no usable codec or clip)\n");
         return 1;

@@ -69,6 +69,8 @@ int rd_parke_run(const RdParke *p, const RdClip *clip, int64_t bitrate, const ch
 /* Plots (cairo).  Return 0 or a negative error with the reason in err. */
 int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,
                    const char *clip, int ssim, char *err, size_t errlen);
+/* Free the drawing library's process-wide caches (at exit, for leak checkers). */
+void rd_plot_shutdown(void);
 /* crop: the region of each picture shown (the face, with a margin). */
 int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
                   ParkeRect crop, char *err, size_t errlen);

@@ -12,6 +12,9 @@
 
 #ifdef PARKE_HAVE_CAIRO
 #include <cairo.h>
+#ifdef PARKE_HAVE_FONTCONFIG
+#include <fontconfig/fontconfig.h>
+#endif
 
 #include "render.h"
 
@@ -273,7 +276,19 @@ int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const 
     return 0;
 }
 
+void rd_plot_shutdown(void)
+{
+    cairo_debug_reset_static_data();
+#ifdef PARKE_HAVE_FONTCONFIG
+    FcFini();
+#endif
+}
+
 #else
+
+void rd_plot_shutdown(void)
+{
+}
 
 int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,
                    const char *clip, int ssim, char *err, size_t errlen)
