@@ -62,7 +62,8 @@ typedef struct ParkeLiveSettings {
     double refine_region;        /* the face region compared: the landmark outline scaled
                                   * about its centre by this (refine_abs.h); default 1.15:
                                   * the jaw line inside (it pins position and scale; on
-                                  * GRID 0.9 gained 0.4-1.2 dB less, 1.25 0.1 dB more) */
+                                  * grid_bbaf2n and lrwp9a 0.9 gained 0.9-1.0 dB less face-box
+                                  * PSNR, 1.25 at most 0.05 dB more) */
     int refine_mouth;            /* 0 (default): the mouth opening is left out of the
                                   * photometric error (refine_abs.h says why) */
     int identity_check;          /* 1 (default): check a returning face */
