@@ -365,40 +365,23 @@ static long gather(ParkeRefiner *r, const ParkePicture *frame, const uint8_t *ma
     return n;
 }
 
-int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t *mask,
-                      ParkePose *pose, int32_t *au_q12, int nau, ParkeRefineStats *st)
+/* The Gauss-Newton steps from the start (cost, residuals in res0). */
+static void iterate(ParkeRefiner *r, Work *w, double cost, ParkeRefineStats *st)
 {
-    memset(st, 0, sizeof(*st));
-    if (!r->have_key || !frame || !mask || frame->w != r->scratch.w || frame->h != r->scratch.h ||
-        nau < 0 || nau > PARKE_MAX_UNITS)
-        return PARKE_ERR(EINVAL);
-    Work w = { .pose = *pose, .nau = nau };
-    memcpy(w.au, au_q12, sizeof(int32_t) * nau);
-    w.n = gather(r, frame, mask);
-    if (w.n < 0)
-        return PARKE_ERR(ENOMEM);
-    st->pixels = (int)w.n;
-    if (w.n == 0)
-        return 0;
-    setup_params(r, &w);
-    double cost = render_residual(r, &w, r->res0), lambda = 1e-3;
-    st->renders = 1;
-    if (!isfinite(cost))
-        return PARKE_ERR(EINVAL);
-    st->mse_before = cost / w.n;
+    double lambda = 1e-3;
     int fresh = 1;   /* the Jacobian must be measured (not updated) */
-    for (int it = 0; it < r->s.iterations && w.np > 0; it++) {
+    for (int it = 0; it < r->s.iterations && w->np > 0; it++) {
         double hstep[MAXP], a[MAXP * MAXP], g[MAXP];
         int32_t before[MAXP];
         if (fresh) {
-            if (jacobian(r, &w, hstep) < 0)
+            if (jacobian(r, w, hstep) < 0)
                 break;
-            st->renders += w.np;
+            st->renders += w->np;
         }
-        normal_equations(r, &w, a, g);
-        for (int j = 0; j < w.np; j++)
-            before[j] = *w.par[j].p;
-        double c = try_steps(r, &w, a, g, cost, &lambda, &st->renders);
+        normal_equations(r, w, a, g);
+        for (int j = 0; j < w->np; j++)
+            before[j] = *w->par[j].p;
+        double c = try_steps(r, w, a, g, cost, &lambda, &st->renders);
         if (!(c < cost)) {
             if (fresh)
                 break;
@@ -415,9 +398,33 @@ int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t 
             continue;
         }
         if (r->s.broyden)
-            broyden_update(r, &w, before);
+            broyden_update(r, w, before);
         fresh = !r->s.broyden;
     }
+}
+
+int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t *mask,
+                      ParkePose *pose, int32_t *au_q12, int nau, ParkeRefineStats *st)
+{
+    memset(st, 0, sizeof(*st));
+    if (!r->have_key || !frame || !mask || frame->w != r->scratch.w || frame->h != r->scratch.h ||
+        nau < 0 || nau > PARKE_MAX_UNITS)
+        return PARKE_ERR(EINVAL);
+    Work w = { .pose = *pose, .nau = nau };
+    memcpy(w.au, au_q12, sizeof(int32_t) * nau);
+    w.n = gather(r, frame, mask);
+    if (w.n < 0)
+        return PARKE_ERR(ENOMEM);
+    st->pixels = (int)w.n;
+    if (w.n == 0)
+        return 0;
+    setup_params(r, &w);
+    double cost = render_residual(r, &w, r->res0);
+    st->renders = 1;
+    if (!isfinite(cost))
+        return PARKE_ERR(EINVAL);
+    st->mse_before = cost / w.n;
+    iterate(r, &w, cost, st);
     double sse = 0;
     for (long i = 0; i < w.n; i++)
         sse += (double)r->res0[i] * r->res0[i];
