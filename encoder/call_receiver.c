@@ -168,6 +168,10 @@ int parke_call_receiver_packet(ParkeCallReceiver *cr, int64_t now_us, const uint
     if (parke_jitter_push(cr->jit, now_us, packet, size) != 0)
         return parke_call_receiver_poll(cr, now_us);
     cr->last_packet = now_us;
+    /* a gap: ask at once rather than after the jitter buffer's wait (if the
+     * packet was only late, the price is one absolute group) */
+    if (parke_jitter_gap(cr->jit))
+        cr->loss_seen = 1;
     return parke_call_receiver_poll(cr, now_us);
 }
 

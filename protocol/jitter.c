@@ -206,6 +206,12 @@ int64_t parke_jitter_next(const ParkeJitter *j)
     return j->held[k].seq == j->next_seq ? INT64_MIN : gap_deadline(j);
 }
 
+int parke_jitter_gap(const ParkeJitter *j)
+{
+    int k = j ? lowest(j) : -1;
+    return k >= 0 && j->held[k].seq != j->next_seq;
+}
+
 void parke_jitter_pass_setup(ParkeJitter *j, int on)
 {
     if (j)

@@ -64,6 +64,9 @@ int64_t parke_jitter_next(const ParkeJitter *j);
  * have been refused (a model before its sequence header); once joined it
  * turns it off, as a repeated model would desynchronise it.  Default off. */
 void parke_jitter_pass_setup(ParkeJitter *j, int on);
+/* 1 when a packet is held behind a missing seq (the gap may still fill:
+ * a receiver can ask for a refresh early, before it gives the seq up). */
+int parke_jitter_gap(const ParkeJitter *j);
 const ParkeJitterStats *parke_jitter_stats(const ParkeJitter *j);
 
 #endif
