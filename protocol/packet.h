@@ -42,7 +42,7 @@ enum ParkePacketType {
     /* Back channel, receiver to sender (docs/bitstream.md 5.9); a decoder
      * skips it like a reserved type (parke_packet_type_known() is 0). */
     PARKE_PKT_REFRESH_REQUEST = 9,
-    /* 0 and 9..255 are reserved: a decoder skips them. */
+    /* 0 and 10..255 are reserved: a decoder skips them (and type 9). */
 };
 
 typedef struct ParkePacketHeader {
