@@ -15,6 +15,7 @@ void parke_render_default_settings(ParkeRenderSettings *s)
     s->border_nx = 8;
     s->border_ny = 6;
     s->border_band = 2;
+    s->stretch_limit = 3;
     s->draw_warp = 1;
     s->draw_head = 1;
 }
@@ -25,7 +26,8 @@ static int check_settings(const ParkeRenderSettings *s)
         s->ring_scale < 0 || s->ring_scale > (4 << 16) ||
         s->outer_scale < 0 || s->outer_scale > (8 << 16) ||
         s->border_nx < 1 || s->border_nx > 256 || s->border_ny < 1 || s->border_ny > 256 ||
-        s->border_band < 0 || s->border_band > 64)
+        s->border_band < 0 || s->border_band > 64 || s->stretch_limit < 1 ||
+        s->stretch_limit > 1024)
         return PARKE_ERR(EINVAL);
     return 0;
 }
@@ -148,6 +150,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
     r->model = model;
     r->nau = parke_model_num_aus(model);
     r->focal = focal;
+    r->key_scale = pose->scale;
     r->w = keyframe->w;
     r->h = keyframe->h;
     r->cw = (r->w + 1) / 2;
@@ -192,6 +195,7 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     int err = parke_project(r->def, (int)r->model->nverts, pose, r->focal, r->cur);
     if (err < 0)
         return err;
+    r->cur_scale = pose->scale;
     copy_keyframe(r, out);
     if (r->s.draw_warp)
         parke_render_warp_draw(r, out);

@@ -34,6 +34,9 @@ typedef struct ParkeRenderSettings {
     int border_nx, border_ny;  /* border control points: segments per edge; default 8, 6 */
     int border_band;           /* rows and columns at each picture edge the warp leaves
                                 * as the keyframe (chroma: (band + 1) / 2); default 2 */
+    int stretch_limit;         /* a keyframe-front triangle drawn at more than this many
+                                * times its keyframe area (the pose's change of scale
+                                * taken out) takes the fill colour; default 3 */
     int draw_warp;             /* 0: background is the plain keyframe; default 1 */
     int draw_head;             /* 0: no head pass (debug); default 1 */
 } ParkeRenderSettings;

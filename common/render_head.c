@@ -44,6 +44,23 @@ static void clear_zbuf(int32_t *zb, int w, int h, const ParkeScreenVertex *sv, u
     box[0] = (int)c0, box[1] = (int)r0, box[2] = (int)c1, box[3] = (int)r1;
 }
 
+__extension__ typedef __int128 i128;
+
+/* The triangle covers more than `limit` times its keyframe area, once the
+ * change of the pose's scale is taken out: its texture would be smeared out
+ * of a strip the keyframe saw nearly edge-on (the side of the head, the
+ * ears), and at the model's outline that strip is often background; the
+ * fill colour looks better.  (u, v) are the texture positions, area2 the
+ * current doubled area, both in Q4 pixels; sk, sc the keyframe's and the
+ * current scale. */
+static int stretched(const int32_t u[3], const int32_t v[3], int64_t area2, int limit,
+                     int64_t sk, int64_t sc)
+{
+    int64_t ka = ((int64_t)u[1] - u[0]) * ((int64_t)v[2] - v[0]) -
+                 ((int64_t)u[2] - u[0]) * ((int64_t)v[1] - v[0]);
+    return (i128)ka * limit * sc * sc < (i128)area2 * sk * sk;
+}
+
 static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
 {
     const ParkeTriangle *tri = &r->model->tris[t];
@@ -63,7 +80,8 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
         return;                          /* no pixel centre inside */
     ParkeHeadSpan c;
     int64_t g[4][2];
-    c.seen_possible = r->key_front[t];
+    c.seen_possible = r->key_front[t] && !stretched(u, v, rt[0].area2, r->s.stretch_limit,
+                                                        r->key_scale, r->cur_scale);
     parke_plane_grad(&rt[0], z, PARKE_DEPTH_FRAC, &g[0][0], &g[0][1]);
     if (c.seen_possible) {
         parke_plane_grad(&rt[0], u, PARKE_TEX_FRAC, &g[1][0], &g[1][1]);

@@ -117,6 +117,7 @@ struct ParkeRenderer {
     int w, h, cw, ch;
     ParkeTexPlane tex[3];
     ParkeScreenVertex *key;      /* texture position and keyframe depth per vertex */
+    int32_t key_scale, cur_scale; /* pose scale of the keyframe, of the frame drawn */
     uint8_t *key_front;          /* per triangle */
     uint8_t *corner_fill;        /* per triangle: 3 corners x (Y, Cb, Cr) */
     int32_t *dmax;               /* (w + 2) x (h + 2), Q17 mm */

@@ -262,6 +262,8 @@ def main(fn):
         if area2(x, y) <= 0: continue
         z = [cur[t[k]][2] for k in range(3)]
         u = [key[t[k]][0] for k in range(3)]; v = [key[t[k]][1] for k in range(3)]; zk = [key[t[k]][2] for k in range(3)]
+        sk, sc = d['kp'][5], d['p'][5]
+        front = kfront[ti] and not area2(u, v) * 3 * sc * sc < area2(x, y) * sk * sk
         cc = [corner(t, k) for k in range(3)]
         for ps in range(2):
             sub = 4 + ps
@@ -278,7 +280,7 @@ def main(fn):
                 if ps == 0: tx, ty, KK = A_u >> 16, A_v >> 16, Pk(px, py)
                 else: tx, ty, KK = A_u >> 15, A_v >> 15, 2 * Pk(px, py)
                 tx = clamp(tx, -1, W); ty = clamp(ty, -1, H)
-                seen = kfront[ti] and KK - 2 * tol <= Dmax(tx, ty)
+                seen = front and KK - 2 * tol <= Dmax(tx, ty)
                 for c in comps:
                     O[c][py * tw + px] = sample(K[c], tw, th, A_u, A_v) if seen else clip8(rsr(Pf[c](px, py), 16))
     names = ['oY', 'oU', 'oV']
