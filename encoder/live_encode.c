@@ -9,6 +9,7 @@ struct ParkeLiveEncoder {
     ParkeLive *lv;
     ParkeStreamWriter *w;
     ParkeLiveEncodeStats st;
+    uint64_t au_mask;           /* units sent */
 };
 
 int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const char *rate,
@@ -33,6 +34,7 @@ int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const cha
         return ret;
     }
     e->st.key_index = -1;
+    e->au_mask = ~(uint64_t)0;
     *out = e;
     return 0;
 }
@@ -58,11 +60,15 @@ static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, Parke
 /* One analysed frame to the writer. */
 static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
-    ParkeStreamFrame sf = { .au = f->au };
+    int32_t au[PARKE_MAX_UNITS] = { 0 };
+    for (int u = 0; u < f->nau && u < PARKE_MAX_UNITS; u++)
+        au[u] = (e->au_mask >> u) & 1 ? f->au[u] : 0;
+    ParkeStreamFrame sf = { .au = au };
     if (f->flags & PARKE_LIVE_FACE) {
         sf.pose = f->pose;
         e->st.faces++;
         e->st.refined += f->refined;
+        e->st.renders += f->refined ? f->refine.renders : 0;
     } else {
         sf.flags = PARKE_STREAM_FACE_ABSENT;
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
@@ -99,6 +105,46 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
     if ((ret = parke_stream_writer_finish(e->w)) < 0)
         snprintf(err, errlen, "%s", parke_strerror(ret));
     return ret;
+}
+
+/* The group of an AU by its FACS number: brows 1-4, eyes 5-7 and 41-46,
+ * the rest (9-28) the mouth and jaw. */
+static const char *au_group(const char *name)
+{
+    if (strncmp(name, "AU", 2))
+        return "";
+    int n = atoi(name + 2);
+    return n <= 4 ? "brows" : n <= 7 || (n >= 41 && n <= 46) ? "eyes" : "mouth";
+}
+
+int parke_live_au_groups(const ParkeModel *m, const char *groups, uint64_t *mask, char *err,
+                         size_t errlen)
+{
+    *mask = 0;
+    const char *p = groups;
+    while (*p) {
+        size_t n = strcspn(p, ",");
+        char g[16];
+        snprintf(g, sizeof(g), "%.*s", (int)(n < 15 ? n : 15), p);
+        int all = !strcmp(g, "all"), known = all || !strcmp(g, "none");
+        for (uint32_t u = 0; u < m->nunits && u < PARKE_MAX_UNITS; u++) {
+            int in = all || !strcmp(g, au_group(m->units[u].name));
+            known |= in;
+            *mask |= in ? (uint64_t)1 << u : 0;
+        }
+        if (!known || n >= 15) {
+            snprintf(err, errlen, "--aus: unknown group '%.*s' (mouth, brows, eyes, all, none)",
+                     (int)(n < 40 ? n : 40), p);
+            return PARKE_ERR(EINVAL);
+        }
+        p += n + (p[n] == ',');
+    }
+    return 0;
+}
+
+void parke_live_encoder_set_aus(ParkeLiveEncoder *e, uint64_t mask)
+{
+    e->au_mask = mask;
 }
 
 const ParkeStreamWriter *parke_live_encoder_writer(const ParkeLiveEncoder *e)

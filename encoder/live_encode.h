@@ -27,6 +27,7 @@ typedef struct ParkeLiveEncodeStats {
     int64_t before_face;        /* dropped: before the first keyframe */
     int64_t faces, absent;      /* coded with a face / as absent */
     int64_t refined;
+    int64_t renders;            /* renderer calls of the refinement */
     int64_t key_index;          /* input frame of the keyframe, -1 none */
     ParkeKeyframeScore key_score;
     double analysis_s;          /* tracking + fit + refinement */
@@ -43,6 +44,16 @@ const ParkeMediaInfo *parke_live_encoder_info(const ParkeLiveEncoder *e);
  */
 int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
                            ParkePacketFn packet, void *opaque, char *err, size_t errlen);
+/*
+ * Which AU groups are sent: a comma list of mouth (AU10-AU27), brows
+ * (AU1, AU2, AU4), eyes (AU5, AU45L/R), all, none.  The units of the other
+ * groups are sent as 0 (the decoder shows them at rest); *mask gets one bit
+ * per model unit.  PARKE_ERR(EINVAL) for an unknown group (reason in err).
+ */
+int parke_live_au_groups(const ParkeModel *m, const char *groups, uint64_t *mask, char *err,
+                         size_t errlen);
+/* Before run: send only the units in mask (default: all). */
+void parke_live_encoder_set_aus(ParkeLiveEncoder *e, uint64_t mask);
 /* The writer after run (NULL when nothing was coded). */
 const ParkeStreamWriter *parke_live_encoder_writer(const ParkeLiveEncoder *e);
 const ParkeLiveEncodeStats *parke_live_encoder_stats(const ParkeLiveEncoder *e);

@@ -30,7 +30,8 @@
 
 typedef struct Options {
     const char *photo, *landmarks, *script, *out, *recon, *model_path;
-    const char *input, *rate_arg;   /* video mode */
+    const char *input, *rate_arg, *aus;   /* video mode */
+    ParkeLiveSettings ls;
     int testface, tf_w, tf_h;
     int rate_num, rate_den;
     int stats, interp, extras;
@@ -84,6 +85,14 @@ static void usage(FILE *f)
         "                        of the decoder's keyframe is black)\n"
         "  --model FILE          a head model file instead of the built-in one\n"
         "  --recon OUT.y4m       write exactly what a decoder will show (- = stdout)\n"
+        "video mode (ablations and speed):\n"
+        "  --no-refine           landmark fit only, no analysis by synthesis\n"
+        "  --refine-every N      analysis by synthesis on every Nth face frame (default 3;\n"
+        "                        the frames between keep its pose correction)\n"
+        "  --no-filter           no temporal filter on the fitted parameters\n"
+        "  --no-interp           code every frame (= --code-every 1, the default)\n"
+        "  --aus GROUPS          AU groups sent: mouth,brows,eyes,all,none (default all);\n"
+        "                        the others are sent as 0\n"
         "  --stats               bits per frame and bitrate on stderr\n"
         "  -o OUT.parke          the stream (- = stdout)\n");
 }
@@ -114,6 +123,11 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'S': o->stats = 1; return 0;
     case 'L': o->ss.skip_last = 1; return 0;
     case 'X': o->extras = 1; return 0;
+    case 'N': o->ls.refine_every = 0; return 0;
+    case 'E': return parse_int("--refine-every", arg, 1, 1 << 20, &o->ls.refine_every);
+    case 'F': o->ls.track.smooth = 0; return 0;
+    case 'I': o->ss.code_every = 1; return 0;
+    case 'A': o->aus = arg; return 0;
     case 'u': return parse_int("--repeat-setup", arg, 0, 1 << 30, &o->ss.repeat_setup);
     case 'b': ss->texture.target_bytes = 0; return parse_int("--texture-bytes", arg, 1, 1 << 20, &ss->texture.target_bytes);
     case 'q': ss->texture.target_bytes = 0; return parse_int("--crf", arg, 0, 63, &ss->texture.crf);
@@ -173,6 +187,8 @@ static int parse_args(int argc, char **argv, Options *o)
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
+        { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
+        { "no-interp", 0, 0, 'I' }, { "aus", 1, 0, 'A' },
         { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
@@ -181,6 +197,7 @@ static int parse_args(int argc, char **argv, Options *o)
     o->tf_w = 360;
     o->tf_h = 288;
     parke_stream_writer_default_settings(&o->ss);
+    parke_live_default_settings(&o->ls);
     int c;
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
         if (c == 'h') {
@@ -407,11 +424,16 @@ static int encode_video(Options *o, Output *out)
 {
     char err[512];
     ParkeLiveEncoder *e;
-    int ret = parke_live_encoder_open(&e, o->input, o->rate_arg, NULL, err, sizeof(err));
+    uint64_t mask = ~(uint64_t)0;
+    int ret = o->aus ? parke_live_au_groups(parke_model_builtin(), o->aus, &mask, err,
+                                            sizeof(err)) : 0;
+    if (ret >= 0)
+        ret = parke_live_encoder_open(&e, o->input, o->rate_arg, &o->ls, err, sizeof(err));
     if (ret < 0) {
         fprintf(stderr, "parke-enc: %s\n", err);
         return ret;
     }
+    parke_live_encoder_set_aus(e, mask);
     const ParkeMediaInfo *mi = parke_live_encoder_info(e);
     o->rate_num = mi->rate_num;
     o->rate_den = mi->rate_den;
@@ -426,9 +448,11 @@ static int encode_video(Options *o, Output *out)
         o->stats) {
         const ParkeLiveEncodeStats *st = parke_live_encoder_stats(e);
         fprintf(stderr, "parke-enc: keyframe = input frame %lld (score %.2f); %lld frames before "
-                "the first face not coded; analysis %.1f frames/s\n", (long long)st->key_index,
+                "the first face not coded; analysis %.1f frames/s, %lld of %lld face frames "
+                "refined, %.2f renders/frame\n", (long long)st->key_index,
                 st->key_score.total, (long long)st->before_face,
-                st->analysis_s > 0 ? st->frames / st->analysis_s : 0);
+                st->analysis_s > 0 ? st->frames / st->analysis_s : 0, (long long)st->refined,
+                (long long)st->faces, st->faces ? (double)st->renders / st->faces : 0);
         print_stats(parke_live_encoder_writer(e), o);
     }
     if (ret < 0)
