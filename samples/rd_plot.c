@@ -248,7 +248,7 @@ int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const 
         snprintf(err, errlen, "no frames for the strip");
         return PARKE_ERR(EINVAL);
     }
-    enum { TILE = 128, LH = 34 };
+    enum { TILE = 120, LH = 34 };
     cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (TILE + 4) + 4, TILE + LH + 4);
     cairo_t *cr = cairo_create(s);
     cairo_set_source_rgb(cr, 1, 1, 1);
