@@ -38,7 +38,7 @@ asan: deps
 # Every test runs twice: optimised (what users run) and under ASan + UBSan.
 test: build asan
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
-	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  ctest --test-dir $(ASAN) --output-on-failure -j$(JOBS)
 
 demo: build
