@@ -5,6 +5,7 @@
 
 #include "call.h"
 #include "parke/common.h"
+#include "stream_internal.h"
 
 struct ParkeCallSender {
     ParkeCallSenderSettings s;
@@ -84,12 +85,18 @@ int parke_call_sender_frame(ParkeCallSender *cs, int64_t now_us, const ParkeStre
     if (ret < 0)
         return ret;
     ParkeStreamFrame g = *f;
-    if (cs->pending_sync && !(g.flags & PARKE_STREAM_FACE_ABSENT)) {
+    int answer = cs->pending_sync && !(g.flags & PARKE_STREAM_FACE_ABSENT);
+    if (answer) {
         g.flags |= PARKE_STREAM_RESYNC;
         cs->pending_sync = 0;
     }
     cs->st.frames++;
-    return parke_stream_writer_frame(cs->w, &g);
+    ret = parke_stream_writer_frame(cs->w, &g);
+    /* the receiver is waiting: send the sync point now, as a group of one
+     * frame, rather than when its group is full (up to group_frames later) */
+    if (ret >= 0 && answer)
+        ret = parke_stream_flush(cs->w);
+    return ret;
 }
 
 static int answer_setup(ParkeCallSender *cs)

@@ -48,7 +48,7 @@ typedef struct Options {
     const char *input, *photo, *landmarks, *script, *out, *listen, *connect, *channel, *back;
     int testface, tf_w, tf_h;
     int texture_bytes, group, absolute_interval, copies, no_back;
-    int compare, summary, quiet;
+    int compare, summary, quiet, verbose;
     int64_t copy_rate;          /* --copy-rate, -1: a quarter of the channel rate */
     double wait_s, idle_s, max_s;
     int64_t frames_hint;        /* --frames: the receiver pads to this many */
@@ -456,6 +456,14 @@ static int frame_cb(void *opaque, const ParkePicture *pic, const ParkeFrameInfo 
         c->frame_us = (int64_t)1000000 * info->rate_den / info->rate_num;
     }
     latency_add(&c->lat, (now - n * c->frame_us) / 1000.0);
+    if (c->o->verbose && info->events)
+        fprintf(stderr, "%s%8.3f s  frame %lld:%s%s%s%s%s%s\n", c->status_tty ? "\r" : "", now / 1e6,
+                (long long)n, info->events & PARKE_EVENT_JOINED ? " joined" : "",
+                info->events & PARKE_EVENT_LOST ? " state lost" : "",
+                info->events & PARKE_EVENT_RESYNCED ? " resynced" : "",
+                info->events & PARKE_EVENT_FACE_LOST ? " face lost" : "",
+                info->events & PARKE_EVENT_FACE_FOUND ? " face found" : "",
+                info->events & PARKE_EVENT_NEW_SEQUENCE ? " new sequence" : "");
     if (c->o->compare) {
         /* script mode: the source is the rendered animation itself */
         quality_add(&c->q_src, ring_get(c->script_source ? &c->recon : &c->src, n), pic);
@@ -894,7 +902,8 @@ static void usage(FILE *f)
         "  --idle S              receiver: the call ends S s after the last packet (default 5)\n"
         "  --max-time S          stop after S s of call time\n"
         "  --summary             one line of key=value results on stdout\n"
-        "  --quiet               no status line or summary on stderr\n");
+        "  --quiet               no status line or summary on stderr\n"
+        "  --verbose             the receiver's events (joined, state lost, resynced, ...)\n");
 }
 
 static int parse_num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -927,6 +936,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'm': o->compare = 1; return 0;
     case 'S': o->summary = 1; return 0;
     case 'q': o->quiet = 1; return 0;
+    case 'v': o->verbose = 1; return 0;
     case 'z':
         if (sscanf(arg, "%dx%d", &o->tf_w, &o->tf_h) == 2 && o->tf_w >= 64 && o->tf_h >= 64 &&
             o->tf_w <= 4096 && o->tf_h <= 4096)
@@ -1002,7 +1012,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "absolute-interval", 1, 0, 'a' }, { "copies", 1, 0, 'k' }, { "copy-rate", 1, 0, 'R' },
         { "no-back-channel", 0, 0, 'n' }, { "compare", 0, 0, 'm' }, { "frames", 1, 0, 'N' },
         { "wait", 1, 0, 'w' }, { "idle", 1, 0, 'I' }, { "max-time", 1, 0, 'M' },
-        { "summary", 0, 0, 'S' }, { "quiet", 0, 0, 'q' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+        { "summary", 0, 0, 'S' }, { "quiet", 0, 0, 'q' }, { "verbose", 0, 0, 'v' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
     o->tf_w = 360;
