@@ -413,6 +413,14 @@ static void status_line(Call *c, int last)
 
 /* ---- plumbing between the two ends ---- */
 
+static volatile sig_atomic_t stop;     /* SIGINT, SIGTERM: end the call */
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
+
 static int64_t clock_us(void)
 {
     struct timespec ts;
@@ -512,7 +520,7 @@ static int64_t local_next(const Call *c)
 static int local_advance(Call *c, int64_t until)
 {
     int ret = 0;
-    while (ret >= 0) {
+    while (ret >= 0 && !stop) {
         int64_t next = local_next(c);
         if (next <= c->now)
             next = c->now + 1;
@@ -613,7 +621,7 @@ static int run_local(Call *c, Source *src, char *err, size_t errlen)
     int ret = open_channels(c, 1, err, errlen);
     if (ret >= 0 && (ret = open_receiver(c)) >= 0)
         ret = open_sender(c, src, err, errlen);
-    while (ret >= 0) {
+    while (ret >= 0 && !stop) {
         if ((ret = local_advance(c, c->sent * c->frame_us)) < 0)
             break;
         if ((ret = send_frame(c, src, err, errlen)) != 0)
@@ -622,21 +630,13 @@ static int run_local(Call *c, Source *src, char *err, size_t errlen)
     if (ret >= 0)
         ret = parke_call_sender_finish(c->cs, c->now);
     /* let everything in flight arrive; give up after a minute of virtual time */
-    for (int64_t end = c->now + 60000000; ret >= 0 && !local_quiet(c) && c->now < end;)
+    for (int64_t end = c->now + 60000000; ret >= 0 && !stop && !local_quiet(c) && c->now < end;)
         ret = local_advance(c, min64(local_next(c), end));
     if (ret >= 0)
         ret = local_advance(c, c->now + 1000000);      /* the jitter buffer's last wait */
     if (ret >= 0)
         ret = parke_call_receiver_finish(c->cr, c->now);
     return ret;
-}
-
-static volatile sig_atomic_t stop;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    stop = 1;
 }
 
 static int open_transport(Call *c, const char *url, int mode)
