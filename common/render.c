@@ -11,7 +11,7 @@ void parke_render_default_settings(ParkeRenderSettings *s)
 {
     s->depth_tolerance = 16 << 16;
     s->ring_scale = 98304;
-    s->outer_scale = 131072;
+    s->outer_scale = 104858;
     s->border_nx = 8;
     s->border_ny = 6;
     s->border_band = 2;

@@ -30,7 +30,7 @@ typedef struct ParkeRenderer ParkeRenderer;
 typedef struct ParkeRenderSettings {
     int32_t depth_tolerance;   /* texture depth test tolerance, Q16 mm; default 1048576 (16 mm) */
     int32_t ring_scale;        /* inner warp ring about its centroid, Q16; default 98304 (1.5) */
-    int32_t outer_scale;       /* outer (half-moving) ring, Q16; default 131072 (2.0) */
+    int32_t outer_scale;       /* outer (half-moving) ring, Q16; default 104858 (1.6) */
     int border_nx, border_ny;  /* border control points: segments per edge; default 8, 6 */
     int border_band;           /* rows and columns at each picture edge the warp leaves
                                 * as the keyframe (chroma: (band + 1) / 2); default 2 */

@@ -230,7 +230,7 @@ def main(fn):
         for k in ring:
             dx, dy = P[k][0] - Cx, P[k][1] - Cy
             inner.append((clamp(Cx + rsr(dx * 98304, 16), -2**19, 2**19), clamp(Cy + rsr(dy * 98304, 16), -2**19, 2**19)))
-            full.append((clamp(Cx + rsr(dx * 131072, 16), 0, WW), clamp(Cy + rsr(dy * 131072, 16), 0, HH)))
+            full.append((clamp(Cx + rsr(dx * 104858, 16), 0, WW), clamp(Cy + rsr(dy * 104858, 16), 0, HH)))
         return inner, full
     ki, kf = rings(key)
     wkey = border + ki + kf

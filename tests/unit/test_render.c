@@ -122,7 +122,7 @@ static void test_pinned_md5(void **state)
         printf("synthetic model differs from the pinned one (libm?): skipped\n");
         skip();
     }
-    static const char *want[2] = { "71572b3060f195ac9ac7c5dbb53f13bc", "1b656201ea85b26548da3d417b6412b9" };
+    static const char *want[2] = { "9d618d82f25b19a6403150efc830110c", "ceaf18e7f155740ba551402f76aa5491" };
     int32_t focal[2] = { 0, 500 << 16 };
     for (int i = 0; i < 2; i++) {
         assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, focal[i]), 0);
