@@ -123,6 +123,10 @@ static void test_agrees_with_ffmpeg(void **state)
         print_message("skipped: ../shared/data (PARKE_SHARED_DATA) not found\n");
         skip();
     }
+    if (parke_compare_available("x264", line, sizeof(line)) < 0) {
+        print_message("skipped: %s\n", line);
+        skip();
+    }
     if (!have_ffmpeg()) {
         print_message("skipped: no ffmpeg program\n");
         skip();
