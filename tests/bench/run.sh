@@ -9,7 +9,8 @@ tmp=$out.partial
 {
   echo "# parke benchmark results"
   echo
-  echo "Written by \`make bench\` ($(date -u +%Y-%m-%d), $(nproc) cores, $(uname -m)," \
+  echo "Written by \`make bench\` at commit $(git rev-parse --short HEAD 2>/dev/null || echo '?')" \
+       "($(date -u +%Y-%m-%d), $(nproc) cores, $(uname -m)," \
        "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'))."
   echo "Times are wall-clock on one thread; the clips and photos are ../shared/data."
 } > "$tmp"
