@@ -10,6 +10,9 @@ struct ParkeLiveEncoder {
     ParkeStreamWriter *w;
     ParkeLiveEncodeStats st;
     uint64_t au_mask;           /* units sent */
+    ParkeRateControl *rc;       /* NULL: none */
+    int64_t coded_n;            /* frames given to the writer */
+    const volatile sig_atomic_t *stop;
 };
 
 int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const char *rate,
@@ -62,19 +65,29 @@ static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
     int32_t au[PARKE_MAX_UNITS] = { 0 };
     for (int u = 0; u < f->nau && u < PARKE_MAX_UNITS; u++)
-        au[u] = (e->au_mask >> u) & 1 ? f->au[u] : 0;
+        au[u] = !((e->au_mask >> u) & 1) ? 0 : e->rc ? parke_rate_control_au(e->rc, f->au[u])
+                                                     : f->au[u];
     ParkeStreamFrame sf = { .au = au };
+    if (e->rc)
+        sf.flags = parke_rate_control_frame(e->rc, e->coded_n);
+    e->coded_n++;
     if (f->flags & PARKE_LIVE_FACE) {
         sf.pose = f->pose;
         e->st.faces++;
         e->st.refined += f->refined;
         e->st.renders += f->refined ? f->refine.renders : 0;
     } else {
-        sf.flags = PARKE_STREAM_FACE_ABSENT;
+        sf.flags = PARKE_STREAM_FACE_ABSENT | (sf.flags & PARKE_STREAM_RESYNC);
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
         e->st.absent++;
     }
-    return parke_stream_writer_frame(e->w, &sf);
+    int ret = parke_stream_writer_frame(e->w, &sf);
+    if (ret >= 0 && e->rc) {
+        const ParkeStreamStats *st = parke_stream_writer_stats(e->w);
+        parke_rate_control_update(e->rc, st->frames_packet_bytes + st->other_bytes,
+                                  st->coded + st->skipped + st->absent);
+    }
+    return ret;
 }
 
 int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
@@ -82,7 +95,8 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
 {
     ParkeLiveFrame f;
     int ret;
-    while ((ret = parke_live_next(e->lv, &f, err, errlen)) == 0) {
+    while ((ret = e->stop && *e->stop ? PARKE_ERR_EOF : parke_live_next(e->lv, &f, err, errlen))
+           == 0) {
         e->st.frames++;
         e->st.analysis_s += f.t_track + f.t_fit + f.t_refine;
         if (!e->w && !(f.flags & PARKE_LIVE_KEYFRAME)) {
@@ -140,6 +154,16 @@ int parke_live_au_groups(const ParkeModel *m, const char *groups, uint64_t *mask
         p += n + (p[n] == ',');
     }
     return 0;
+}
+
+void parke_live_encoder_set_stop(ParkeLiveEncoder *e, const volatile sig_atomic_t *flag)
+{
+    e->stop = flag;
+}
+
+void parke_live_encoder_set_rate(ParkeLiveEncoder *e, ParkeRateControl *rc)
+{
+    e->rc = rc;
 }
 
 void parke_live_encoder_set_aus(ParkeLiveEncoder *e, uint64_t mask)

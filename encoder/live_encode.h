@@ -14,10 +14,12 @@
 #ifndef PARKE_LIVE_ENCODE_H
 #define PARKE_LIVE_ENCODE_H
 
+#include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 
 #include "live.h"
+#include "rate_control.h"
 #include "stream_writer.h"
 
 typedef struct ParkeLiveEncoder ParkeLiveEncoder;
@@ -54,6 +56,16 @@ int parke_live_au_groups(const ParkeModel *m, const char *groups, uint64_t *mask
                          size_t errlen);
 /* Before run: send only the units in mask (default: all). */
 void parke_live_encoder_set_aus(ParkeLiveEncoder *e, uint64_t mask);
+/*
+ * Before run: let rc (owned by the caller, alive until run returns) choose
+ * per frame skip and resync and the AU step; the stream settings given to
+ * run should then have group_frames = parke_rate_control_group(rc),
+ * code_every 1 and absolute_interval 0.  NULL: no rate control.
+ */
+void parke_live_encoder_set_rate(ParkeLiveEncoder *e, ParkeRateControl *rc);
+/* Before run: run ends the stream as at the end of the input once *flag
+ * is non-zero (a camera: set from a signal handler). */
+void parke_live_encoder_set_stop(ParkeLiveEncoder *e, const volatile sig_atomic_t *flag);
 /* The writer after run (NULL when nothing was coded). */
 const ParkeStreamWriter *parke_live_encoder_writer(const ParkeLiveEncoder *e);
 const ParkeLiveEncodeStats *parke_live_encoder_stats(const ParkeLiveEncoder *e);

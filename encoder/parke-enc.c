@@ -12,6 +12,7 @@
  * clip) will be another frame source feeding the same writer.
  */
 #include <getopt.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,7 +33,8 @@ typedef struct Options {
     const char *photo, *landmarks, *script, *out, *recon, *model_path;
     const char *input, *rate_arg, *aus;   /* video mode */
     ParkeLiveSettings ls;
-    int testface, tf_w, tf_h;
+    int bitrate, manual;            /* manual: writer settings given, no rate control */
+    int testface, tf_w, tf_h, size_set;
     int rate_num, rate_den;
     int stats, interp, extras;
     ParkeStreamSettings ss;
@@ -54,13 +56,17 @@ static void usage(FILE *f)
         "usage: parke-enc (--photo PHOTO --landmarks FILE.pts | --testface) --script FILE\n"
         "                 [options] -o OUT.parke\n"
         "       parke-enc INPUT [options] -o OUT.parke\n"
+        "       parke-enc --camera /dev/videoN [--size WxH] [--rate R] [options] -o OUT.parke\n"
         "Codes the person of a photograph, animated by a parameter script, as a parke stream;\n"
         "or (video mode) tracks the face of INPUT: any file libavformat opens, - for y4m on\n"
         "stdin, frame%%04d.png; raw .264 needs --rate 30000/1001.\n"
         "  --photo FILE          the keyframe photograph (PNG, JPEG, ...)\n"
         "  --landmarks FILE      its 68 iBUG landmarks (.pts)\n"
         "  --testface            instead: a face parke draws itself\n"
-        "  --size WxH            size of the test face picture (default 360x288)\n"
+        "  --size WxH            size of the test face picture (default 360x288), or the\n"
+        "                        wanted camera size (default 640x480)\n"
+        "  --camera DEV          video mode from a V4L2 camera (YUYV or MJPEG at --size and\n"
+        "                        --rate or the closest); Ctrl-C ends the stream cleanly\n"
         "  --script FILE         one frame per line (docs/script-format.md); events lost,\n"
         "                        found and resync become face_lost, face_found and an\n"
         "                        absolute group\n"
@@ -91,10 +97,16 @@ static void usage(FILE *f)
         "                        the frames between keep its pose correction)\n"
         "  --no-filter           no temporal filter on the fitted parameters\n"
         "  --no-interp           code every frame (= --code-every 1, the default)\n"
+        "  --bitrate BITS/S      rate control of the frame parameters (default 1000; %d..%d):\n"
+        "                        group, code-every, resync interval and AU step from a\n"
+        "                        measured table, corrected each second; the setup (model,\n"
+        "                        keyframe) is outside the budget.  --group, --code-every,\n"
+        "                        --absolute-interval or --no-interp turn it off\n"
         "  --aus GROUPS          AU groups sent: mouth,brows,eyes,all,none (default all);\n"
         "                        the others are sent as 0\n"
         "  --stats               bits per frame and bitrate on stderr\n"
-        "  -o OUT.parke          the stream (- = stdout)\n");
+        "  -o OUT.parke          the stream (- = stdout)\n", PARKE_RATE_MIN_BPS,
+        PARKE_RATE_MAX_BPS);
 }
 
 static int parse_int(const char *opt, const char *s, int lo, int hi, int *out)
@@ -126,14 +138,16 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'N': o->ls.refine_every = 0; return 0;
     case 'E': return parse_int("--refine-every", arg, 1, 1 << 20, &o->ls.refine_every);
     case 'F': o->ls.track.smooth = 0; return 0;
-    case 'I': o->ss.code_every = 1; return 0;
+    case 'I': o->ss.code_every = 1; o->manual = 1; return 0;
+    case 'B': return parse_int("--bitrate", arg, PARKE_RATE_MIN_BPS, PARKE_RATE_MAX_BPS, &o->bitrate);
     case 'A': o->aus = arg; return 0;
+    case 'C': o->input = arg; o->ls.camera = 1; return 0;
     case 'u': return parse_int("--repeat-setup", arg, 0, 1 << 30, &o->ss.repeat_setup);
     case 'b': ss->texture.target_bytes = 0; return parse_int("--texture-bytes", arg, 1, 1 << 20, &ss->texture.target_bytes);
     case 'q': ss->texture.target_bytes = 0; return parse_int("--crf", arg, 0, 63, &ss->texture.crf);
-    case 'g': return parse_int("--group", arg, 1, 64, &ss->group_frames);
-    case 'a': return parse_int("--absolute-interval", arg, 0, 1 << 30, &ss->absolute_interval);
-    case 'e': return parse_int("--code-every", arg, 1, 64, &ss->code_every);
+    case 'g': o->manual = 1; return parse_int("--group", arg, 1, 64, &ss->group_frames);
+    case 'a': o->manual = 1; return parse_int("--absolute-interval", arg, 0, 1 << 30, &ss->absolute_interval);
+    case 'e': o->manual = 1; return parse_int("--code-every", arg, 1, 64, &ss->code_every);
     case 'f': {
         int px;
         if (parse_int("--focal", arg, 0, 32767, &px) < 0)
@@ -160,8 +174,10 @@ static int parse_option(Options *o, int c, const char *arg)
         break;
     case 'z':
         if (sscanf(arg, "%dx%d", &o->tf_w, &o->tf_h) == 2 && o->tf_w >= 64 && o->tf_h >= 64 &&
-            o->tf_w <= 4096 && o->tf_h <= 4096)
+            o->tf_w <= 4096 && o->tf_h <= 4096) {
+            o->size_set = 1;
             return 0;
+        }
         break;
     case 'r':
         o->rate_arg = arg;
@@ -188,7 +204,8 @@ static int parse_args(int argc, char **argv, Options *o)
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
-        { "no-interp", 0, 0, 'I' }, { "aus", 1, 0, 'A' },
+        { "no-interp", 0, 0, 'I' }, { "aus", 1, 0, 'A' }, { "bitrate", 1, 0, 'B' },
+        { "camera", 1, 0, 'C' },
         { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
@@ -207,10 +224,24 @@ static int parse_args(int argc, char **argv, Options *o)
         if (c == '?' || parse_option(o, c, optarg) < 0)
             return -1;
     }
-    if (optind == argc - 1 && !o->script && !o->photo && !o->landmarks && !o->testface &&
-        o->out) {
-        o->input = argv[optind];
+    int video = !o->script && !o->photo && !o->landmarks && !o->testface && o->out;
+    if (video && (o->ls.camera ? optind == argc : optind == argc - 1)) {
+        if (!o->ls.camera)
+            o->input = argv[optind];
+        o->ls.camera_w = o->size_set ? o->tf_w : 0;
+        o->ls.camera_h = o->size_set ? o->tf_h : 0;
+        if (o->manual && o->bitrate) {
+            fprintf(stderr, "parke-enc: --bitrate and --group/--code-every/--absolute-interval/"
+                    "--no-interp exclude each other\n");
+            return -1;
+        }
+        if (!o->bitrate)
+            o->bitrate = 1000;
         return 0;
+    }
+    if (o->bitrate) {
+        fprintf(stderr, "parke-enc: --bitrate is for the video mode\n");
+        return -1;
     }
     if (optind != argc || !o->out || !o->script ||
         (o->testface ? o->photo != NULL : !o->photo || !o->landmarks)) {
@@ -419,6 +450,61 @@ static int encode(const Options *o, Source *src, Output *out)
     return ret;
 }
 
+/* The rate controller for --bitrate: it drives skip, resync and the AU step
+ * per frame, so the writer codes every frame it is given and never resyncs
+ * on its own. */
+static int rate_open(const Options *o, const ParkeMediaInfo *mi, ParkeStreamSettings *ss,
+                     ParkeRateControl **rc)
+{
+    *rc = NULL;
+    if (o->manual)
+        return 0;
+    ParkeRateSettings rs;
+    parke_rate_default_settings(&rs);
+    rs.bits_per_second = o->bitrate;
+    rs.fps = (double)mi->rate_num / mi->rate_den;
+    int ret = parke_rate_control_new(rc, &rs);
+    if (ret < 0) {
+        fprintf(stderr, "parke-enc: --bitrate %d at %.3f fps: %s\n", o->bitrate, rs.fps,
+                parke_strerror(ret));
+        return ret;
+    }
+    ss->group_frames = parke_rate_control_group(*rc);
+    ss->code_every = 1;
+    ss->absolute_interval = 0;
+    return 0;
+}
+
+static void print_rate(const ParkeRateControl *rc, const ParkeStreamWriter *w, const Options *o)
+{
+    const ParkeStreamStats *st = parke_stream_writer_stats(w);
+    double secs = st->frames ? (double)st->frames * o->rate_den / o->rate_num : 1;
+    uint64_t total = 8 + st->setup_bytes + st->frames_packet_bytes + st->other_bytes;
+    if (rc) {
+        const ParkeRateStats *rs = parke_rate_control_stats(rc);
+        const ParkeRateLevel *l = parke_rate_control_level(rc);
+        fprintf(stderr, "parke-enc: --bitrate %d (frame parameters only; setup and keyframe are "
+                "outside the budget)%s: group %d, levels %d..%d, %lld down / %lld up in %lld s; "
+                "last: code-every %d, resync %d, AU step %d/4096\n", o->bitrate,
+                rs->below_table ? " is below the cheapest level" : "",
+                parke_rate_control_group(rc), rs->lowest, rs->highest, (long long)rs->moves_down,
+                (long long)rs->moves_up, (long long)rs->seconds, l->code_every,
+                l->absolute_interval, l->au_step);
+    }
+    fprintf(stderr, "parke-enc: parameters %.3f kbit/s (frames + face_lost/found packets), "
+            "all bytes %.3f kbit/s over %.2f s\n",
+            8.0 * (double)(st->frames_packet_bytes + st->other_bytes) / secs / 1000,
+            8.0 * (double)total / secs / 1000, secs);
+}
+
+static volatile sig_atomic_t stop_flag;
+
+static void on_sigint(int sig)
+{
+    (void)sig;
+    stop_flag = 1;
+}
+
 /* Video mode: live analysis into the same writer (encoder/live_encode.h). */
 static int encode_video(Options *o, Output *out)
 {
@@ -438,6 +524,16 @@ static int encode_video(Options *o, Output *out)
     o->rate_num = mi->rate_num;
     o->rate_den = mi->rate_den;
     ParkeStreamSettings ss = o->ss;
+    ParkeRateControl *rc;
+    if ((ret = rate_open(o, mi, &ss, &rc)) < 0) {
+        parke_live_encoder_close(&e);
+        return ret;
+    }
+    parke_live_encoder_set_rate(e, rc);
+    if (o->ls.camera) {
+        parke_live_encoder_set_stop(e, &stop_flag);
+        signal(SIGINT, on_sigint);
+    }
     if (o->recon) {
         ss.recon = recon_cb;
         ss.recon_opaque = out;
@@ -454,10 +550,12 @@ static int encode_video(Options *o, Output *out)
                 st->analysis_s > 0 ? st->frames / st->analysis_s : 0, (long long)st->refined,
                 (long long)st->faces, st->faces ? (double)st->renders / st->faces : 0);
         print_stats(parke_live_encoder_writer(e), o);
+        print_rate(rc, parke_live_encoder_writer(e), o);
     }
     if (ret < 0)
         fprintf(stderr, "parke-enc: %s: %s\n", o->input, err);
     parke_live_encoder_close(&e);
+    parke_rate_control_free(&rc);
     return ret;
 }
 

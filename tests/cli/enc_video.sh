@@ -25,7 +25,8 @@ fi
 "$bin/parke-enc" "$clip" -o "$tmp/v.parke" --stats --recon "$tmp/rec.y4m" 2>"$tmp/err" ||
     fail "parke-enc clip: $(cat "$tmp/err")"
 grep -q 'keyframe = input frame' "$tmp/err" || fail "--stats names no keyframe"
-grep -q '75 frames (75 coded' "$tmp/err" || fail "not 75 coded frames: $(cat "$tmp/err")"
+grep -q '75 frames (' "$tmp/err" || fail "not 75 frames: $(cat "$tmp/err")"
+grep -q -- '--bitrate 1000 (frame parameters only' "$tmp/err" || fail "--stats names no rate control"
 "$bin/parke-dec" "$tmp/v.parke" -o "$tmp/dec.y4m" || fail "parke-dec"
 cmp -s "$tmp/rec.y4m" "$tmp/dec.y4m" || fail "the decoder does not show the encoder's --recon"
 if command -v ffmpeg >/dev/null; then
@@ -47,6 +48,22 @@ fi
 head -c 5000 "$clip" >"$tmp/cut.mpg"
 "$bin/parke-enc" "$tmp/cut.mpg" -o "$tmp/x.parke" 2>/dev/null
 [ $? = 1 ] || fail "a clip without a face: not exit 1"
+
+# Ablations: no refinement refines nothing; only the mouth AUs sent.
+"$bin/parke-enc" "$clip" --no-refine --no-filter --aus mouth --no-interp --stats \
+    -o "$tmp/n.parke" 2>"$tmp/err" || fail "--no-refine --aus mouth: $(cat "$tmp/err")"
+grep -q ' 0 of 75 face frames refined' "$tmp/err" || fail "--no-refine still refines"
+grep -q '75 frames (75 coded' "$tmp/err" || fail "--no-interp skipped frames"
+# Bad rate and group values: one line, exit 2, no output.
+for args in "--bitrate 0" "--bitrate -5" "--bitrate 1e99" "--bitrate 800 --group 5" \
+            "--aus mouth,nose" "--refine-every 0"; do
+    # shellcheck disable=SC2086
+    "$bin/parke-enc" "$clip" $args -o "$tmp/y.parke" 2>"$tmp/err"
+    rc=$?
+    [ $rc -ne 0 ] || fail "$args: exit 0"
+    [ "$(wc -l <"$tmp/err")" = 1 ] || fail "$args: not one line: $(cat "$tmp/err")"
+    [ -e "$tmp/y.parke" ] && fail "$args left its output"
+done
 
 echo "enc_video: $fails failures"
 [ "$fails" = 0 ]

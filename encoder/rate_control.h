@@ -1,0 +1,71 @@
+/*
+ * Rate control of the video mode: from a target in bits per second to the
+ * stream writer's knobs.  Open loop: a table of levels measured on the GRID
+ * clips and fgnet_franck (bits per frame of the frames packets, headers and
+ * CRC included, at 25 fps), the dearest level that fits the target.  Closed
+ * loop: after every second of flushed frames the measured rate of that second
+ * is compared with the target and the controller moves one level down (more
+ * than 15 % over) or up (more than 15 % under, when the level above is
+ * predicted to fit).
+ *
+ * A level has the group size (frames per frames packet; fixed when the
+ * writer opens, so only the open loop chooses it), code_every (frames
+ * between coded frames; the decoder interpolates the rest), the absolute
+ * (resync) interval and the AU quantiser step.  The writer's header step
+ * stays 1/32; a coarser step is applied to the parameters before the writer
+ * sees them (parke_rate_control_au), so the AU residuals are more often 0.
+ * Setup (sequence header, specific model, keyframe) is outside the budget.
+ */
+#ifndef PARKE_RATE_CONTROL_H
+#define PARKE_RATE_CONTROL_H
+
+#include <stdint.h>
+
+#include "parke/common.h"
+
+#define PARKE_RATE_MIN_BPS 100
+#define PARKE_RATE_MAX_BPS 1000000
+
+typedef struct ParkeRateLevel {
+    int group;                  /* frames per frames packet */
+    int code_every;             /* code every Nth frame */
+    int absolute_interval;      /* frames between absolute groups (a multiple of group) */
+    int au_step;                /* Q12 */
+    double bits_per_frame;      /* measured (see rate_control.c) */
+} ParkeRateLevel;
+
+typedef struct ParkeRateSettings {
+    double bits_per_second;     /* PARKE_RATE_MIN_BPS..PARKE_RATE_MAX_BPS; default 1000 */
+    double fps;                 /* default 25 */
+    double tolerance;           /* relative error that moves the level; default 0.15 */
+} ParkeRateSettings;
+
+typedef struct ParkeRateControl ParkeRateControl;
+
+void parke_rate_default_settings(ParkeRateSettings *s);
+/* PARKE_ERR(EINVAL) for a target outside the range or a bad rate. */
+int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s);
+void parke_rate_control_free(ParkeRateControl **rc);
+/* The level in force (the first one is the open-loop choice). */
+const ParkeRateLevel *parke_rate_control_level(const ParkeRateControl *rc);
+/* The group size for the writer (the open-loop level's). */
+int parke_rate_control_group(const ParkeRateControl *rc);
+/* PARKE_STREAM_SKIP / PARKE_STREAM_RESYNC for input frame n (frames in order). */
+unsigned parke_rate_control_frame(ParkeRateControl *rc, int64_t n);
+/* An AU intensity (Q12) at the level's step. */
+int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au);
+/*
+ * The writer's counters so far: frames packet and face_lost/found bytes, and
+ * frames flushed (coded + skipped).  Moves the level once a second's worth
+ * of frames has been flushed since the last decision.
+ */
+void parke_rate_control_update(ParkeRateControl *rc, uint64_t bytes, uint64_t frames);
+
+typedef struct ParkeRateStats {
+    int64_t seconds, moves_down, moves_up;
+    int lowest, highest;        /* level indices used */
+    int below_table;            /* the target is under the cheapest level */
+} ParkeRateStats;
+const ParkeRateStats *parke_rate_control_stats(const ParkeRateControl *rc);
+
+#endif
