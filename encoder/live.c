@@ -36,7 +36,9 @@ static int open_parts(ParkeLive *lv, const char *path, const char *rate, char *e
     if ((ret = parke_face_cascade_open(&lv->cascade, lv->s.cascade_path, lv->s.haar, err,
                                        errlen)) < 0 ||
         (ret = parke_face_landmarks_open(&lv->sp, lv->s.landmarks_path, err, errlen)) < 0 ||
-        (ret = parke_media_open(&lv->media, path, rate, err, errlen)) < 0)
+        (ret = lv->s.camera ? parke_media_open_camera(&lv->media, path, lv->s.camera_w,
+                                                      lv->s.camera_h, rate, err, errlen)
+                            : parke_media_open(&lv->media, path, rate, err, errlen)) < 0)
         return ret;
     const ParkeMediaInfo *mi = parke_media_info(lv->media);
     double fps = (double)mi->rate_num / mi->rate_den;

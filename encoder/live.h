@@ -66,6 +66,9 @@ typedef struct ParkeLiveSettings {
                                   * PSNR, 1.25 at most 0.05 dB more) */
     int refine_mouth;            /* 0 (default): the mouth opening is left out of the
                                   * photometric error (refine_abs.h says why) */
+    int camera;                  /* 1: the path is a camera device (media.h
+                                  * parke_media_open_camera), default 0 */
+    int camera_w, camera_h;      /* its wanted size, 0 = 640x480 */
     int identity_check;          /* 1 (default): check a returning face */
     double scene_diff;           /* mean |grey difference| of the background thumbnail
                                   * that counts as another scene; default 28 */

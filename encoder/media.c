@@ -12,6 +12,7 @@
 #include <libavutil/parseutils.h>
 #include <libswscale/swscale.h>
 
+#include "camera.h"
 #include "media.h"
 #include "texture.h"
 
@@ -28,6 +29,7 @@ struct ParkeMediaIn {
     int draining;
     ParkeMediaInfo info;
     ParkePicture pic;
+    ParkeCamera *cam;           /* a camera (camera.h) instead of libavformat */
 };
 
 static void set_err(char *err, size_t errlen, const char *path, const char *what, int averr)
@@ -201,8 +203,31 @@ static int convert(ParkeMediaIn *m, const char *path, char *err, size_t errlen)
     return 0;
 }
 
+int parke_media_open_camera(ParkeMediaIn **out, const char *dev, int w, int h, const char *rate,
+                            char *err, size_t errlen)
+{
+    *out = NULL;
+    int num = 0, den = 0, ret;
+    if (rate && parse_rate(rate, &num, &den) < 0) {
+        set_err(err, errlen, rate, "not a frame rate (expected e.g. 25 or 30000/1001)", 0);
+        return PARKE_ERR(EINVAL);
+    }
+    ParkeMediaIn *m = calloc(1, sizeof(*m));
+    if (!m)
+        return PARKE_ERR(ENOMEM);
+    if ((ret = parke_camera_open(&m->cam, dev, w, h, num, den, err, errlen)) < 0) {
+        free(m);
+        return ret;
+    }
+    m->info = *parke_camera_info(m->cam);
+    *out = m;
+    return 0;
+}
+
 int parke_media_read(ParkeMediaIn *m, const ParkePicture **pic, char *err, size_t errlen)
 {
+    if (m->cam)
+        return parke_camera_read(m->cam, pic, err, errlen);
     const char *path = m->fmt->url;
     for (;;) {
         int ret = avcodec_receive_frame(m->dec, m->frame);
@@ -242,6 +267,7 @@ void parke_media_close(ParkeMediaIn **pm)
     ParkeMediaIn *m = *pm;
     if (!m)
         return;
+    parke_camera_close(&m->cam);
     sws_freeContext(m->sws);
     av_frame_free(&m->frame);
     av_packet_free(&m->pkt);

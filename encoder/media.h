@@ -26,6 +26,13 @@ typedef struct ParkeMediaInfo {
  */
 int parke_media_open(ParkeMediaIn **out, const char *path, const char *rate,
                      char *err, size_t errlen);
+/*
+ * Open a camera (encoder/camera.h: libv4l2, YUYV or MJPEG at about w x h,
+ * 0 = 640x480; rate NULL = the driver's).  The frames come out of
+ * parke_media_read like a file's; info.frames is -1.
+ */
+int parke_media_open_camera(ParkeMediaIn **out, const char *dev, int w, int h, const char *rate,
+                            char *err, size_t errlen);
 const ParkeMediaInfo *parke_media_info(const ParkeMediaIn *m);
 /*
  * Decode the next frame.  *pic points at a picture owned by m, valid until the
