@@ -5,7 +5,7 @@
  *   - Y-PSNR / SSIM of the received video at 0, 1, 5, 10, 20 % random loss
  *     and with Gilbert–Elliott bursts, against the source and against the
  *     loss-free call, for the test face (30 s script) and a real clip
- *     (../shared/data grid_bbaf2n, analysed by the live encoder);
+ *     (../shared/data fgnet_franck, first 20 s, analysed by the live encoder);
  *   - recovery after a 2 s outage;
  *   - peak memory over a 10-minute call against a 1-minute one.
  * Runs build/bin/parke-call (beside this program) with --summary and prints
@@ -117,11 +117,15 @@ static void loss_table(const char *source, const char *what, int clip)
                            "burst=2%/25%", "loss=10%,noback" };
     const char *name[] = { "0 %", "1 %", "5 %", "10 %", "20 %", "bursts (7.4 %, mean 4 packets)",
                            "10 %, no back channel" };
+    /* a clip is analysed again for every row: fewer rows */
+    const int clip_rows[] = { 0, 3, 4, 5 }, all_rows[] = { 0, 1, 2, 3, 4, 5, 6 };
+    const int *rows = clip ? clip_rows : all_rows, nrows = clip ? 4 : 7;
     printf("### Quality under loss: %s (4.8 kbit/s, 150 ms)\n\n", what);
     printf("| loss | Y-PSNR vs source | SSIM vs source | Y-PSNR vs loss-free | concealed frames | "
-           "losses | recovery mean / max |\n|---|---:|---:|---:|---:|---:|---:|\n");
+           "losses | recovery mean / max | first frame |\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
     double base = 0;
-    for (int i = 0; i < 7; i++) {
+    for (int k = 0; k < nrows; k++) {
+        int i = rows[k];
         char args[8192], spec[128];
         int noback = strstr(loss[i], "noback") != NULL;
         snprintf(spec, sizeof(spec), "%s", loss[i]);
@@ -132,27 +136,28 @@ static void loss_table(const char *source, const char *what, int clip)
         Result r;
         run(args, &r);
         if (!r.ok) {
-            printf("| %s | failed | | | | | |\n", name[i]);
+            printf("| %s | failed | | | | | | |\n", name[i]);
             continue;
         }
         if (i == 0)
             base = r.psnr_src;
-        printf("| %s | %.2f dB%s | %.4f | %s%.2f dB | %ld of %ld | %ld | %.2f / %.2f s |\n",
-               name[i], r.psnr_src, i && clip ? (base - r.psnr_src <= 1 ? " (within 1 dB)" : "") : "",
+        printf("| %s | %.2f dB%s | %.4f | %s%.2f dB | %ld of %ld | %ld | %.2f / %.2f s | %.2f s |\n",
+               name[i], r.psnr_src,
+               i && clip ? (base - r.psnr_src <= 1 ? " (within 1 dB)" : " (more than 1 dB down)") : "",
                r.ssim_src, r.psnr_lf >= 99 ? "identical, " : "", r.psnr_lf, r.concealed, r.shown,
-               r.losses, r.rec_mean, r.rec_max);
+               r.losses, r.rec_mean, r.rec_max, r.first_frame_s);
     }
     printf("\n");
 }
 
 static void outage(const char *script)
 {
-    printf("### Recovery after a 2 s outage (test face, 4.8 kbit/s, 150 ms, outage at 10 s)\n\n");
+    printf("### Recovery after a 2 s outage (test face, 4.8 kbit/s, 150 ms, outage 10.5 .. 12.5 s)\n\n");
     printf("| back channel | concealed video | after the outage's end |\n|---|---:|---:|\n");
     for (int back = 1; back >= 0; back--) {
         char args[8192];
         Result r;
-        snprintf(args, sizeof(args), "%s --channel rate=4800,delay=150ms,outage=10s+2s -o /dev/null%s",
+        snprintf(args, sizeof(args), "%s --channel rate=4800,delay=150ms,outage=10.5s+2s -o /dev/null%s",
                  face_args(script), back ? "" : " --no-back-channel");
         run(args, &r);
         if (r.ok)
@@ -205,11 +210,11 @@ int main(int argc, char **argv)
     loss_table(face_args(script), "test face, 30 s", 0);
     const char *data = getenv("PARKE_SHARED_DATA");
     char clip[4200];
-    snprintf(clip, sizeof(clip), "%s/video/grid_bbaf2n.mpg", data ? data : "../shared/data");
+    snprintf(clip, sizeof(clip), "%s/video/fgnet_franck.webm", data ? data : "../shared/data");
     if (!quick && access(clip, R_OK) == 0) {
         char src[4300];
-        snprintf(src, sizeof(src), "--input %s", clip);
-        loss_table(src, "grid_bbaf2n (3 s, live encoder)", 1);
+        snprintf(src, sizeof(src), "--input %s --max-time 20", clip);
+        loss_table(src, "fgnet_franck, first 20 s, live encoder", 1);
     } else {
         printf("(clip table skipped: %s)\n\n", quick ? "PARKE_BENCH_QUICK" : "no ../shared/data");
     }
