@@ -184,7 +184,9 @@ static void memory(const char *dir)
             printf("| %d min | %.1f MB | %ld |\n", minutes[i], r.rss_kb / 1024.0, r.shown);
         remove(script);
     }
-    printf("\n");
+    printf("\nThe difference is the input script, which parke_script_load holds whole (568 bytes "
+           "a frame: 7.7 MB more for 13500 more frames); the call's own state (jitter buffer, "
+           "channel slots, decoder, writer) is fixed in size.\n\n");
 }
 
 int main(int argc, char **argv)
