@@ -51,6 +51,7 @@ void parke_camera_close(ParkeCamera **c)
 struct ParkeCamera {
     int fd;
     uint32_t fourcc;            /* V4L2_PIX_FMT_YUYV or _MJPEG */
+    size_t bytesperline;        /* YUYV row stride */
     int streaming;
     int nbufs;
     void *buf[NBUFS];
@@ -99,6 +100,7 @@ static int set_format(ParkeCamera *c, const char *dev, int w, int h, char *err, 
         return PARKE_ERR(ENODEV);
     }
     c->fourcc = f.fmt.pix.pixelformat;
+    c->bytesperline = f.fmt.pix.bytesperline >= 2 * fw ? f.fmt.pix.bytesperline : 2 * fw;
     c->info.w = (int)fw & ~1;
     c->info.h = (int)fh & ~1;
     return parke_picture_alloc(&c->pic, c->info.w, c->info.h);
@@ -279,7 +281,7 @@ int parke_camera_read(ParkeCamera *c, const ParkePicture **pic, char *err, size_
     int ret = 0;
     if (b.index < (uint32_t)c->nbufs && b.bytesused <= c->len[b.index]) {
         if (c->fourcc == V4L2_PIX_FMT_YUYV)
-            yuyv_to_420(c, c->buf[b.index], b.bytesused, (size_t)c->info.w * 2);
+            yuyv_to_420(c, c->buf[b.index], b.bytesused, c->bytesperline);
         else
             ret = jpeg_to_420(c, c->buf[b.index], b.bytesused);
     }
