@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fit_internal.h"
 #include "refine_abs.h"
 #include "render.h"
 
@@ -225,38 +226,6 @@ static int jacobian(ParkeRefiner *r, Work *w, double *hstep)
     return w->np;
 }
 
-/* Solve the symmetric positive definite system a x = b (n x n) by Cholesky;
- * returns -1 when it is not positive definite. */
-static int cholesky_solve(double *a, double *b, int n)
-{
-    for (int j = 0; j < n; j++) {
-        double d = a[j * n + j];
-        for (int k = 0; k < j; k++)
-            d -= a[j * n + k] * a[j * n + k];
-        if (!(d > 0))
-            return -1;
-        d = sqrt(d);
-        a[j * n + j] = d;
-        for (int i = j + 1; i < n; i++) {
-            double v = a[i * n + j];
-            for (int k = 0; k < j; k++)
-                v -= a[i * n + k] * a[j * n + k];
-            a[i * n + j] = v / d;
-        }
-    }
-    for (int i = 0; i < n; i++) {
-        for (int k = 0; k < i; k++)
-            b[i] -= a[i * n + k] * b[k];
-        b[i] /= a[i * n + i];
-    }
-    for (int i = n - 1; i >= 0; i--) {
-        for (int k = i + 1; k < n; k++)
-            b[i] -= a[k * n + i] * b[k];
-        b[i] /= a[i * n + i];
-    }
-    return 0;
-}
-
 /* Normal equations of the photometric term plus the prior, in the
  * parameters' fixed-point units: (J^T J + P + lambda diag) d = -(J^T r + P (p - start)). */
 static void normal_equations(const ParkeRefiner *r, const Work *w, double *a, double *g)
@@ -297,7 +266,7 @@ static double try_steps(ParkeRefiner *r, Work *w, const double *a0, const double
             a[j * np + j] *= 1 + *lambda;
             d[j] = -g[j];
         }
-        if (cholesky_solve(a, d, np) == 0) {
+        if (parke_fit_cholesky_solve(a, d, np) == 0) {
             for (int j = 0; j < np; j++)
                 *w->par[j].p = clamp_param(&w->par[j], keep[j] + d[j]);
             double c = render_residual(r, w, r->res1) + prior_cost(r, w);
