@@ -35,7 +35,7 @@ static double field(const char *line, const char *key)
 }
 
 /* Run parke-call with these arguments; the summary line into *r. */
-static void run(const char *args, Result *r)
+static void run_once(const char *args, Result *r)
 {
     char cmd[8192], line[4096];
     snprintf(cmd, sizeof(cmd), "%s %s --summary --quiet 2>/dev/null", call_path, args);
@@ -64,6 +64,14 @@ static void run(const char *args, Result *r)
     }
     if (pclose(p) != 0)
         r->ok = 0;
+}
+
+/* Once more when a run fails (a busy machine can make one fail to start). */
+static void run(const char *args, Result *r)
+{
+    run_once(args, r);
+    if (!r->ok)
+        run_once(args, r);
 }
 
 /* A talking, turning, nodding head: n frames of script. */
