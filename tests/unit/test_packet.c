@@ -221,10 +221,13 @@ static void test_fragment_shuffle_duplicate(void **state)
     static uint8_t msg[2][200000];
     ParkeReassembler *r;
     assert_int_equal(parke_reassembler_open(&r, NULL), 0);
+    /* one stream's sequence numbers go on across the messages (and wrap);
+     * restarting them would make a new message look like a late copy of a
+     * recent one with the same first seq and count, which is dropped */
+    uint16_t seq = (uint16_t)(65500 + rnd() % 40);
     for (int t = 0; t < 20; t++) {
         size_t size[2];
         int n[2], total = 0;
-        uint16_t seq = (uint16_t)(65500 + rnd() % 40);   /* wraps around */
         for (int m = 0; m < 2; m++) {
             size[m] = 1 + rnd() % sizeof(msg[m]);
             for (size_t i = 0; i < size[m]; i++)
@@ -233,8 +236,11 @@ static void test_fragment_shuffle_duplicate(void **state)
                             msg[m], size[m]);
             for (int i = 0; i < n[m]; i++) {
                 order[total++] = &pk[m][i];
-                if (rnd() % 4 == 0)
-                    order[total++] = &pk[m][i];      /* duplicate */
+                /* duplicate a fragment; a whole (unfragmented) packet passes
+                 * the reassembler as it is: its copies are the jitter buffer's
+                 * to drop (docs/bitstream.md 3.4) */
+                if (n[m] > 1 && rnd() % 4 == 0)
+                    order[total++] = &pk[m][i];
             }
         }
         shuffle(order, total);
