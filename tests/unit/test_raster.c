@@ -69,7 +69,8 @@ static void tile_and_count(unsigned *st, int sub, int cluster)
     for (int i = 0; i < 120; i++, n++) {
         pts[2 * n] = irand(st, X0 + 1, X1 - 1);
         /* cluster: near-collinear points make slivers */
-        pts[2 * n + 1] = cluster ? cy + irand(st, -3, 3) : irand(st, Y0 + 1, Y1 - 1);
+        int y = cluster ? cy + irand(st, -3, 3) : irand(st, Y0 + 1, Y1 - 1);
+        pts[2 * n + 1] = y < Y0 + 1 ? Y0 + 1 : y > Y1 - 1 ? Y1 - 1 : y;   /* stay inside */
     }
     uint16_t tris[3 * 400];
     int nt = parke_delaunay(pts, n, tris, 400);
