@@ -15,7 +15,11 @@ option(PARKE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(PARKE_FUZZ "Build libFuzzer targets (clang only)" OFF)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-                    -Wno-unused-parameter -Wno-format-truncation -D_DEFAULT_SOURCE)
+                    -Wno-unused-parameter -D_DEFAULT_SOURCE)
+# messages are truncated to their buffers on purpose (gcc only knows this warning)
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-format-truncation)
+endif()
 if(PARKE_WERROR)
   add_compile_options(-Werror)
 endif()
