@@ -112,12 +112,7 @@ static int write_png(Run *run, const ParkePicture *pic)
 {
     char path[4096], err[512];
     snprintf(path, sizeof(path), run->o->out, run->png_count);
-    uint8_t *rgb = malloc((size_t)pic->w * pic->h * 3);
-    if (!rgb)
-        return PARKE_ERR(ENOMEM);
-    parke_picture_to_rgb24(pic, rgb, (ptrdiff_t)pic->w * 3);
-    int ret = parke_png_write(path, rgb, pic->w, pic->h, (ptrdiff_t)pic->w * 3, 3, err, sizeof(err));
-    free(rgb);
+    int ret = parke_png_write_picture(path, pic, err, sizeof(err));
     if (ret < 0)
         fprintf(stderr, "parke-dec: %s\n", err);
     else

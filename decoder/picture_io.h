@@ -26,4 +26,7 @@ int parke_y4m_close(ParkeY4mWriter **y, int commit);
 int parke_png_write(const char *path, const uint8_t *pixels, int w, int h,
                     ptrdiff_t stride, int channels, char *err, size_t errlen);
 
+/* Write a 4:2:0 picture as an RGB PNG (docs/renderer.md's BT.601 conversion). */
+int parke_png_write_picture(const char *path, const ParkePicture *pic, char *err, size_t errlen);
+
 #endif

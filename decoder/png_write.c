@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "picture_io.h"
+#include "render.h"
 
 static int write_rows(FILE *f, const uint8_t *pixels, int w, int h, ptrdiff_t stride, int channels)
 {
@@ -57,5 +58,16 @@ int parke_png_write(const char *path, const uint8_t *pixels, int w, int h,
     if (ret && err && errlen)
         snprintf(err, errlen, "%s: cannot write PNG: %s", path, parke_strerror(ret));
     free(tmp);
+    return ret;
+}
+
+int parke_png_write_picture(const char *path, const ParkePicture *pic, char *err, size_t errlen)
+{
+    uint8_t *rgb = malloc((size_t)pic->w * pic->h * 3);
+    if (!rgb)
+        return PARKE_ERR(ENOMEM);
+    parke_picture_to_rgb24(pic, rgb, (ptrdiff_t)pic->w * 3);
+    int ret = parke_png_write(path, rgb, pic->w, pic->h, (ptrdiff_t)pic->w * 3, 3, err, errlen);
+    free(rgb);
     return ret;
 }

@@ -141,15 +141,10 @@ static int parse_args(int argc, char **argv, Options *o)
 
 static int write_png(const char *path, const ParkePicture *pic)
 {
-    uint8_t *rgb = malloc((size_t)pic->w * pic->h * 3);
-    if (!rgb)
-        return PARKE_ERR(ENOMEM);
-    parke_picture_to_rgb24(pic, rgb, (ptrdiff_t)pic->w * 3);
     char err[512];
-    int ret = parke_png_write(path, rgb, pic->w, pic->h, (ptrdiff_t)pic->w * 3, 3, err, sizeof(err));
+    int ret = parke_png_write_picture(path, pic, err, sizeof(err));
     if (ret < 0)
         fprintf(stderr, "parke-render: %s\n", err);
-    free(rgb);
     return ret;
 }
 

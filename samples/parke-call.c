@@ -269,12 +269,7 @@ static int write_png(Output *out, const ParkePicture *pic)
 {
     char path[4096], err[256];
     snprintf(path, sizeof(path), out->path, (int)out->written);
-    uint8_t *rgb = malloc((size_t)pic->w * pic->h * 3);
-    if (!rgb)
-        return PARKE_ERR(ENOMEM);
-    parke_picture_to_rgb24(pic, rgb, (ptrdiff_t)pic->w * 3);
-    int ret = parke_png_write(path, rgb, pic->w, pic->h, (ptrdiff_t)pic->w * 3, 3, err, sizeof(err));
-    free(rgb);
+    int ret = parke_png_write_picture(path, pic, err, sizeof(err));
     if (ret < 0)
         fprintf(stderr, "parke-call: %s\n", err);
     return ret;
