@@ -17,6 +17,7 @@ if [ -f "$data/images/astronaut.png" ]; then
   input=("$photo" --landmarks "$out/landmarks.pts")
 else
   echo "demo: $data is absent; using the test face parke draws itself"
+  rm -f "$out/landmarks.png" "$out/landmarks.pts"
   input=(--testface)
 fi
 
