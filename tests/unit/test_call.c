@@ -17,6 +17,8 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "testface_fit.h"
+
 #include "call.h"
 #include "channel.h"
 #include "md5.h"
@@ -200,15 +202,10 @@ static void open_transports(Call *c, const char *scheme)
 static void run_call(Call *c, const Setup *su)
 {
     memset(c, 0, sizeof(*c));
-    const ParkeModel *generic = parke_model_builtin();
-    assert_non_null(generic);
     ParkePicture photo;
-    float lm[PARKE_NUM_LANDMARKS][2];
-    assert_int_equal(parke_testface_draw(generic, 128, 96, NULL, &photo, lm), 0);
     ParkePhotoFit pf;
+    const ParkeModel *generic = testface_fit(&photo, &pf);
     char err[256];
-    assert_int_equal(parke_photo_fit(generic, photo.w, photo.h, lm, PARKE_FIT_INTERP_SPRING, &pf,
-                                     err, sizeof(err)), 0);
     ParkeChannelSettings chs;
     parke_channel_default_settings(&chs);
     assert_int_equal(parke_channel_parse(&chs, su->channel, err, sizeof(err)), 0);

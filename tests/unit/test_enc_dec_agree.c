@@ -16,6 +16,8 @@
 
 #include <cmocka.h>
 
+#include "testface_fit.h"
+
 #include "md5.h"
 #include "packet.h"
 #include "parke/decoder.h"
@@ -90,15 +92,10 @@ typedef void (*FrameFn)(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int
 
 static void encode_with(Capture *c, int code_every, int group, FrameFn frame_fn)
 {
-    const ParkeModel *generic = parke_model_builtin();
-    assert_non_null(generic);
     ParkePicture photo;
-    float lm[PARKE_NUM_LANDMARKS][2];
-    assert_int_equal(parke_testface_draw(generic, 128, 96, NULL, &photo, lm), 0);
     ParkePhotoFit pf;
+    const ParkeModel *generic = testface_fit(&photo, &pf);
     char err[256];
-    assert_int_equal(parke_photo_fit(generic, photo.w, photo.h, lm, PARKE_FIT_INTERP_SPRING, &pf,
-                                     err, sizeof(err)), 0);
     ParkeStreamSettings s;
     parke_stream_writer_default_settings(&s);
     s.texture.codec = PARKE_TEXTURE_PNG;
