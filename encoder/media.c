@@ -96,6 +96,10 @@ static int open_decoder(ParkeMediaIn *m, const char *path, char *err, size_t err
         m->info.rate_den = r.den;
     }
     m->info.frames = st->nb_frames > 0 ? st->nb_frames : -1;
+    if (m->fmt->duration > 0)
+        m->info.duration = (double)m->fmt->duration / AV_TIME_BASE;
+    else if (st->duration > 0 && st->time_base.num > 0 && st->time_base.den > 0)
+        m->info.duration = (double)st->duration * av_q2d(st->time_base);
     return 0;
 }
 

@@ -17,6 +17,8 @@ typedef struct ParkeMediaInfo {
     int w, h;
     int rate_num, rate_den;      /* frames per second as a fraction; 25/1 when unknown */
     int64_t frames;              /* -1 when unknown */
+    double duration;             /* seconds from the container (the file's, else the
+                                  * stream's), 0 when unknown (a pipe, a camera) */
 } ParkeMediaInfo;
 
 /*
