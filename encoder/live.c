@@ -125,6 +125,11 @@ const ParkeLiveKeyframe *parke_live_keyframe(const ParkeLive *lv)
     return lv->have_key ? &lv->key : NULL;
 }
 
+int64_t parke_live_frames_read(const ParkeLive *lv)
+{
+    return lv->frames_read;
+}
+
 /* The default LBP cascade found nothing for a while: try the Haar one. */
 static int haar_fallback(ParkeLive *lv, char *err, size_t errlen)
 {

@@ -129,6 +129,10 @@ const ParkeMediaInfo *parke_live_info(const ParkeLive *lv);
 int parke_live_next(ParkeLive *lv, ParkeLiveFrame *f, char *err, size_t errlen);
 /* The keyframe in force, or NULL before the first face. */
 const ParkeLiveKeyframe *parke_live_keyframe(const ParkeLive *lv);
+/* Input frames read so far (ahead of the frames returned while a keyframe
+ * window holds them back): a real-time caller's clock for when a frame was
+ * first available. */
+int64_t parke_live_frames_read(const ParkeLive *lv);
 void parke_live_close(ParkeLive **lv);
 
 #endif
