@@ -135,6 +135,18 @@ static int absent_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     return w->stats.groups ? emit(w, n, PARKE_FRAME_FACE_ABSENT, 0) : 0;
 }
 
+int parke_stream_end_absence(ParkeStreamWriter *w)
+{
+    if (!w->face_absent)
+        return 0;
+    int ret = send_small(w, PARKE_PKT_FACE_FOUND, w->next_frame, 0);
+    if (ret < 0)
+        return ret;
+    w->face_absent = 0;
+    w->need_absolute = 1;
+    return 0;
+}
+
 int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
 {
     if (!w || !f)
@@ -145,13 +157,9 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     if (f->flags & PARKE_STREAM_FACE_ABSENT)
         return absent_frame(w, f);
     uint32_t n = w->next_frame;
-    int ret = 0;
-    if (w->face_absent) {
-        if ((ret = send_small(w, PARKE_PKT_FACE_FOUND, n, 0)) < 0)
-            return ret;
-        w->face_absent = 0;
-        w->need_absolute = 1;
-    }
+    int ret = parke_stream_end_absence(w);
+    if (ret < 0)
+        return ret;
     if (w->s.repeat_setup && n - w->last_setup >= (uint32_t)w->s.repeat_setup) {
         w->last_setup = n;
         if ((ret = parke_stream_writer_repeat_setup(w)) < 0)

@@ -33,7 +33,7 @@ struct ParkeStreamWriter {
     uint32_t last_absolute;         /* frame number of the last absolute frame */
     int need_absolute;
     uint32_t last_setup;            /* frame number of the last setup repetition */
-    uint8_t *setup_msg[3];          /* header, model, texture messages, kept to repeat */
+    uint8_t *setup_msg[3];          /* header, model, texture messages in force, kept to repeat */
     size_t setup_size[3];
     int face_absent;
 };
@@ -43,6 +43,8 @@ int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
                       const uint8_t *msg, size_t size, uint64_t *counter);
 /* Flush the group being collected. */
 int parke_stream_flush(ParkeStreamWriter *w);
+/* Send face_found when the face is absent (the next group is absolute). */
+int parke_stream_end_absence(ParkeStreamWriter *w);
 /* The receiver's state hash now, showing `shown` after rc_state. */
 uint64_t parke_stream_hash(const ParkeStreamWriter *w);
 

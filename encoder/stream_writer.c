@@ -39,12 +39,6 @@ static int keep(ParkeStreamWriter *w, int i, const uint8_t *msg, size_t size)
 int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
                       const uint8_t *msg, size_t size, uint64_t *counter)
 {
-    if (type >= PARKE_PKT_SEQUENCE_HEADER && type <= PARKE_PKT_KEYFRAME_TEXTURE &&
-        counter == &w->stats.setup_bytes && timestamp == 0 && !w->setup_msg[type - 1]) {
-        int ret = keep(w, type - 1, msg, size);
-        if (ret < 0)
-            return w->failed = ret;
-    }
     ParkeFragmenter f;
     uint8_t buf[PARKE_PACKET_MAX];
     int ret = parke_fragmenter_init(&f, type, w->s.stream_id, timestamp, &w->seq, msg, size);
@@ -57,6 +51,16 @@ int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
     if (ret < 0)
         w->failed = ret;
     return ret;
+}
+
+/* Send a setup message (from the next frame on) and keep it: repeat_setup
+ * repeats the setup in force. */
+static int send_setup(ParkeStreamWriter *w, uint8_t type, const uint8_t *msg, size_t size)
+{
+    int ret = keep(w, type - PARKE_PKT_SEQUENCE_HEADER, msg, size);
+    if (ret < 0)
+        return w->failed = ret;
+    return parke_stream_send(w, type, w->next_frame, msg, size, &w->stats.setup_bytes);
 }
 
 uint64_t parke_stream_hash(const ParkeStreamWriter *w)
@@ -73,7 +77,7 @@ static int check_settings(const ParkeStreamSettings *s)
     return s->group_frames < 1 || s->group_frames > PARKE_MAX_GROUP_FRAMES ||
            s->absolute_interval < 0 || s->code_every < 1 ||
            s->code_every > PARKE_MAX_GROUP_FRAMES || (s->seq_flags & ~PARKE_SEQ_FLAGS_KNOWN) ||
-           s->focal_q16 < 0 ? PARKE_ERR(EINVAL) : 0;
+           s->focal_q16 < 0 || s->vertex_step < 0 ? PARKE_ERR(EINVAL) : 0;
 }
 
 static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
@@ -83,6 +87,8 @@ static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
     sh->frame_rate_num = (uint16_t)in->rate_num;
     sh->frame_rate_den = (uint16_t)in->rate_den;
     sh->focal_length = (uint32_t)w->s.focal_q16;
+    if (w->s.vertex_step)
+        sh->vertex_step = (uint32_t)w->s.vertex_step;
     snprintf(sh->model_name, sizeof(sh->model_name), "%s", in->generic->name);
     sh->model_version = in->generic->version;
     w->nau_model = parke_model_num_aus(in->generic);
@@ -120,8 +126,7 @@ static int send_header(ParkeStreamWriter *w)
     ParkeBitWriter bw;
     parke_bw_init(&bw, buf, sizeof(buf));
     int n = parke_msg_sequence_header_write(&bw, &w->sh);
-    return n < 0 ? n : parke_stream_send(w, PARKE_PKT_SEQUENCE_HEADER, 0, buf, (size_t)n,
-                                         &w->stats.setup_bytes);
+    return n < 0 ? n : send_setup(w, PARKE_PKT_SEQUENCE_HEADER, buf, (size_t)n);
 }
 
 static int32_t residual(int32_t s, int32_t g, int32_t step, int32_t lim)
@@ -134,6 +139,7 @@ static int32_t residual(int32_t s, int32_t g, int32_t step, int32_t lim)
  * them, exactly as the decoder does. */
 static int send_model(ParkeStreamWriter *w, const ParkeStreamInput *in, ParkeMsgSpecificModel *m)
 {
+    parke_model_free(&w->specific);
     int ret = parke_model_clone(in->generic, &w->specific);
     if (ret < 0)
         return ret;
@@ -158,8 +164,7 @@ static int send_model(ParkeStreamWriter *w, const ParkeStreamInput *in, ParkeMsg
     parke_bw_init(&bw, buf, cap);
     ret = parke_msg_specific_model_write(&bw, m, &w->sh, in->generic->nverts);
     if (ret >= 0)
-        ret = parke_stream_send(w, PARKE_PKT_SPECIFIC_MODEL, 0, buf, (size_t)ret,
-                                &w->stats.setup_bytes);
+        ret = send_setup(w, PARKE_PKT_SPECIFIC_MODEL, buf, (size_t)ret);
     free(buf);
     if (ret >= 0)
         ret = parke_frame_coder_init(&w->fc, &w->sh, &m->keyframe);
@@ -204,13 +209,13 @@ static int send_texture(ParkeStreamWriter *w, const ParkePicture *pic, char *err
             snprintf(err, errlen, "the keyframe texture does not fit the bitstream (%zu bytes)", size);
     }
     if (ret >= 0)
-        ret = parke_stream_send(w, PARKE_PKT_KEYFRAME_TEXTURE, 0, buf, (size_t)ret,
-                                &w->stats.setup_bytes);
+        ret = send_setup(w, PARKE_PKT_KEYFRAME_TEXTURE, buf, (size_t)ret);
     if (ret >= 0)
         ret = parke_texture_decode(t.codec_id, data, size, t.width, t.height, &dec, err, errlen);
+    parke_picture_free(&w->keyframe);
     if (ret >= 0 && (ret = parke_keyframe_place(&w->sh, &dec, &w->keyframe)) >= 0)
         parke_md5_picture(&w->keyframe, w->keyframe_md5);
-    w->stats.texture_bytes = size;
+    w->stats.texture_bytes += size;
     parke_picture_free(&crop);
     parke_picture_free(&dec);
     free(buf);
@@ -229,11 +234,11 @@ static int setup_renderer(ParkeStreamWriter *w)
     parke_dequantise(&w->sh, &w->fc.key, &pose, au);
     for (int j = 0; j < w->sh.num_aus; j++)
         au_model[w->sh.au_unit[j]] = au[j];
-    int ret = parke_renderer_create(&rs, &w->renderer);
+    int ret = w->renderer ? 0 : parke_renderer_create(&rs, &w->renderer);
     if (ret >= 0)
         ret = parke_renderer_set_keyframe(w->renderer, w->specific, &w->keyframe, &pose, au_model,
                                           w->nau_model, (int32_t)w->sh.focal_length);
-    if (ret >= 0)
+    if (ret >= 0 && !w->recon.data[0])
         ret = parke_picture_alloc(&w->recon, w->sh.frame_width, w->sh.frame_height);
     return ret;
 }
@@ -251,6 +256,38 @@ static int check_input(const ParkeStreamInput *in, char *err, size_t errlen)
     return 0;
 }
 
+/* The setup of one keyframe — the sequence header (when `header`), the
+ * specific model and the texture — and the receiver's renderer for it; the
+ * next group is absolute. */
+static int send_keyframe(ParkeStreamWriter *w, const ParkeStreamInput *in, int header,
+                         char *err, size_t errlen)
+{
+    ParkeMsgSpecificModel *m = malloc(sizeof(*m));
+    int ret = m ? 0 : PARKE_ERR(ENOMEM);
+    if (ret < 0)
+        snprintf(err, errlen, "out of memory");
+    else if ((header && (ret = send_header(w)) < 0) || (ret = send_model(w, in, m)) < 0)
+        snprintf(err, errlen, "cannot write the specific model: %s", parke_strerror(ret));
+    else if ((ret = send_texture(w, in->keyframe, err, errlen)) >= 0 &&
+             (ret = setup_renderer(w)) < 0)
+        snprintf(err, errlen, "cannot set up the renderer: %s", parke_strerror(ret));
+    free(m);
+    if (ret < 0)
+        return w->failed = ret;
+    w->shown = w->fc.key;
+    w->need_absolute = 1;
+    w->stats.keyframes++;
+    return 0;
+}
+
+static int header_error(ParkeStreamWriter *w, const ParkeStreamInput *in, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "the sequence header is out of range (frame size %dx%d, rate, "
+             "crop %dx%d+%d+%d inside the frame with even offsets, model)", in->keyframe->w,
+             in->keyframe->h, w->s.crop_w, w->s.crop_h, w->s.crop_x, w->s.crop_y);
+    return PARKE_ERR(EINVAL);
+}
+
 int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings *s,
                              const ParkeStreamInput *in, ParkePacketFn packet, void *opaque,
                              char *err, size_t errlen)
@@ -263,10 +300,7 @@ int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings 
     if (ret < 0)
         return ret;
     ParkeStreamWriter *w = calloc(1, sizeof(*w));
-    ParkeMsgSpecificModel *m = malloc(sizeof(*m));
-    if (!w || !m) {
-        free(w);
-        free(m);
+    if (!w) {
         snprintf(err, errlen, "out of memory");
         return PARKE_ERR(ENOMEM);
     }
@@ -274,23 +308,77 @@ int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings 
     w->packet = packet;
     w->opaque = opaque;
     if ((ret = make_header(w, in)) < 0)
-        snprintf(err, errlen, "the sequence header is out of range (frame size %dx%d, rate, "
-                 "crop %dx%d+%d+%d inside the frame with even offsets, model)", in->keyframe->w,
-                 in->keyframe->h, w->sh.crop_w, w->sh.crop_h, w->sh.crop_x, w->sh.crop_y);
-    else if ((ret = send_header(w)) < 0 || (ret = send_model(w, in, m)) < 0)
-        snprintf(err, errlen, "cannot write the specific model: %s", parke_strerror(ret));
-    else if ((ret = send_texture(w, in->keyframe, err, errlen)) >= 0 &&
-             (ret = setup_renderer(w)) < 0)
-        snprintf(err, errlen, "cannot set up the renderer: %s", parke_strerror(ret));
-    free(m);
+        ret = header_error(w, in, err, errlen);
+    else
+        ret = send_keyframe(w, in, 1, err, errlen);
     if (ret < 0) {
         parke_stream_writer_close(&w);
         return ret;
     }
-    w->shown = w->fc.key;
-    w->need_absolute = 1;
     *out = w;
     return 0;
+}
+
+/* Does the header in w->sh differ from the one sent (a new sequence)? */
+static int header_changed(const ParkeStreamWriter *w)
+{
+    uint8_t buf[PARKE_PACKET_MAX_PAYLOAD];
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int n = parke_msg_sequence_header_write(&bw, &w->sh);
+    return n < 0 || (size_t)n != w->setup_size[0] || memcmp(buf, w->setup_msg[0], (size_t)n);
+}
+
+int parke_stream_writer_new_keyframe(ParkeStreamWriter *w, const ParkeStreamInput *in,
+                                     const ParkeStreamSettings *s, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "invalid arguments");
+    if (!w || !in)
+        return PARKE_ERR(EINVAL);
+    if (w->failed) {
+        snprintf(err, errlen, "the writer failed before: %s", parke_strerror(w->failed));
+        return w->failed;
+    }
+    int ret = check_input(in, err, errlen);
+    if (ret < 0)
+        return ret;
+    if (in->keyframe->w != w->sh.frame_width || in->keyframe->h != w->sh.frame_height ||
+        in->rate_num != w->sh.frame_rate_num || in->rate_den != w->sh.frame_rate_den) {
+        snprintf(err, errlen, "a new keyframe cannot change the frame size or rate");
+        return PARKE_ERR(EINVAL);
+    }
+    ParkeStreamSettings old = w->s;
+    ParkeSequenceHeader old_sh = w->sh;
+    if (s) {
+        w->s.texture = s->texture;
+        w->s.crop_x = s->crop_x;
+        w->s.crop_y = s->crop_y;
+        w->s.crop_w = s->crop_w;
+        w->s.crop_h = s->crop_h;
+        w->s.vertex_step = s->vertex_step;
+    }
+    if (w->s.vertex_step < 0) {
+        w->s = old;
+        return PARKE_ERR(EINVAL);
+    }
+    if ((ret = make_header(w, in)) < 0) {
+        ret = header_error(w, in, err, errlen);
+        w->s = old;
+        w->sh = old_sh;
+        return ret;
+    }
+    int header = header_changed(w);
+    ParkeSequenceHeader sh = w->sh;
+    w->sh = old_sh;
+    /* the frames so far belong to the old keyframe; a new sequence only
+     * shows on the receiver from its absolute group, so a face absence is
+     * ended first, which makes the receiver fill the frames up to here */
+    if ((ret = parke_stream_flush(w)) < 0 || (ret = parke_stream_end_absence(w)) < 0) {
+        snprintf(err, errlen, "%s", parke_strerror(ret));
+        return ret;
+    }
+    w->sh = sh;
+    return send_keyframe(w, in, header, err, errlen);
 }
 
 void parke_stream_writer_close(ParkeStreamWriter **pw)

@@ -6,7 +6,8 @@
  * writes the packets of docs/bitstream.md: sequence header, specific model,
  * keyframe texture, frames groups (absolute at the start, after the face
  * returns, on request and every `absolute_interval` frames; optionally with
- * skipped frames), face_lost / face_found, end_of_stream.
+ * skipped frames), face_lost / face_found, end_of_stream; and a new keyframe
+ * (model and texture, sequence header when it changes) whenever asked.
  *
  * It keeps its own model of the receiver — the quantised specific model, the
  * keyframe as the decoder decodes it, the frame coder, a renderer — so it
@@ -16,6 +17,7 @@
  *   parke_stream_writer_default_settings(&s);
  *   parke_stream_writer_open(&w, &s, &input, packet_cb, opaque);
  *   for each frame: parke_stream_writer_frame(w, &frame);
+ *       (another person: parke_stream_writer_new_keyframe(w, &input2, NULL, ...))
  *   parke_stream_writer_finish(w);      flushes, writes end_of_stream
  *   parke_stream_writer_close(&w);
  */
@@ -62,6 +64,8 @@ typedef struct ParkeStreamSettings {
     uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order); default 0 */
     uint8_t stream_id;          /* default 0 */
     int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
+    int vertex_step;            /* the specific model's residual step, Q16 mm; 0 = the
+                                 * default 16384 (0.25 mm; docs/bitstream.md 9) */
     int crop_x, crop_y;         /* keyframe crop: only this rectangle of the keyframe is sent */
     int crop_w, crop_h;         /* (x, y even); crop_w = 0: the whole frame (default) */
     ParkeReconFn recon;         /* default NULL: no reconstruction (cheaper) */
@@ -97,8 +101,10 @@ typedef struct ParkeStreamStats {
     uint64_t groups, absolute_groups;
     uint64_t frames_payload_bytes;  /* frames messages' payloads */
     uint64_t frames_packet_bytes;   /* their packets, header and CRC included */
-    uint64_t setup_bytes;       /* sequence header + specific model + keyframe packets */
-    uint64_t texture_bytes;     /* the coded keyframe picture alone */
+    uint64_t setup_bytes;       /* sequence header + specific model + keyframe packets, of
+                                 * every keyframe (repetitions are other_bytes) */
+    uint64_t texture_bytes;     /* the coded keyframe pictures alone */
+    uint64_t keyframes;         /* keyframes sent: 1 at open, +1 per new_keyframe */
     uint64_t other_bytes;       /* face_lost, face_found, end_of_stream packets */
     uint64_t packets;
 } ParkeStreamStats;
@@ -112,8 +118,23 @@ int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings 
                              const ParkeStreamInput *in, ParkePacketFn packet, void *opaque,
                              char *err, size_t errlen);
 int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f);
-/* Resend sequence header (byte-identical), specific model and keyframe
- * texture now, for receivers that join late; the next group is absolute. */
+/*
+ * Replace the keyframe from the next frame on (another person, a scene
+ * change, a better picture; docs/bitstream.md 2): flushes the group, ends a
+ * face absence (face_found), sends a new sequence header when the one made
+ * from `in` and the settings differs from the one in force (its scale step
+ * follows the keyframe's scale; a new crop), then the specific model and the
+ * keyframe texture; the next group is absolute.  s: NULL keeps the texture,
+ * crop and vertex step settings, else its texture, crop_* and vertex_step
+ * fields replace them (the other fields are ignored).  The frame size and
+ * rate cannot change.  Later repeat_setup calls repeat this setup.  err
+ * receives a one-line reason.
+ */
+int parke_stream_writer_new_keyframe(ParkeStreamWriter *w, const ParkeStreamInput *in,
+                                     const ParkeStreamSettings *s, char *err, size_t errlen);
+/* Resend the setup in force — sequence header (byte-identical), specific
+ * model and keyframe texture — now, for receivers that join late; the next
+ * group is absolute. */
 int parke_stream_writer_repeat_setup(ParkeStreamWriter *w);
 /* Send a message of any type as it is (tests and conformance streams:
  * reserved types that a decoder must skip); flushes the group first. */
