@@ -2,6 +2,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "container.h"
 #include "live_encode.h"
 #include "syntax.h"
 
@@ -60,6 +61,14 @@ static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, Parke
     return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
 }
 
+/* Every byte of the stream so far, as a file (container header included):
+ * what --bitrate counts. */
+static uint64_t stream_bytes(const ParkeStreamWriter *w)
+{
+    const ParkeStreamStats *st = parke_stream_writer_stats(w);
+    return PARKE_CONTAINER_HEADER + st->setup_bytes + st->frames_packet_bytes + st->other_bytes;
+}
+
 /* One analysed frame to the writer. */
 static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
@@ -84,8 +93,7 @@ static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
     int ret = parke_stream_writer_frame(e->w, &sf);
     if (ret >= 0 && e->rc) {
         const ParkeStreamStats *st = parke_stream_writer_stats(e->w);
-        parke_rate_control_update(e->rc, st->frames_packet_bytes + st->other_bytes,
-                                  st->coded + st->skipped + st->absent);
+        parke_rate_control_update(e->rc, stream_bytes(e->w), st->coded + st->skipped + st->absent);
     }
     return ret;
 }
@@ -105,6 +113,8 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
         }
         if (!e->w && (ret = open_writer(e, ss, packet, opaque, err, errlen)) < 0)
             return ret;
+        if (e->rc && e->coded_n == 0)
+            parke_rate_control_set_setup(e->rc, stream_bytes(e->w));
         if ((ret = code_frame(e, &f)) < 0) {
             snprintf(err, errlen, "frame %lld: %s", (long long)f.index, parke_strerror(ret));
             return ret;

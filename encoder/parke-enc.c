@@ -34,6 +34,7 @@ typedef struct Options {
     const char *input, *rate_arg, *aus;   /* video mode */
     ParkeLiveSettings ls;
     int bitrate, manual;            /* manual: writer settings given, no rate control */
+    int horizon;                    /* --setup-horizon, 0 = the rate control's default */
     int testface, tf_w, tf_h, size_set;
     int rate_num, rate_den;
     int stats, interp, extras;
@@ -97,11 +98,14 @@ static void usage(FILE *f)
         "                        the frames between keep its pose correction)\n"
         "  --no-filter           no temporal filter on the fitted parameters\n"
         "  --no-interp           code every frame (= --code-every 1, the default)\n"
-        "  --bitrate BITS/S      rate control of the frame parameters (default 1000; %d..%d):\n"
-        "                        group, code-every, resync interval and AU step from a\n"
-        "                        measured table, corrected each second; the setup (model,\n"
-        "                        keyframe) is outside the budget.  --group, --code-every,\n"
+        "  --bitrate BITS/S      all bytes of the stream per second (default 1000; %d..%d):\n"
+        "                        the setup (model, keyframe) is repaid over the file's\n"
+        "                        duration, live or on a pipe over --setup-horizon; group,\n"
+        "                        code-every, resync interval and AU step from a measured\n"
+        "                        table, corrected each second.  --group, --code-every,\n"
         "                        --absolute-interval or --no-interp turn it off\n"
+        "  --setup-horizon S     seconds the setup is repaid over when the duration is\n"
+        "                        unknown (default 60)\n"
         "  --aus GROUPS          AU groups sent: mouth,brows,eyes,all,none (default all);\n"
         "                        the others are sent as 0\n"
         "  --stats               bits per frame and bitrate on stderr\n"
@@ -141,6 +145,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'I': o->ss.code_every = 1; o->manual = 1; return 0;
     case 'B': return parse_int("--bitrate", arg, PARKE_RATE_MIN_BPS, PARKE_RATE_MAX_BPS, &o->bitrate);
     case 'A': o->aus = arg; return 0;
+    case 'H': return parse_int("--setup-horizon", arg, 1, 1 << 20, &o->horizon);
     case 'C': o->input = arg; o->ls.camera = 1; return 0;
     case 'u': return parse_int("--repeat-setup", arg, 0, 1 << 30, &o->ss.repeat_setup);
     case 'b': ss->texture.target_bytes = 0; return parse_int("--texture-bytes", arg, 1, 1 << 20, &ss->texture.target_bytes);
@@ -205,7 +210,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
         { "no-interp", 0, 0, 'I' }, { "aus", 1, 0, 'A' }, { "bitrate", 1, 0, 'B' },
-        { "camera", 1, 0, 'C' },
+        { "camera", 1, 0, 'C' }, { "setup-horizon", 1, 0, 'H' },
         { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
@@ -463,6 +468,9 @@ static int rate_open(const Options *o, const ParkeMediaInfo *mi, ParkeStreamSett
     parke_rate_default_settings(&rs);
     rs.bits_per_second = o->bitrate;
     rs.fps = (double)mi->rate_num / mi->rate_den;
+    rs.duration = o->ls.camera ? 0 : mi->duration;
+    if (o->horizon)
+        rs.horizon = o->horizon;
     int ret = parke_rate_control_new(rc, &rs);
     if (ret < 0) {
         fprintf(stderr, "parke-enc: --bitrate %d at %.3f fps: %s\n", o->bitrate, rs.fps,
@@ -483,10 +491,10 @@ static void print_rate(const ParkeRateControl *rc, const ParkeStreamWriter *w, c
     if (rc) {
         const ParkeRateStats *rs = parke_rate_control_stats(rc);
         const ParkeRateLevel *l = parke_rate_control_level(rc);
-        fprintf(stderr, "parke-enc: --bitrate %d (frame parameters only; setup and keyframe are "
-                "outside the budget)%s: group %d, levels %d..%d, %lld down / %lld up in %lld s; "
-                "last: code-every %d, resync %d, AU step %d/4096\n", o->bitrate,
-                rs->below_table ? " is below the cheapest level" : "",
+        fprintf(stderr, "parke-enc: --bitrate %d (all bytes; setup %.0f bytes repaid, parameters' "
+                "share now %.0f bit/s)%s: group %d, levels %d..%d, %lld down / %lld up in %lld s; "
+                "last: code-every %d, resync %d, AU step %d/4096\n", o->bitrate, rs->setup_bytes,
+                rs->param_bps, rs->below_table ? ", below the cheapest level" : "",
                 parke_rate_control_group(rc), rs->lowest, rs->highest, (long long)rs->moves_down,
                 (long long)rs->moves_up, (long long)rs->seconds, l->code_every,
                 l->absolute_interval, l->au_step);

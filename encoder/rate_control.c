@@ -39,11 +39,17 @@ static const ParkeRateLevel levels[] = {
 };
 #define NLEVELS ((int)(sizeof(levels) / sizeof(levels[0])))
 
+/* Seconds a surplus or a debt of the closed loop is spread over: long
+ * enough that one dear second does not swing the level, short enough that
+ * a 60 s run ends close to its budget. */
+#define REPAY 10.0
+
 struct ParkeRateControl {
     ParkeRateSettings s;
     int level, group;
     int64_t last_absolute;
     uint64_t bytes0, frames0;   /* counters at the last decision */
+    double allowed;             /* bits the run may have spent by frames0 */
     ParkeRateStats st;
 };
 
@@ -52,6 +58,9 @@ void parke_rate_default_settings(ParkeRateSettings *s)
     s->bits_per_second = 1000;
     s->fps = 25;
     s->tolerance = 0.15;
+    s->duration = 0;
+    s->horizon = 60;
+    s->setup_bytes = 3700;
 }
 
 static double level_bps(const ParkeRateControl *rc, int i)
@@ -59,24 +68,68 @@ static double level_bps(const ParkeRateControl *rc, int i)
     return levels[i].bits_per_frame * rc->s.fps;
 }
 
+/* The parameters' share of the target at time t (seconds flushed). */
+static double param_bps(const ParkeRateControl *rc, double t)
+{
+    double b = rc->s.bits_per_second, over = rc->s.duration > 0 ? rc->s.duration : rc->s.horizon;
+    if (rc->s.duration <= 0 && t >= rc->s.horizon)
+        return b;
+    double p = b - 8 * rc->st.setup_bytes / over;
+    return p > 0 ? p : 0;
+}
+
+/* The dearest level of the group (any group when group is 0) under bps. */
+static int fit_level(const ParkeRateControl *rc, int group, double bps)
+{
+    int best = -1;
+    for (int i = 0; i < NLEVELS; i++)
+        if ((!group || levels[i].group == group) && (best < 0 || level_bps(rc, i) <= bps))
+            best = i;
+    return best;
+}
+
 int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s)
 {
     *out = NULL;
     if (!(s->bits_per_second >= PARKE_RATE_MIN_BPS && s->bits_per_second <= PARKE_RATE_MAX_BPS) ||
-        !(s->fps > 0 && s->fps <= 1000) || !(s->tolerance > 0 && s->tolerance < 1))
+        !(s->fps > 0 && s->fps <= 1000) || !(s->tolerance > 0 && s->tolerance < 1) ||
+        !(s->duration >= 0 && s->duration < 1e9) || !(s->horizon >= 1 && s->horizon < 1e9) ||
+        !(s->setup_bytes >= 0 && s->setup_bytes < 1e9))
         return PARKE_ERR(EINVAL);
     ParkeRateControl *rc = calloc(1, sizeof(*rc));
     if (!rc)
         return PARKE_ERR(ENOMEM);
     rc->s = *s;
-    rc->st.below_table = s->bits_per_second < level_bps(rc, 0);
-    while (rc->level + 1 < NLEVELS && level_bps(rc, rc->level + 1) <= s->bits_per_second)
-        rc->level++;
+    rc->st.setup_bytes = s->setup_bytes;
+    rc->st.param_bps = param_bps(rc, 0);
+    rc->st.below_table = rc->st.param_bps < level_bps(rc, 0);
+    rc->level = fit_level(rc, 0, rc->st.param_bps);
     rc->group = levels[rc->level].group;
     rc->st.lowest = rc->st.highest = rc->level;
     rc->last_absolute = -1;
+    rc->allowed = 8 * s->setup_bytes;
     *out = rc;
     return 0;
+}
+
+static void note_level(ParkeRateControl *rc)
+{
+    if (rc->level < rc->st.lowest)
+        rc->st.lowest = rc->level;
+    if (rc->level > rc->st.highest)
+        rc->st.highest = rc->level;
+}
+
+void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes)
+{
+    rc->allowed += 8 * ((double)bytes - rc->st.setup_bytes);
+    rc->st.setup_bytes = (double)bytes;
+    rc->bytes0 = bytes;   /* not part of the first second's rate */
+    double t = (double)rc->frames0 / rc->s.fps;
+    rc->st.param_bps = param_bps(rc, t);
+    rc->st.below_table = rc->st.param_bps < level_bps(rc, 0);
+    rc->level = fit_level(rc, rc->group, rc->st.param_bps);
+    note_level(rc);
 }
 
 void parke_rate_control_free(ParkeRateControl **rc)
@@ -130,11 +183,18 @@ void parke_rate_control_update(ParkeRateControl *rc, uint64_t bytes, uint64_t fr
 {
     if (frames < rc->frames0 + (uint64_t)ceil(rc->s.fps))
         return;
-    double secs = (double)(frames - rc->frames0) / rc->s.fps;
-    double bps = 8.0 * (double)(bytes - rc->bytes0) / secs, target = rc->s.bits_per_second;
+    double t0 = (double)rc->frames0 / rc->s.fps, secs = (double)(frames - rc->frames0) / rc->s.fps;
+    double bps = 8.0 * (double)(bytes - rc->bytes0) / secs;
+    rc->allowed += param_bps(rc, t0) * secs;
     rc->bytes0 = bytes;
     rc->frames0 = frames;
     rc->st.seconds++;
+    /* The share of the next second: the plan plus what this run is
+     * under (or minus what it is over) its budget so far, over REPAY. */
+    rc->st.param_bps = param_bps(rc, t0 + secs);
+    double target = rc->st.param_bps + (rc->allowed - 8.0 * (double)bytes) / REPAY;
+    if (target < 0)
+        target = 0;
     int down = neighbour(rc, -1), up = neighbour(rc, 1);
     if (bps > target * (1 + rc->s.tolerance) && down >= 0) {
         rc->level = down;
@@ -144,10 +204,7 @@ void parke_rate_control_update(ParkeRateControl *rc, uint64_t bytes, uint64_t fr
         rc->level = up;   /* only when the level above is predicted to fit */
         rc->st.moves_up++;
     }
-    if (rc->level < rc->st.lowest)
-        rc->st.lowest = rc->level;
-    if (rc->level > rc->st.highest)
-        rc->st.highest = rc->level;
+    note_level(rc);
 }
 
 const ParkeRateStats *parke_rate_control_stats(const ParkeRateControl *rc)

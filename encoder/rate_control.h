@@ -14,7 +14,18 @@
  * (resync) interval and the AU quantiser step.  The writer's header step
  * stays 1/32; a coarser step is applied to the parameters before the writer
  * sees them (parke_rate_control_au), so the AU residuals are more often 0.
- * Setup (sequence header, specific model, keyframe) is outside the budget.
+ *
+ * The target counts every byte of the stream: the setup (container header,
+ * sequence header, specific model, keyframe texture) is repaid out of the
+ * parameters' share.  With the run's duration T known (a file) the
+ * parameters get B - 8 * setup / T for the whole run; live (T unknown) they
+ * get B - 8 * setup / horizon for the first `horizon` seconds and B after,
+ * so that from the horizon on all bytes average at most B.  Before the
+ * writer has coded the setup, the open loop uses `setup_bytes` as its
+ * size; parke_rate_control_set_setup() gives the real one.  What the loop
+ * has spent is compared with what it may have spent so far (the setup plus
+ * the parameters' rate over the time flushed); a surplus or a debt is spread
+ * over the next REPAY seconds (rate_control.c).
  */
 #ifndef PARKE_RATE_CONTROL_H
 #define PARKE_RATE_CONTROL_H
@@ -35,9 +46,12 @@ typedef struct ParkeRateLevel {
 } ParkeRateLevel;
 
 typedef struct ParkeRateSettings {
-    double bits_per_second;     /* PARKE_RATE_MIN_BPS..PARKE_RATE_MAX_BPS; default 1000 */
+    double bits_per_second;     /* all bytes; PARKE_RATE_MIN_BPS..PARKE_RATE_MAX_BPS; default 1000 */
     double fps;                 /* default 25 */
     double tolerance;           /* relative error that moves the level; default 0.15 */
+    double duration;            /* seconds of the run when known (a file), 0 = live; default 0 */
+    double horizon;             /* live: seconds the setup is repaid over; default 60 */
+    double setup_bytes;         /* setup size expected before it is known; default 3700 */
 } ParkeRateSettings;
 
 typedef struct ParkeRateControl ParkeRateControl;
@@ -55,16 +69,26 @@ unsigned parke_rate_control_frame(ParkeRateControl *rc, int64_t n);
 /* An AU intensity (Q12) at the level's step. */
 int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au);
 /*
- * The writer's counters so far: frames packet and face_lost/found bytes, and
- * frames flushed (coded + skipped).  Moves the level once a second's worth
- * of frames has been flushed since the last decision.
+ * The bytes of the setup as coded (everything before the first frames
+ * packet, the container header included), once the writer has opened: the
+ * parameters' rate is set again from it and the level moves to the dearest
+ * one of the group that fits.
+ */
+void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes);
+/*
+ * The writer's counters so far: every byte of the stream (setup, repeated
+ * setups, frames packets, face_lost/found) and frames flushed (coded +
+ * skipped + absent).  Moves the level once a second's worth of frames has
+ * been flushed since the last decision.
  */
 void parke_rate_control_update(ParkeRateControl *rc, uint64_t bytes, uint64_t frames);
 
 typedef struct ParkeRateStats {
     int64_t seconds, moves_down, moves_up;
     int lowest, highest;        /* level indices used */
-    int below_table;            /* the target is under the cheapest level */
+    int below_table;            /* the parameters' share is under the cheapest level */
+    double setup_bytes;         /* the setup repaid (estimate until set_setup) */
+    double param_bps;           /* the parameters' share of the target now */
 } ParkeRateStats;
 const ParkeRateStats *parke_rate_control_stats(const ParkeRateControl *rc);
 

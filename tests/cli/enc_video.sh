@@ -26,7 +26,7 @@ fi
     fail "parke-enc clip: $(cat "$tmp/err")"
 grep -q 'keyframe = input frame' "$tmp/err" || fail "--stats names no keyframe"
 grep -q '75 frames (' "$tmp/err" || fail "not 75 frames: $(cat "$tmp/err")"
-grep -q -- '--bitrate 1000 (frame parameters only' "$tmp/err" || fail "--stats names no rate control"
+grep -q -- '--bitrate 1000 (all bytes' "$tmp/err" || fail "--stats names no rate control"
 "$bin/parke-dec" "$tmp/v.parke" -o "$tmp/dec.y4m" || fail "parke-dec"
 cmp -s "$tmp/rec.y4m" "$tmp/dec.y4m" || fail "the decoder does not show the encoder's --recon"
 if command -v ffmpeg >/dev/null; then

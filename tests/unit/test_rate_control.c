@@ -4,11 +4,16 @@
  * it; the closed loop moves down after a second more than 15 % over, up
  * after one more than 15 % under, and stays within the tolerance; resync
  * only at group starts and the group's first and last frames never skipped;
- * AUs are rounded to the level's step.
+ * AUs are rounded to the level's step.  The target is all bytes: the setup
+ * is repaid over a file's duration (a clip dearer or cheaper than the table
+ * still ends within 5 % of the target) or, live, over the horizon, after
+ * which the parameters get the whole target; a setup over the budget leaves
+ * the cheapest level.
  */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 
@@ -17,11 +22,13 @@
 #include "rate_control.h"
 #include "stream_writer.h"
 
+/* A controller at bps with no setup to repay (the parameters get it all). */
 static ParkeRateControl *open_at(double bps)
 {
     ParkeRateSettings s;
     parke_rate_default_settings(&s);
     s.bits_per_second = bps;
+    s.setup_bytes = 0;
     ParkeRateControl *rc;
     assert_int_equal(parke_rate_control_new(&rc, &s), 0);
     return rc;
@@ -43,6 +50,15 @@ static void test_bad_targets(void **state)
     parke_rate_default_settings(&s);
     s.fps = 0;
     ParkeRateControl *rc;
+    assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
+    parke_rate_default_settings(&s);
+    s.horizon = 0;
+    assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
+    parke_rate_default_settings(&s);
+    s.duration = -1;
+    assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
+    parke_rate_default_settings(&s);
+    s.setup_bytes = -1;
     assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
 }
 
@@ -100,6 +116,79 @@ static void test_closed_loop(void **state)
     parke_rate_control_free(&rc);
 }
 
+/*
+ * A clip whose parameters cost `factor` times the table: `secs` seconds,
+ * the setup coded first.  Returns all bytes.
+ */
+static uint64_t run_clip(ParkeRateControl *rc, uint64_t setup, double factor, int secs)
+{
+    uint64_t bytes = setup, frames = 0;
+    parke_rate_control_set_setup(rc, setup);
+    for (int i = 0; i < secs; i++)
+        second(rc, factor * parke_rate_control_level(rc)->bits_per_frame * 25, &bytes, &frames);
+    return bytes;
+}
+
+static void test_setup_repaid_file(void **state)
+{
+    (void)state;
+    const double factors[] = { 0.8, 1.0, 1.25 };
+    for (size_t i = 0; i < sizeof(factors) / sizeof(factors[0]); i++) {
+        ParkeRateSettings s;
+        parke_rate_default_settings(&s);
+        s.duration = 60;
+        ParkeRateControl *rc;
+        assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+        /* the open loop plans with the estimate: under 1000 - 8 * 3700 / 60 */
+        assert_true(parke_rate_control_level(rc)->bits_per_frame * 25 <= 1000 - 8 * 3700 / 60.0);
+        uint64_t all = run_clip(rc, 3627, factors[i], 60);
+        double bps = 8.0 * (double)all / 60;
+        assert_true(bps <= 1000 * 1.05 && bps >= 1000 * 0.95);
+        assert_true(fabs(parke_rate_control_stats(rc)->param_bps - (1000 - 8 * 3627 / 60.0)) < 1e-6);
+        assert_false(parke_rate_control_stats(rc)->below_table);
+        parke_rate_control_free(&rc);
+    }
+}
+
+static void test_setup_repaid_live(void **state)
+{
+    (void)state;
+    ParkeRateSettings s;
+    parke_rate_default_settings(&s);
+    s.bits_per_second = 1200;   /* duration unknown: the setup is repaid over 60 s */
+    ParkeRateControl *rc;
+    assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+    uint64_t all = run_clip(rc, 3000, 1.0, 59);
+    assert_true(fabs(parke_rate_control_stats(rc)->param_bps - (1200 - 8 * 3000 / 60.0)) < 1e-6);
+    uint64_t frames = 59 * 25;
+    second(rc, parke_rate_control_level(rc)->bits_per_frame * 25, &all, &frames);
+    double bps = 8.0 * (double)all / 60;
+    assert_true(bps <= 1200 * 1.05 && bps >= 1200 * 0.95);
+    /* past the horizon the parameters get the whole target, and the level rises */
+    assert_true(parke_rate_control_stats(rc)->param_bps == 1200);
+    double low = parke_rate_control_level(rc)->bits_per_frame;
+    for (int i = 0; i < 5; i++)
+        second(rc, parke_rate_control_level(rc)->bits_per_frame * 25, &all, &frames);
+    assert_true(parke_rate_control_level(rc)->bits_per_frame > low);
+    parke_rate_control_free(&rc);
+}
+
+static void test_setup_over_budget(void **state)
+{
+    (void)state;
+    ParkeRateSettings s;
+    parke_rate_default_settings(&s);
+    s.duration = 3;     /* a 3 s clip: 3.6 KB of setup is ten times the budget */
+    ParkeRateControl *rc;
+    assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+    parke_rate_control_set_setup(rc, 3600);
+    assert_true(parke_rate_control_stats(rc)->below_table);
+    assert_true(parke_rate_control_stats(rc)->param_bps == 0);
+    const ParkeRateLevel *l = parke_rate_control_level(rc);
+    assert_true(l->code_every >= 12 && l->group == 50);
+    parke_rate_control_free(&rc);
+}
+
 static void test_frame_flags(void **state)
 {
     (void)state;
@@ -133,6 +222,9 @@ int main(void)
         cmocka_unit_test(test_open_loop),
         cmocka_unit_test(test_closed_loop),
         cmocka_unit_test(test_frame_flags),
+        cmocka_unit_test(test_setup_repaid_file),
+        cmocka_unit_test(test_setup_repaid_live),
+        cmocka_unit_test(test_setup_over_budget),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
