@@ -61,7 +61,8 @@ static int stretched(const int32_t u[3], const int32_t v[3], int64_t area2, int 
     return (i128)ka * limit * sc * sc < (i128)area2 * sk * sk;
 }
 
-static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
+void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, const int clip[4],
+                           int chroma)
 {
     const ParkeTriangle *tri = &r->model->tris[t];
     int32_t x[3], y[3], z[3], u[3], v[3], zk[3];
@@ -72,10 +73,11 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
     }
     ParkeRasterTri rt[2];
     int vis[2];
-    vis[0] = parke_raster_setup(&rt[0], x, y, PARKE_SUBPIXEL_FRAC, r->w, r->h);
+    vis[0] = parke_raster_setup_clip(&rt[0], x, y, PARKE_SUBPIXEL_FRAC, clip[0], clip[1], clip[2],
+                                     clip[3]);
     if (rt[0].area2 <= 0)
         return;                          /* back-facing or degenerate */
-    vis[1] = parke_raster_setup(&rt[1], x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw, r->ch);
+    vis[1] = chroma && parke_raster_setup(&rt[1], x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw, r->ch);
     if (!vis[0] && !vis[1])
         return;                          /* no pixel centre inside */
     ParkeHeadSpan c;
@@ -123,11 +125,11 @@ static void head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out)
 void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out)
 {
     const ParkeModel *m = r->model;
-    int cbox[4];
+    int cbox[4], all[4] = { 0, 0, r->w, r->h };
     clear_zbuf(r->zbuf, r->w, r->h, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC, r->head_box);
     clear_zbuf(r->zbuf_c, r->cw, r->ch, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC + 1, cbox);
     for (uint32_t t = 0; t < m->ntris; t++)
-        head_tri(r, t, out);
+        parke_render_head_tri(r, t, out, all, 1);
 }
 
 int parke_renderer_head_mask(const ParkeRenderer *r, uint8_t *mask, ptrdiff_t stride)

@@ -144,5 +144,10 @@ void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *s
 void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out);
 /* render_head.c */
 void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out);
+/* One head triangle (r->cur, r->cur_scale set): the luma pass clipped to
+ * columns [clip[0], clip[2]) and rows [clip[1], clip[3]), the chroma pass
+ * (unclipped) only when chroma; render_region.c draws luma in a box. */
+void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, const int clip[4],
+                           int chroma);
 
 #endif

@@ -1,0 +1,22 @@
+/*
+ * The head's luma inside a box, for the encoder's analysis by synthesis
+ * (encoder/refine_abs.h): it compares luma over the face only, and most of a
+ * full draw (chroma, the warp, the rest of the head) would be thrown away.
+ */
+#ifndef PARKE_RENDER_REGION_H
+#define PARKE_RENDER_REGION_H
+
+#include "render.h"
+
+/*
+ * Draw the luma plane of out inside box (columns [box[0], box[2]), rows
+ * [box[1], box[3]), clipped to the picture) as parke_renderer_draw with
+ * draw_warp = 0 draws it: the keyframe, then the head.  Pixels outside the
+ * box and the chroma planes are left as they are.  Returns 0,
+ * PARKE_ERR(EINVAL) as parke_renderer_draw.  No allocation.  Afterwards
+ * parke_renderer_head_mask refuses until the next full draw.
+ */
+int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
+                                 int nau, const int box[4], ParkePicture *out);
+
+#endif

@@ -1,0 +1,161 @@
+/*
+ * parke_renderer_draw_luma_box (common/render_region.h): inside the box its
+ * luma is byte for byte the full draw's with the warp off, for random poses,
+ * mouth openings and boxes (also boxes past the picture's edges); outside
+ * the box and in chroma nothing is written; bad arguments are refused.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fit.h"
+#include "project.h"
+#include "render.h"
+#include "render_region.h"
+#include "test_rng.h"
+#include "testface.h"
+
+#define W 320
+#define H 240
+
+typedef struct Scene {
+    const ParkeModel *m;
+    ParkePicture key, full, part;
+    ParkePose pose;
+    int32_t au[PARKE_MAX_UNITS];
+    int nau;
+    ParkeRenderer *r;
+} Scene;
+
+static void make_scene(Scene *s)
+{
+    memset(s, 0, sizeof(*s));
+    s->m = parke_model_builtin();
+    assert_non_null(s->m);
+    float lm[68][2];
+    assert_int_equal(parke_testface_draw(s->m, W, H, NULL, &s->key, lm), 0);
+    ParkeFitSettings fs;
+    parke_fit_default_settings(&fs);
+    fs.fit_su = 0;
+    ParkeFitResult fit;
+    assert_int_equal(parke_fit_landmarks(s->m, lm, &fs, &fit), 0);
+    s->nau = parke_model_num_aus(s->m);
+    assert_int_equal(parke_fit_to_fixed(s->m, &fit, &s->pose, s->au, s->nau), 0);
+    ParkeRenderSettings rs;
+    parke_render_default_settings(&rs);
+    rs.draw_warp = 0;
+    assert_int_equal(parke_renderer_create(&rs, &s->r), 0);
+    assert_int_equal(parke_renderer_set_keyframe(s->r, s->m, &s->key, &s->pose, s->au, s->nau, 0),
+                     0);
+    assert_int_equal(parke_picture_alloc(&s->full, W, H), 0);
+    assert_int_equal(parke_picture_alloc(&s->part, W, H), 0);
+}
+
+static void free_scene(Scene *s)
+{
+    parke_renderer_free(&s->r);
+    parke_picture_free(&s->key);
+    parke_picture_free(&s->full);
+    parke_picture_free(&s->part);
+}
+
+static int rnd_in(int lo, int hi)
+{
+    return lo + (int)(rnd() % (uint32_t)(hi - lo + 1));
+}
+
+static void test_box_equals_full_draw(void **state)
+{
+    (void)state;
+    seed_rng();
+    Scene s;
+    make_scene(&s);
+    int au26 = parke_model_find_unit(s.m, "AU26"), au12 = parke_model_find_unit(s.m, "AU12L");
+    assert_true(au26 >= 0 && au12 >= 0);
+    long compared = 0, head_px = 0;
+    for (int it = 0; it < 40; it++) {
+        ParkePose p = s.pose;
+        p.yaw += rnd_in(-3000, 3000);      /* up to ~16 degrees */
+        p.pitch += rnd_in(-2000, 2000);
+        p.roll += rnd_in(-1500, 1500);
+        p.tx += rnd_in(-20, 20) * 65536 + rnd_in(0, 65535);
+        p.ty += rnd_in(-20, 20) * 65536 + rnd_in(0, 65535);
+        p.scale += rnd_in(-p.scale / 10, p.scale / 10);
+        int32_t au[PARKE_MAX_UNITS];
+        memcpy(au, s.au, sizeof(au));
+        au[au26] = rnd_in(0, 4096);
+        au[au12] = rnd_in(0, 4096);
+        int box[4] = { rnd_in(-20, W / 2), rnd_in(-20, H / 2), 0, 0 };
+        box[2] = box[0] + rnd_in(1, W / 2 + 40);
+        box[3] = box[1] + rnd_in(1, H / 2 + 40);
+        assert_int_equal(parke_renderer_draw(s.r, &p, au, s.nau, &s.full), 0);
+        for (int k = 0; k < 3; k++)
+            memset(s.part.data[k], 7, (size_t)s.part.stride[k] * (k ? (H + 1) / 2 : H));
+        assert_int_equal(parke_renderer_draw_luma_box(s.r, &p, au, s.nau, box, &s.part), 0);
+        for (int y = 0; y < H; y++) {
+            for (int x = 0; x < W; x++) {
+                int in = x >= box[0] && x < box[2] && y >= box[1] && y < box[3];
+                uint8_t want = in ? s.full.data[0][y * s.full.stride[0] + x] : 7;
+                uint8_t got = s.part.data[0][y * s.part.stride[0] + x];
+                if (got != want)
+                    fail_msg("iteration %d pixel (%d, %d) %s the box: %d, want %d", it, x, y,
+                             in ? "inside" : "outside", got, want);
+                compared += in;
+                head_px += in && want != s.key.data[0][y * s.key.stride[0] + x];
+            }
+        }
+        assert_int_equal(s.part.data[1][0], 7);
+        assert_int_equal(s.part.data[2][s.part.stride[2] * (H / 2 - 1) + W / 2 - 1], 7);
+    }
+    print_message("%ld pixels compared, %ld of them differ from the keyframe\n", compared, head_px);
+    assert_true(head_px > 10000);   /* the head was in the boxes, not only background */
+    free_scene(&s);
+}
+
+static void test_bad_arguments(void **state)
+{
+    (void)state;
+    Scene s;
+    make_scene(&s);
+    int box[4] = { 0, 0, W, H };
+    assert_int_equal(parke_renderer_draw_luma_box(s.r, &s.pose, s.au, s.nau, NULL, &s.part),
+                     PARKE_ERR(EINVAL));
+    assert_int_equal(parke_renderer_draw_luma_box(s.r, &s.pose, NULL, 3, box, &s.part),
+                     PARKE_ERR(EINVAL));
+    ParkePicture small;
+    assert_int_equal(parke_picture_alloc(&small, W / 2, H), 0);
+    assert_int_equal(parke_renderer_draw_luma_box(s.r, &s.pose, s.au, s.nau, box, &small),
+                     PARKE_ERR(EINVAL));
+    parke_picture_free(&small);
+    /* an empty box draws nothing and succeeds */
+    int empty[4] = { 50, 50, 50, 80 };
+    memset(s.part.data[0], 9, (size_t)s.part.stride[0] * H);
+    assert_int_equal(parke_renderer_draw_luma_box(s.r, &s.pose, s.au, s.nau, empty, &s.part), 0);
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++)
+            assert_int_equal(s.part.data[0][y * s.part.stride[0] + x], 9);
+    /* the head mask needs a full draw */
+    uint8_t *mask = malloc(W * H);
+    assert_int_equal(parke_renderer_head_mask(s.r, mask, W), PARKE_ERR(EINVAL));
+    free(mask);
+    ParkeRenderer *none;
+    assert_int_equal(parke_renderer_create(NULL, &none), 0);
+    assert_int_equal(parke_renderer_draw_luma_box(none, &s.pose, s.au, s.nau, box, &s.part),
+                     PARKE_ERR(EINVAL));
+    parke_renderer_free(&none);
+    free_scene(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_box_equals_full_draw),
+        cmocka_unit_test(test_bad_arguments),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
