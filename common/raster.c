@@ -11,8 +11,9 @@
 
 #include "fixed.h"
 
-static void edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int32_t by,
-                      int sub, int row)
+/* Returns 1 for a left edge (lower bound). */
+static int edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int32_t by,
+                     int sub, int row)
 {
     int64_t dx = (int64_t)bx - ax, dy = (int64_t)by - ay;
     int64_t ady = dy < 0 ? -dy : dy, sdx = dy < 0 ? -dx : dx;
@@ -20,13 +21,13 @@ static void edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, in
     int64_t yc = (int64_t)row * ((int64_t)1 << sub) + h;
     int64_t n = ady * (ax - h) + sdx * (yc - ay);
     e->d = ady << sub;
-    e->left = dy < 0;
     /* ceil(n / d) = floor((n + d - 1) / d) */
     e->q = parke_floor_div(n + e->d - 1, e->d);
     e->r = n + e->d - 1 - e->q * e->d;
     int64_t step = sdx * ((int64_t)1 << sub);
     e->qs = parke_floor_div(step, e->d);
     e->rs = step - e->qs * e->d;
+    return dy < 0;
 }
 
 int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
@@ -70,31 +71,48 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
     t->row1 = (int)r1;
     t->cx0 = cx0;
     t->cx1 = cx1;
-    t->nedges = 0;
+    /* left edges first, so that the scan needs no test per edge */
+    ParkeRasterEdge right[3];
+    int nright = 0;
+    t->nleft = 0;
     for (int i = 0; i < 3; i++) {
         int j = i == 2 ? 0 : i + 1;
-        if (y[i] != y[j])
-            edge_init(&t->e[t->nedges++], x[i], y[i], x[j], y[j], sub, t->row0);
+        if (y[i] == y[j])
+            continue;
+        ParkeRasterEdge e;
+        if (edge_init(&e, x[i], y[i], x[j], y[j], sub, t->row0))
+            t->e[t->nleft++] = e;
+        else
+            right[nright++] = e;
     }
+    for (int i = 0; i < nright; i++)
+        t->e[t->nleft + i] = right[i];
+    t->nedges = t->nleft + nright;
     return 1;
+}
+
+/* The bound of the current row, then one row down (without a branch on
+ * the remainder's carry). */
+static inline int64_t edge_step(ParkeRasterEdge *e)
+{
+    int64_t q = e->q, r = e->r + e->rs, carry = r >= e->d;
+    e->q = q + e->qs + carry;
+    e->r = r - (e->d & -carry);
+    return q;
 }
 
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
 {
+    int nl = t->nleft, ne = t->nedges;
     for (int row = t->row0; row < t->row1; row++) {
         int64_t xs = t->cx0, xe = t->cx1;
-        for (int i = 0; i < t->nedges; i++) {
-            ParkeRasterEdge *e = &t->e[i];
-            if (e->left)
-                xs = e->q > xs ? e->q : xs;
-            else
-                xe = e->q < xe ? e->q : xe;
-            e->q += e->qs;
-            e->r += e->rs;
-            if (e->r >= e->d) {
-                e->r -= e->d;
-                e->q++;
-            }
+        for (int i = 0; i < nl; i++) {
+            int64_t q = edge_step(&t->e[i]);
+            xs = q > xs ? q : xs;
+        }
+        for (int i = nl; i < ne; i++) {
+            int64_t q = edge_step(&t->e[i]);
+            xe = q < xe ? q : xe;
         }
         if (xs < xe)
             fn(ctx, row, (int)xs, (int)xe);

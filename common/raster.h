@@ -20,7 +20,6 @@
 typedef struct ParkeRasterEdge {
     int64_t q, r;        /* bound = q, r = remainder in [0, d) */
     int64_t qs, rs, d;   /* per-row step of the quotient and remainder */
-    int left;            /* 1: lower bound (x >= q), 0: upper bound (x < q) */
 } ParkeRasterEdge;
 
 typedef struct ParkeRasterTri {
@@ -29,7 +28,7 @@ typedef struct ParkeRasterTri {
     int64_t area2;       /* doubled signed area, sub-pixel units squared */
     int row0, row1;      /* rows [row0, row1) after clipping */
     int cx0, cx1;        /* clip columns [cx0, cx1) */
-    int nedges;
+    int nleft, nedges;   /* e[0, nleft): lower bounds (x >= q); the rest upper (x < q) */
     ParkeRasterEdge e[3];
 } ParkeRasterTri;
 
