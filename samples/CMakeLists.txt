@@ -7,7 +7,7 @@ foreach(src ${sample_src})
 endforeach()
 # parke-rd: its measurement, parke runs and (with cairo) plots
 if(TARGET parke-rd)
-  target_sources(parke-rd PRIVATE rd_measure.c rd_parke.c rd_plot.c)
+  target_sources(parke-rd PRIVATE rd_ablate.c rd_measure.c rd_parke.c rd_plot.c)
   if(CAIRO_FOUND)
     target_link_libraries(parke-rd PRIVATE PkgConfig::CAIRO)
     target_compile_definitions(parke-rd PRIVATE PARKE_HAVE_CAIRO=1)

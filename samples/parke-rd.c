@@ -27,6 +27,7 @@
 
 #define MAX_RATES 32
 #define MAX_EXTRA 40
+#define MAX_VARIANTS 16
 
 typedef struct Options {
     const char *out, *rate;
@@ -43,6 +44,8 @@ typedef struct Options {
     const char *aus;
     const char *raw[MAX_EXTRA / 2]; /* --parke-arg: given to parke-enc as they are */
     int nraw;
+    RdVariant variants[MAX_VARIANTS]; /* --ablate: parke with parts turned off */
+    int nvariants;
 } Options;
 
 /* All results of the experiment. */
@@ -83,6 +86,12 @@ static void usage(FILE *f)
         "  --aus GROUPS      only these groups of action units\n"
         "  --parke-arg ARG   give ARG to parke-enc as it is (repeatable), e.g.\n"
         "                    --parke-arg=--code-every --parke-arg=2\n"
+        "  --ablate LIST     also run these parke variants side by side, each a codec of its\n"
+        "                    own (parke-VARIANT) measured like parke, and write ablation.md:\n"
+        "                    no-refine, no-filter, no-interp (every frame coded, no rate\n"
+        "                    control), no-mouth, no-brows, no-eyes, no-aus (AU groups not\n"
+        "                    sent), refine-every=N; joined by + for one variant\n"
+        "                    (no-mouth+no-eyes); all = each single one but refine-every\n"
         "  -o DIR            output folder (created)\n");
 }
 
@@ -132,6 +141,32 @@ static int cmp_rate(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The variants go into the codec list right after parke (at the end without it). */
+static int add_variants(Options *o)
+{
+    int at = o->ncodecs;
+    for (int c = 0; c < o->ncodecs; c++)
+        if (!strcmp(o->codecs[c], "parke"))
+            at = c + 1;
+    if (o->ncodecs + o->nvariants > RD_MAX_CODECS) {
+        fprintf(stderr, "parke-rd: more than %d codecs and variants\n", RD_MAX_CODECS);
+        return -1;
+    }
+    for (int v = 0; v < o->nvariants && o->aus; v++)
+        for (int i = 0; i < o->variants[v].nargs; i++)
+            if (!strcmp(o->variants[v].args[i], "--aus")) {
+                fprintf(stderr, "parke-rd: --aus and the variant %s exclude each other\n",
+                        o->variants[v].codec);
+                return -1;
+            }
+    memmove(&o->codecs[at + o->nvariants], &o->codecs[at],
+            (size_t)(o->ncodecs - at) * sizeof(o->codecs[0]));
+    for (int v = 0; v < o->nvariants; v++)
+        o->codecs[at + v] = o->variants[v].codec;
+    o->ncodecs += o->nvariants;
+    return 0;
+}
+
 static int parse_args(Options *o, int argc, char **argv)
 {
     static const struct option longopts[] = {
@@ -140,14 +175,14 @@ static int parse_args(Options *o, int argc, char **argv)
         { "rate", 1, 0, 'F' }, { "strip-rate", 1, 0, 'S' }, { "strip-frame", 1, 0, 'f' },
         { "quiet", 0, 0, 'q' }, { "no-refine", 0, 0, 1 }, { "no-filter", 0, 0, 2 },
         { "no-interp", 0, 0, 3 }, { "no-texture", 0, 0, 4 }, { "aus", 1, 0, 'a' },
-        { "parke-arg", 1, 0, 'P' },
+        { "parke-arg", 1, 0, 'P' }, { "ablate", 1, 0, 'X' },
         { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     static const char *ablation[] = { NULL, "--no-refine", "--no-filter", "--no-interp", "--no-texture" };
     static char all[] = "parke,av1,vp9,x264";
     parse_codecs(o, all);
     int c;
-    char *end;
+    char *end, err[256];
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
         switch (c) {
         case 'o': o->out = optarg; break;
@@ -161,6 +196,13 @@ static int parse_args(Options *o, int argc, char **argv)
         case 'P':
             if (o->nraw < MAX_EXTRA / 2)
                 o->raw[o->nraw++] = optarg;
+            break;
+        case 'X':
+            if (rd_variants_parse(optarg, o->variants, MAX_VARIANTS, &o->nvariants, err,
+                                  sizeof(err)) < 0) {
+                fprintf(stderr, "parke-rd: %s\n", err);
+                return -1;
+            }
             break;
         case 1: case 2: case 3: case 4:
             if (o->nextra < MAX_EXTRA)
@@ -198,7 +240,7 @@ static int parse_args(Options *o, int argc, char **argv)
         return -1;
     }
     qsort(o->rates, (size_t)o->nrates, sizeof(o->rates[0]), cmp_rate);
-    return 0;
+    return add_variants(o);
 }
 
 /* ---- sources ---- */
@@ -321,6 +363,7 @@ static int probe_clip(const Options *o, const char *path, ClipRun *cr)
             return -1;
         }
     }
+    cr->clip.frames = cr->total;
     cr->strip_frame = o->strip_frame ? o->strip_frame : cr->total / 2;
     cr->strip_rate = o->strip_rate ? o->strip_rate : o->rates[0];
     int64_t i = 0;
@@ -379,6 +422,30 @@ static int run_comparison(const ClipRun *cr, const Options *o, const char *codec
     return 0;
 }
 
+static const RdVariant *variant_of(const Options *o, const char *codec)
+{
+    for (int v = 0; v < o->nvariants; v++)
+        if (!strcmp(o->variants[v].codec, codec))
+            return &o->variants[v];
+    return NULL;
+}
+
+static int is_parke(const Options *o, const char *codec)
+{
+    return !strcmp(codec, "parke") || variant_of(o, codec);
+}
+
+/* parke-enc's switches of a run: the experiment's, then the variant's. */
+static void parke_args(const Options *o, const RdVariant *v, const char **args)
+{
+    int n = 0;
+    for (int i = 0; i < o->nextra; i++)
+        args[n++] = o->extra[i];
+    for (int i = 0; v && i < v->nargs; i++)
+        args[n++] = v->args[i];
+    args[n] = NULL;
+}
+
 /* One clip x codec x rate into a new row.  Returns the row or NULL. */
 static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t rate)
 {
@@ -395,8 +462,11 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
                     .label = label, .quiet = ex->o->quiet,
                     .strip = want_strip ? &cr->strip[cr->nstrip] : NULL };
     rd_progress(label, 0, cr->total, ex->o->quiet);
-    int ret = !strcmp(codec, "parke")
-        ? rd_parke_run(&ex->parke, &cr->clip, rate, ex->o->extra, ex->tmp, &m, row, err, sizeof(err))
+    const RdVariant *v = variant_of(ex->o, codec);
+    const char *args[MAX_EXTRA + RD_VARIANT_ARGS + 1];
+    parke_args(ex->o, v, args);
+    int ret = is_parke(ex->o, codec)
+        ? rd_parke_run(&ex->parke, &cr->clip, rate, args, ex->tmp, &m, row, err, sizeof(err))
         : run_comparison(cr, ex->o, codec, rate, &m, row, err, sizeof(err), ex->tmp);
     if (!ex->o->quiet && isatty(2))
         fprintf(stderr, "\r%-80s\r", "");
@@ -409,13 +479,17 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
     rd_measure_finish(&m, row);
     row->ok = 1;
     row->reached = !rate || row->actual <= PARKE_COMPARE_RATE_TOLERANCE * (double)rate;
-    if (!rate)
+    const char *manual = rd_parke_manual(args);
+    if (!rate && manual)
+        snprintf(row->note, sizeof(row->note), "%s turns the rate control off: its own rate",
+                 manual);
+    else if (!rate)
         snprintf(row->note, sizeof(row->note), "parke-enc has no --bitrate: its own rate");
     else if (!row->reached)
         snprintf(row->note, sizeof(row->note), "target not reached: lowest reached %.2f kbit/s",
                  row->actual / 1000);
     if (m.strip && m.strip->data[0])
-        snprintf(cr->strip_label[cr->nstrip++], sizeof(cr->strip_label[0]), "%s %.2f kbit/s\n%.2f dB, SSIM %.3f",
+        snprintf(cr->strip_label[cr->nstrip++], sizeof(cr->strip_label[0]), "%s\n%.2f kbit/s\n%.2f dB, SSIM %.3f",
                  codec, row->actual / 1000, row->psnr_y, row->ssim);
     char target[32] = "its own rate";
     if (rate)
@@ -430,10 +504,20 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
 static int codec_usable(Experiment *ex, const char *codec)
 {
     char err[256];
-    if (!strcmp(codec, "parke")) {
+    const RdVariant *v = variant_of(ex->o, codec);
+    if (v && ex->parke.available) {
+        for (int i = 0; i < v->nargs; i++)
+            if (!strncmp(v->args[i], "--", 2) && !rd_parke_accepts(&ex->parke, v->args[i] + 2)) {
+                fprintf(stderr, "parke-rd: %s: parke-enc has no %s%s: skipped\n", codec,
+                        v->args[i], strcmp(v->args[i], "--no-texture") ? ""
+                        : " (parke has no texture patches yet)");
+                return 0;
+            }
+    }
+    if (is_parke(ex->o, codec)) {
         if (!ex->parke.available)
-            fprintf(stderr, "parke-rd: parke: %s: skipped\n", ex->parke.why);
-        else if (!ex->parke.has_bitrate)
+            fprintf(stderr, "parke-rd: %s: %s: skipped\n", codec, ex->parke.why);
+        else if (!ex->parke.has_bitrate && !v)
             fprintf(stderr, "parke-rd: parke-enc has no --bitrate: parke runs once per clip at "
                     "its own rate\n");
         return ex->parke.available;
@@ -451,7 +535,9 @@ static void run_clip(Experiment *ex, ClipRun *cr, const int *usable)
     for (int c = 0; c < o->ncodecs; c++) {
         if (!usable[c])
             continue;
-        int own_rate = !strcmp(o->codecs[c], "parke") && !ex->parke.has_bitrate;
+        const char *args[MAX_EXTRA + RD_VARIANT_ARGS + 1];
+        parke_args(o, variant_of(o, o->codecs[c]), args);
+        int own_rate = is_parke(o, o->codecs[c]) && (!ex->parke.has_bitrate || rd_parke_manual(args));
         double floor_bps = 0; /* --lowest: the rate a missed target came out at */
         for (int r = 0; r < (own_rate ? 1 : o->nrates); r++) {
             /* a target far below what a lower target already gave is out of reach too:
@@ -548,11 +634,14 @@ static void write_plots(const Experiment *ex, const ClipRun *cr)
 
 static int write_tables(const Experiment *ex)
 {
-    char csv[4200], md[4200];
+    char csv[4200], md[4200], ab[4200];
     snprintf(csv, sizeof(csv), "%s/rd.csv", ex->o->out);
     snprintf(md, sizeof(md), "%s/rd.md", ex->o->out);
-    if (write_csv(ex, csv) || write_md(ex, md)) {
-        fprintf(stderr, "parke-rd: cannot write %s / %s\n", csv, md);
+    snprintf(ab, sizeof(ab), "%s/ablation.md", ex->o->out);
+    if (write_csv(ex, csv) || write_md(ex, md) ||
+        (ex->o->nvariants && rd_write_ablation(ab, ex->rows, ex->nrows))) {
+        fprintf(stderr, "parke-rd: cannot write %s / %s%s\n", csv, md,
+                ex->o->nvariants ? " / ablation.md" : "");
         return -1;
     }
     return 0;

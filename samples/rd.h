@@ -8,11 +8,13 @@
 #include "cascade.h"
 #include "parke/common.h"
 
-#define RD_MAX_CODECS 8
+#define RD_MAX_CODECS 24       /* codecs and parke variants of one experiment */
+#define RD_CODEC_LEN 48
+#define RD_VARIANT_ARGS 8
 
 /* One clip x codec x rate. */
 typedef struct RdRow {
-    char clip[64], codec[16];
+    char clip[64], codec[RD_CODEC_LEN];
     int64_t target;           /* bit/s */
     int ok;                   /* 0: the run failed (note says why) */
     int reached;              /* actual <= 1.15 x target */
@@ -49,12 +51,14 @@ typedef struct RdParke {
     char *enc_help;           /* parke-enc --help, to see which options it takes */
     int available;            /* parke-enc has a video mode */
     int has_bitrate;          /* ... and takes --bitrate (else: one run at its own rate) */
+    int has_horizon;          /* ... and --setup-horizon (the seconds its setup is repaid over) */
     char why[256];            /* when not available */
 } RdParke;
 
 typedef struct RdClip {
     const char *path, *rate;  /* rate: --rate for raw streams, may be NULL */
     int64_t max_frames;       /* 0 = all */
+    int64_t frames;           /* frames that will be coded (the clip cut to max_frames) */
     int w, h, rate_num, rate_den;
 } RdClip;
 
@@ -62,9 +66,28 @@ void rd_parke_probe(RdParke *p);
 void rd_parke_free(RdParke *p);
 /* Whether parke-enc accepts the option (the text "--NAME" in its help). */
 int rd_parke_accepts(const RdParke *p, const char *option);
+/* The first of args that sets parke-enc's writer by hand (--no-interp,
+ * --group, ...), which turns its rate control off; NULL when there is none. */
+const char *rd_parke_manual(const char *const *args);
 /* Code the clip with parke at the target rate, decode it, measure into m and row. */
+/* bitrate 0: no --bitrate (parke-enc's own rate). */
 int rd_parke_run(const RdParke *p, const RdClip *clip, int64_t bitrate, const char *const *extra,
                  const char *tmp_dir, RdMeasure *m, RdRow *row, char *err, size_t errlen);
+
+/* A parke variant of an ablation experiment (parke-rd --ablate). */
+typedef struct RdVariant {
+    char codec[RD_CODEC_LEN];  /* "parke-" + the variant, e.g. parke-no-refine+no-eyes */
+    const char *args[RD_VARIANT_ARGS + 1]; /* its parke-enc switches, NULL-terminated */
+    int nargs;
+    char aus[32], every[16];   /* storage of the --aus and --refine-every values */
+} RdVariant;
+
+/* Append the variants of a comma list ("no-refine,no-mouth+no-eyes", "all")
+ * to v[*n..max); -1 with a one-line message in err for an unknown one. */
+int rd_variants_parse(const char *list, RdVariant *v, int max, int *n, char *err, size_t errlen);
+/* The ablation table (Markdown): per clip and target, full parke, then every
+ * variant with its difference to it. */
+int rd_write_ablation(const char *path, const RdRow *rows, size_t n);
 
 /* Plots (cairo).  Return 0 or a negative error with the reason in err. */
 int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,

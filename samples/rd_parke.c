@@ -92,6 +92,7 @@ void rd_parke_probe(RdParke *p)
     }
     p->available = 1;
     p->has_bitrate = rd_parke_accepts(p, "bitrate");
+    p->has_horizon = rd_parke_accepts(p, "setup-horizon");
 }
 
 void rd_parke_free(RdParke *p)
@@ -113,6 +114,19 @@ int rd_parke_accepts(const RdParke *p, const char *option)
         s += n;
     }
     return 0;
+}
+
+const char *rd_parke_manual(const char *const *args)
+{
+    static const char *manual[] = { "--no-interp", "--group", "--code-every",
+                                    "--absolute-interval", "--resync-interval" };
+    for (int i = 0; args && args[i]; i++)
+        for (size_t k = 0; k < sizeof(manual) / sizeof(manual[0]); k++) {
+            size_t n = strlen(manual[k]);
+            if (!strncmp(args[i], manual[k], n) && (!args[i][n] || args[i][n] == '='))
+                return manual[k];
+        }
+    return NULL;
 }
 
 static int write_all(int fd, const uint8_t *b, size_t n)
@@ -200,12 +214,14 @@ static pid_t spawn(char *const argv[], int in_fd, int close_fd, const char *log)
     return pid;
 }
 
-/* parke-enc - -o OUT [--bitrate R] [extra...], the clip on its stdin (R 0: its own rate). */
+/* parke-enc - -o OUT [--bitrate R [--setup-horizon S]] [extra...], the clip on
+ * its stdin (R 0: its own rate).  On a pipe parke-enc does not know the
+ * clip's duration, which its rate control repays the setup over: S says it. */
 static int encode(const RdParke *p, const RdClip *clip, int64_t bitrate, const char *const *extra,
                   const char *out, const char *log, int64_t *frames, double *cpu, char *err,
                   size_t errlen)
 {
-    char rate[32], *argv[48];
+    char rate[32], horizon[32], *argv[48];
     int a = 0, fd[2];
     snprintf(rate, sizeof(rate), "%lld", (long long)bitrate);
     argv[a++] = (char *)p->enc;
@@ -215,6 +231,12 @@ static int encode(const RdParke *p, const RdClip *clip, int64_t bitrate, const c
     if (bitrate > 0) {
         argv[a++] = "--bitrate";
         argv[a++] = rate;
+        if (p->has_horizon && clip->frames > 0) {
+            int64_t s = (clip->frames * clip->rate_den + clip->rate_num - 1) / clip->rate_num;
+            snprintf(horizon, sizeof(horizon), "%lld", (long long)(s > 0 ? s : 1));
+            argv[a++] = "--setup-horizon";
+            argv[a++] = horizon;
+        }
     }
     for (int i = 0; extra && extra[i] && a < 46; i++)
         argv[a++] = (char *)extra[i];

@@ -18,12 +18,27 @@
 
 #include "render.h"
 
-enum { W = 720, H = 440, ML = 70, MR = 150, MT = 40, MB = 56 };
+enum { W = 800, H = 440, ML = 70, MR = 220, MT = 40, MB = 56 };
 
+/* Twelve colours that stay apart; parke's variants (parke-...) get squares. */
 static const double palette[][3] = {
     { 0.85, 0.10, 0.10 }, { 0.10, 0.35, 0.80 }, { 0.10, 0.60, 0.20 }, { 0.90, 0.55, 0.00 },
     { 0.50, 0.20, 0.70 }, { 0.20, 0.65, 0.70 }, { 0.45, 0.45, 0.45 }, { 0.75, 0.40, 0.60 },
+    { 0.55, 0.35, 0.15 }, { 0.65, 0.65, 0.10 }, { 0.00, 0.20, 0.40 }, { 0.95, 0.40, 0.85 },
 };
+#define NCOLOURS (int)(sizeof(palette) / sizeof(palette[0]))
+
+static void marker(cairo_t *cr, double x, double y, int square, int filled)
+{
+    if (square)
+        cairo_rectangle(cr, x - 4, y - 4, 8, 8);
+    else
+        cairo_arc(cr, x, y, 4, 0, 2 * M_PI);
+    if (filled)
+        cairo_fill(cr);
+    else
+        cairo_stroke(cr);
+}
 
 typedef struct Axes {
     double x0, x1, y0, y1; /* x in log10(kbit/s) */
@@ -124,8 +139,8 @@ static void draw_axes(cairo_t *cr, const Axes *a, int ssim, const char *title)
 static void draw_codec(cairo_t *cr, const Axes *a, const RdRow *rows, size_t n, const char *clip,
                        const char *codec, int ssim, int colour, int legend_row)
 {
-    const double *c = palette[colour % 8];
-    int first = 1;
+    const double *c = palette[colour % NCOLOURS];
+    int first = 1, square = !strncmp(codec, "parke-", 6);
     cairo_set_source_rgb(cr, c[0], c[1], c[2]);
     cairo_set_line_width(cr, 2);
     for (double last = 0;;) {
@@ -143,11 +158,7 @@ static void draw_codec(cairo_t *cr, const Axes *a, const RdRow *rows, size_t n, 
         else
             cairo_line_to(cr, x, y);
         cairo_stroke(cr);
-        cairo_arc(cr, x, y, 4, 0, 2 * M_PI);
-        if (best->reached)
-            cairo_fill(cr);
-        else
-            cairo_stroke(cr);
+        marker(cr, x, y, square, best->reached);
         cairo_move_to(cr, x, y);
         first = 0;
     }
@@ -155,6 +166,7 @@ static void draw_codec(cairo_t *cr, const Axes *a, const RdRow *rows, size_t n, 
     cairo_move_to(cr, W - MR + 12, ly - 4);
     cairo_line_to(cr, W - MR + 36, ly - 4);
     cairo_stroke(cr);
+    marker(cr, W - MR + 24, ly - 4, square, 1);
     cairo_set_source_rgb(cr, 0, 0, 0);
     cairo_set_font_size(cr, 12);
     text(cr, W - MR + 42, ly, codec, 0);
@@ -248,7 +260,7 @@ int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const 
         snprintf(err, errlen, "no frames for the strip");
         return PARKE_ERR(EINVAL);
     }
-    enum { TILE = 120, LH = 34 };
+    enum { TILE = 120, LH = 46 };
     cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (TILE + 4) + 4, TILE + LH + 4);
     cairo_t *cr = cairo_create(s);
     cairo_set_source_rgb(cr, 1, 1, 1);
@@ -259,12 +271,19 @@ int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const 
             draw_tile(cr, &pics[i], crop, x, LH, TILE);
         cairo_set_source_rgb(cr, 0, 0, 0);
         cairo_set_font_size(cr, 10);
-        const char *l = labels[i], *nl = strchr(l, '\n');
-        char first[96];
-        snprintf(first, sizeof(first), "%.*s", nl ? (int)(nl - l) : (int)strlen(l), l);
-        text(cr, x, 14, first, 0);
-        if (nl)
-            text(cr, x, 28, nl + 1, 0);
+        /* up to three lines, cut at the tile's edge so that long names do not overlap */
+        cairo_save(cr);
+        cairo_rectangle(cr, x, 0, TILE, LH);
+        cairo_clip(cr);
+        const char *l = labels[i];
+        for (int line = 0; line < 3 && *l; line++) {
+            size_t len = strcspn(l, "\n");
+            char line_text[96];
+            snprintf(line_text, sizeof(line_text), "%.*s", (int)len, l);
+            text(cr, x, 12 + 12 * line, line_text, 0);
+            l += len + (l[len] == '\n');
+        }
+        cairo_restore(cr);
     }
     cairo_status_t st = cairo_surface_write_to_png(s, path);
     cairo_destroy(cr);

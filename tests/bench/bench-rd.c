@@ -10,7 +10,14 @@
  * 230 frames, before it pans away from the face; raw .264 at 30000/1001),
  * webcam_talking.  Markdown on stdout; plots and rd.csv in docs/results/.
  *
+ * Then the ablation (parke-rd --ablate all): parke with each part turned off
+ * beside full parke at the default rate (1000 bit/s) on fgnet_franck's first
+ * 60 s and two GRID clips; its table, ablation.csv and the fgnet_franck
+ * ablation plot and strip (CLIP-ablation-psnr.png, -strip.png) go to the same
+ * places.
+ *
  * Usage: bench-rd [DATA_DIR] [--out DIR] [--rates LIST] [--codecs LIST]
+ *                 [--ablation-only | --no-ablation]
  */
 #include <errno.h>
 #include <spawn.h>
@@ -39,6 +46,11 @@ static const Group groups[] = {
     { "foreman, first 230 frames", { "video/foreman_cif.264" }, "--frames", "230", "30000/1001" },
     { "webcam_talking", { "video/webcam_talking.mp4" }, NULL, NULL, NULL },
 };
+
+/* The ablation's clips: one parke-rd run, --seconds 60 cuts only fgnet_franck. */
+static const char *ablation_clips[] = { "video/fgnet_franck.webm", "video/grid_bbaf2n.mpg",
+                                        "video/grid_sbwe5n.mpg" };
+#define NABLATION (int)(sizeof(ablation_clips) / sizeof(ablation_clips[0]))
 
 static int run(char *const argv[])
 {
@@ -86,17 +98,19 @@ static void clip_base(const char *path, char *name, size_t len)
     snprintf(name, len, "%.*s", (int)strcspn(b, "."), b);
 }
 
-/* The plots of each clip from the run folder into out. */
-static void keep_plots(const Group *g, const char *tmp, const char *out)
+/* The plots of each clip from the run folder into out (as CLIP-INFIXkind.png;
+ * only those of `keep` clips, the first ones, the others are removed). */
+static void keep_plots(const char *const *clips, int n, int keep, const char *infix,
+                       const char *tmp, const char *out)
 {
     static const char *kinds[] = { "psnr", "ssim", "strip" };
     char name[128], from[4200], to[4200];
-    for (int c = 0; c < 7 && g->clips[c]; c++) {
-        clip_base(g->clips[c], name, sizeof(name));
+    for (int c = 0; c < n && clips[c]; c++) {
+        clip_base(clips[c], name, sizeof(name));
         for (int k = 0; k < 3; k++) {
             snprintf(from, sizeof(from), "%s/%s-%s.png", tmp, name, kinds[k]);
-            snprintf(to, sizeof(to), "%s/%s-%s.png", out, name, kinds[k]);
-            if (access(from, R_OK) == 0 && copy_file(from, to) < 0)
+            snprintf(to, sizeof(to), "%s/%s-%s%s.png", out, name, infix, kinds[k]);
+            if (c < keep && access(from, R_OK) == 0 && copy_file(from, to) < 0)
                 fprintf(stderr, "bench-rd: cannot write %s\n", to);
             unlink(from);
         }
@@ -149,11 +163,115 @@ static void print_intro(const char *rates)
            rates);
 }
 
+/* The comparison: every group, its table on stdout, rd.csv and plots into out. */
+static int comparison(const char *rd, const char *data, const char *tmp, const char *out,
+                      const char *rates, const char *codecs)
+{
+    char path[4200], line[4096];
+    snprintf(path, sizeof(path), "%s/rd.csv", out);
+    FILE *csv = fopen(path, "w");
+    FILE *md = tmpfile();
+    if (!csv || !md) {
+        fprintf(stderr, "bench-rd: cannot write %s\n", path);
+        if (csv)
+            fclose(csv);
+        if (md)
+            fclose(md);
+        return 1;
+    }
+    int failed = 0;
+    for (size_t g = 0; g < sizeof(groups) / sizeof(groups[0]); g++) {
+        int ret = run_group(&groups[g], rd, data, tmp, rates, codecs);
+        if (ret != 0) {
+            fprintf(stderr, "bench-rd: parke-rd on %s: exit %d\n", groups[g].title, ret);
+            failed = 1;
+        }
+        snprintf(path, sizeof(path), "%s/rd.csv", tmp);
+        append(csv, path, g == 0 ? 0 : 1);
+        unlink(path);
+        snprintf(path, sizeof(path), "%s/rd.md", tmp);
+        append(md, path, g == 0 ? 0 : 2);
+        unlink(path);
+        keep_plots(groups[g].clips, 7, 7, "", tmp, out);
+    }
+    fclose(csv);
+    print_intro(rates);
+    rewind(md);
+    while (fgets(line, sizeof(line), md))
+        fputs(line, stdout);
+    fclose(md);
+    printf("\n");
+    for (size_t g = 0; g < sizeof(groups) / sizeof(groups[0]); g++)
+        for (int c = 0; c < 7 && groups[g].clips[c]; c++) {
+            char name[128];
+            clip_base(groups[g].clips[c], name, sizeof(name));
+            printf("%s:\n\n![%s Y-PSNR](results/%s-psnr.png) ![%s SSIM](results/%s-ssim.png)\n"
+                   "![%s frames](results/%s-strip.png)\n\n",
+                   name, name, name, name, name, name, name);
+        }
+    return failed;
+}
+
+static void print_ablation_intro(void)
+{
+    printf("## Ablations: what each part of parke is worth (bench-rd)\n\n"
+           "`parke-rd --rates 1000 --codecs parke --ablate all --seconds 60` on fgnet_franck's\n"
+           "first 60 s and two GRID clips (3 s each): full parke at the default rate beside parke\n"
+           "with one part turned off, measured the same way (all bytes, Y-PSNR, SSIM, face-box\n"
+           "Y-PSNR, encoder frames per CPU second with start-up), the difference to full parke in\n"
+           "brackets. no-refine: no analysis-by-synthesis refinement (landmark fit only);\n"
+           "no-filter: no temporal filter on the fitted parameters; no-interp: every frame coded,\n"
+           "none interpolated by the decoder (this turns the rate control off, so its bitrate is\n"
+           "what coding every frame costs); no-mouth / no-brows / no-eyes / no-aus: those groups\n"
+           "of action units sent as 0. parke has no texture patches yet, so there is no such\n"
+           "ablation. On the 3 s GRID clips the setup (model and keyframe, about 3.7 KB) is most\n"
+           "of the bytes. Full data: [results/ablation.csv](results/ablation.csv).\n\n");
+}
+
+/* The ablation: one parke-rd run, its table on stdout, ablation.csv and the
+ * first clip's plots into out. */
+static int ablation(const char *rd, const char *data, const char *tmp, const char *out)
+{
+    char paths[NABLATION][4096], from[4200], to[4200];
+    char *argv[16 + NABLATION];
+    int a = 0;
+    argv[a++] = (char *)rd;
+    for (int c = 0; c < NABLATION; c++) {
+        snprintf(paths[c], sizeof(paths[c]), "%s/%s", data, ablation_clips[c]);
+        argv[a++] = paths[c];
+    }
+    char *opts[] = { "--rates", "1000", "--codecs", "parke", "--ablate", "all",
+                     "--seconds", "60", "-o", (char *)tmp, NULL };
+    for (int i = 0; opts[i]; i++)
+        argv[a++] = opts[i];
+    argv[a] = NULL;
+    fprintf(stderr, "bench-rd: ablation\n");
+    int ret = run(argv);
+    if (ret != 0)
+        fprintf(stderr, "bench-rd: parke-rd --ablate: exit %d\n", ret);
+    snprintf(from, sizeof(from), "%s/rd.csv", tmp);
+    snprintf(to, sizeof(to), "%s/ablation.csv", out);
+    if (copy_file(from, to) < 0)
+        fprintf(stderr, "bench-rd: cannot write %s\n", to);
+    unlink(from);
+    snprintf(from, sizeof(from), "%s/rd.md", tmp);
+    unlink(from);
+    keep_plots(ablation_clips, NABLATION, 1, "ablation-", tmp, out);
+    print_ablation_intro();
+    snprintf(from, sizeof(from), "%s/ablation.md", tmp);
+    append(stdout, from, 0);
+    unlink(from);
+    printf("\nfgnet_franck:\n\n![fgnet_franck ablation Y-PSNR](results/fgnet_franck-ablation-psnr.png)\n"
+           "![fgnet_franck ablation frames](results/fgnet_franck-ablation-strip.png)\n\n");
+    return ret != 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *data = getenv("PARKE_SHARED_DATA"), *out = PARKE_SOURCE_DIR "/docs/results";
     const char *rates = "1k,2k,4k,8k,12k,16k,24k,32k,48k,64k", *codecs = "parke,av1,vp9,x264";
-    char rd[4096], tmp[] = "/tmp/bench-rd-XXXXXX", path[4200];
+    char rd[4096], tmp[] = "/tmp/bench-rd-XXXXXX";
+    int do_comparison = 1, do_ablation = 1;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--out") && i + 1 < argc)
             out = argv[++i];
@@ -161,6 +279,10 @@ int main(int argc, char **argv)
             rates = argv[++i];
         else if (!strcmp(argv[i], "--codecs") && i + 1 < argc)
             codecs = argv[++i];
+        else if (!strcmp(argv[i], "--ablation-only"))
+            do_comparison = 0;
+        else if (!strcmp(argv[i], "--no-ablation"))
+            do_ablation = 0;
         else
             data = argv[i];
     }
@@ -177,44 +299,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench-rd: cannot create %s\n", out);
         return 1;
     }
-    snprintf(path, sizeof(path), "%s/rd.csv", out);
-    FILE *csv = fopen(path, "w");
-    FILE *md = tmpfile();
-    if (!csv || !md) {
-        fprintf(stderr, "bench-rd: cannot write %s\n", path);
-        return 1;
-    }
     int failed = 0;
-    for (size_t g = 0; g < sizeof(groups) / sizeof(groups[0]); g++) {
-        int ret = run_group(&groups[g], rd, data, tmp, rates, codecs);
-        if (ret != 0) {
-            fprintf(stderr, "bench-rd: parke-rd on %s: exit %d\n", groups[g].title, ret);
-            failed = 1;
-        }
-        snprintf(path, sizeof(path), "%s/rd.csv", tmp);
-        append(csv, path, g == 0 ? 0 : 1);
-        unlink(path);
-        snprintf(path, sizeof(path), "%s/rd.md", tmp);
-        append(md, path, g == 0 ? 0 : 2);
-        unlink(path);
-        keep_plots(&groups[g], tmp, out);
-    }
+    if (do_comparison)
+        failed |= comparison(rd, data, tmp, out, rates, codecs);
+    if (do_ablation)
+        failed |= ablation(rd, data, tmp, out);
     rmdir(tmp);
-    fclose(csv);
-    print_intro(rates);
-    rewind(md);
-    char line[4096];
-    while (fgets(line, sizeof(line), md))
-        fputs(line, stdout);
-    fclose(md);
-    printf("\n");
-    for (size_t g = 0; g < sizeof(groups) / sizeof(groups[0]); g++)
-        for (int c = 0; c < 7 && groups[g].clips[c]; c++) {
-            char name[128];
-            clip_base(groups[g].clips[c], name, sizeof(name));
-            printf("%s:\n\n![%s Y-PSNR](results/%s-psnr.png) ![%s SSIM](results/%s-ssim.png)\n"
-                   "![%s frames](results/%s-strip.png)\n\n",
-                   name, name, name, name, name, name, name);
-        }
     return failed;
 }
