@@ -106,14 +106,14 @@ static void set_opt(AVCodecContext *c, const char *k, const char *v)
 }
 
 /* The encoder options of the header comment, per codec and mode. */
-static void configure_encoder(Run *r, AVCodecContext *c)
+static void configure_encoder(Run *r, AVCodecContext *c, int64_t bitrate)
 {
     const ParkeCompareSettings *s = r->s;
     int rt = !s->best;
-    c->bit_rate = s->bitrate;
+    c->bit_rate = bitrate;
     if (rt && strcmp(r->ci->alias, "x264")) {
-        c->rc_min_rate = c->rc_max_rate = s->bitrate; /* the wrappers' CBR switch */
-        c->rc_buffer_size = (int)(s->bitrate > INT_MAX ? INT_MAX : s->bitrate);
+        c->rc_min_rate = c->rc_max_rate = bitrate; /* the wrappers' CBR switch */
+        c->rc_buffer_size = (int)(bitrate > INT_MAX ? INT_MAX : bitrate);
     }
     if (!strcmp(r->ci->alias, "av1")) {
         set_opt(c, "usage", rt ? "realtime" : "good");
@@ -129,8 +129,8 @@ static void configure_encoder(Run *r, AVCodecContext *c)
         set_opt(c, "preset", rt ? "veryfast" : "veryslow");
         if (rt) {
             set_opt(c, "tune", "zerolatency");
-            c->rc_max_rate = s->bitrate;
-            c->rc_buffer_size = (int)(s->bitrate > INT_MAX ? INT_MAX : s->bitrate);
+            c->rc_max_rate = bitrate;
+            c->rc_buffer_size = (int)(bitrate > INT_MAX ? INT_MAX : bitrate);
         } else {
             set_opt(c, "stats", r->stats_path);
         }
@@ -143,13 +143,13 @@ static void configure_encoder(Run *r, AVCodecContext *c)
     }
 }
 
-static int open_codecs(Run *r, int w, int h)
+/* A fresh encoder context at this rate; 0 or a negative error. */
+static int open_encoder(Run *r, const AVCodec *enc, int w, int h, int64_t bitrate)
 {
-    const AVCodec *enc = avcodec_find_encoder_by_name(r->ci->encoder);
-    const AVCodec *dec = find_decoder(r->ci, enc);
-    if (!(r->enc = avcodec_alloc_context3(enc)) || !(r->dec = avcodec_alloc_context3(dec)))
+    avcodec_free_context(&r->enc);
+    AVCodecContext *c = r->enc = avcodec_alloc_context3(enc);
+    if (!c)
         return PARKE_ERR(ENOMEM);
-    AVCodecContext *c = r->enc;
     c->width = w;
     c->height = h;
     c->pix_fmt = AV_PIX_FMT_YUV420P;
@@ -158,12 +158,33 @@ static int open_codecs(Run *r, int w, int h)
     c->framerate = (AVRational){ r->s->rate_num, r->s->rate_den };
     c->gop_size = GOP_FRAMES;
     c->thread_count = 1;
-    configure_encoder(r, c);
-    if (avcodec_open2(c, enc, NULL) < 0) {
+    configure_encoder(r, c, bitrate);
+    return avcodec_open2(c, enc, NULL) < 0 ? PARKE_ERR_UNSUPPORTED : 0;
+}
+
+static int open_codecs(Run *r, int w, int h)
+{
+    const AVCodec *enc = avcodec_find_encoder_by_name(r->ci->encoder);
+    const AVCodec *dec = find_decoder(r->ci, enc);
+    if (!(r->dec = avcodec_alloc_context3(dec)))
+        return PARKE_ERR(ENOMEM);
+    int64_t rate = r->s->bitrate;
+    int ret = open_encoder(r, enc, w, h, rate);
+    /* x264's second pass refuses a rate below its estimate of the minimum the
+     * first pass allows: step up to the lowest it takes, so that the row shows
+     * that rate as not reached instead of no result at all */
+    while (ret == PARKE_ERR_UNSUPPORTED && r->pass == 2 && !strcmp(r->ci->alias, "x264") &&
+           rate < 100000000) {
+        rate += rate / 8 + 1;
+        ret = open_encoder(r, enc, w, h, rate);
+    }
+    if (ret < 0) {
         snprintf(r->err, r->errlen, "%s: the encoder does not open at %lld bit/s", r->ci->encoder,
                  (long long)r->s->bitrate);
-        return PARKE_ERR_UNSUPPORTED;
+        return ret;
     }
+    r->res->opened_bitrate = rate;
+    AVCodecContext *c = r->enc;
     snprintf(r->res->encoder, sizeof(r->res->encoder), "%s", enc->name);
     snprintf(r->res->decoder, sizeof(r->res->decoder), "%s", dec->name);
     if (c->extradata_size > 0 && (c->flags & AV_CODEC_FLAG_GLOBAL_HEADER))

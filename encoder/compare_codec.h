@@ -12,6 +12,9 @@
  *                    bufsize = one second
  * "best" settings: two passes, good quality (libaom usage=good cpu-used=2,
  * libvpx deadline=good cpu-used=1, x264 preset=veryslow), average bitrate.
+ * x264's second pass refuses a target under its estimate of the lowest rate
+ * the first pass allows; it is then opened at the lowest rate it takes (in
+ * steps of 1/8), which the result reports.
  *
  * Bitrate counts all bytes the encoder produced (every packet, headers and
  * the first keyframe included, plus extradata when there is any) over the
@@ -65,6 +68,8 @@ typedef struct ParkeCompareResult {
     int64_t decoded;          /* frames the decoder returned (< frames when dropped) */
     uint64_t bytes;           /* all bytes produced */
     double actual_bitrate;    /* bytes * 8 / duration, bits/s */
+    int64_t opened_bitrate;   /* the rate the encoder was opened at: the target, or above it
+                                 when x264's second pass refuses the target as too low */
     int reached;              /* actual_bitrate <= tolerance * target */
     double enc_fps, dec_fps;  /* frames per second of CPU time (this thread; one thread) */
 } ParkeCompareResult;

@@ -417,6 +417,9 @@ static int run_comparison(const ClipRun *cr, const Options *o, const char *codec
         return ret;
     row->bytes = res.bytes;
     row->actual = res.actual_bitrate;
+    if (res.opened_bitrate > rate)
+        snprintf(row->note, sizeof(row->note), "%s refuses the target: opened at %.2f kbit/s", res.encoder,
+                 res.opened_bitrate / 1000.0);
     row->enc_fps = res.enc_fps;
     row->dec_fps = res.dec_fps;
     return 0;
@@ -485,9 +488,14 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
                  manual);
     else if (!rate)
         snprintf(row->note, sizeof(row->note), "parke-enc has no --bitrate: its own rate");
-    else if (!row->reached)
-        snprintf(row->note, sizeof(row->note), "target not reached: lowest reached %.2f kbit/s",
-                 row->actual / 1000);
+    else if (!row->reached) {
+        char why[sizeof(row->note)];
+        snprintf(why, sizeof(why), "%s", row->note);
+        snprintf(row->note, sizeof(row->note), "target not reached: lowest reached %.2f kbit/s%s%s",
+                 row->actual / 1000, why[0] ? " (" : "", why[0] ? why : "");
+        if (why[0])
+            snprintf(row->note + strlen(row->note), sizeof(row->note) - strlen(row->note), ")");
+    }
     if (m.strip && m.strip->data[0])
         snprintf(cr->strip_label[cr->nstrip++], sizeof(cr->strip_label[0]), "%s\n%.2f kbit/s\n%.2f dB, SSIM %.3f",
                  codec, row->actual / 1000, row->psnr_y, row->ssim);

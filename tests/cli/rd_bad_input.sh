@@ -39,6 +39,12 @@ rows=$(tail -n +2 "$tmp/out/rd.csv" | wc -l)
 grep -q '^grid_bbaf2n,av1,20000,' "$tmp/out/rd.csv" || fail "no av1 20k row"
 grep -q '^grid_bbaf2n,x264,30000,.*,12,' "$tmp/out/rd.csv" || fail "no x264 30k row of 12 frames"
 grep -q '| grid_bbaf2n | x264 | 30.00 |' "$tmp/out/rd.md" || fail "rd.md has no x264 row"
+# x264's second pass refuses a target under its estimated minimum: the row is
+# there, not reached, with the rate it reached and why
+"$rd" "$clip" --frames 12 --rates 2k --codecs x264 --best -o "$tmp/best" --quiet 2>"$tmp/err" ||
+    fail "x264 --best at 2 kbit/s: exit $? ($(cat "$tmp/err"))"
+grep -q '^grid_bbaf2n,x264,2000,[0-9.]*,0,12,.*target not reached: lowest reached [0-9.]* kbit/s (libx264 refuses the target: opened at' \
+    "$tmp/best/rd.csv" || fail "x264 --best at 2 kbit/s: no row saying so: $(cat "$tmp/best/rd.csv")"
 for p in psnr ssim strip; do
     f=$tmp/out/grid_bbaf2n-$p.png
     [ "$(head -c 4 "$f" 2>/dev/null | tail -c 3)" = PNG ] || fail "$f is not a PNG"
