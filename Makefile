@@ -9,7 +9,7 @@ CMAKE_FLAGS ?=
 PKGS = cmake make gcc clang pkg-config ffmpeg \
        libavcodec-dev libavformat-dev libswscale-dev libavutil-dev \
        libpng-dev libxml2-dev libcmocka-dev libv4l-dev libcairo2-dev \
-       libdlib-data opencv-data
+       libdlib-data opencv-data libsdl2-dev
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 

@@ -31,6 +31,7 @@
 #include <unistd.h>
 
 #include "call.h"
+#include "call_window.h"
 #include "channel.h"
 #include "live.h"
 #include "metrics.h"
@@ -43,12 +44,13 @@
 #include "transport.h"
 
 #define RING 512                /* pictures kept for comparison (about 20 s at 25 fps) */
+#define CALL_KEY_WINDOW 8       /* frames the live encoder looks at for the first keyframe */
 
 typedef struct Options {
     const char *input, *photo, *landmarks, *script, *out, *listen, *connect, *channel, *back;
     int testface, tf_w, tf_h;
     int texture_bytes, group, absolute_interval, copies, no_back;
-    int compare, summary, quiet, verbose;
+    int compare, summary, quiet, verbose, window;
     int64_t copy_rate;          /* --copy-rate, -1: a quarter of the channel rate */
     double wait_s, idle_s, max_s;
     int64_t frames_hint;        /* --frames: the receiver pads to this many */
@@ -73,6 +75,10 @@ typedef struct Source {
     int32_t au[PARKE_MAX_UNITS];
     const ParkePicture *pic;    /* the input picture of the last frame, or NULL */
     int64_t index;              /* frame number of the last frame */
+    int64_t first;              /* clip: input index of frame 0 (the first face) */
+    int64_t ready;              /* the last frame could go out when frame `ready` was
+                                 * captured (later than its own number while the
+                                 * keyframe window held it back) */
 } Source;
 
 static int script_open(Source *src, const Options *o, char *err, size_t errlen)
@@ -109,6 +115,10 @@ static int live_open(Source *src, const Options *o, char *err, size_t errlen)
 {
     ParkeLiveSettings ls;
     parke_live_default_settings(&ls);
+    /* a file takes the best keyframe of 2 s; a call cannot wait that long
+     * before its first frame (on fgnet_franck the best of 8 frames scores
+     * 0.267, of 50 frames 0.277) */
+    ls.key.window = CALL_KEY_WINDOW;
     int ret = parke_live_open(&src->live, o->input, NULL, &ls, err, errlen);
     if (ret < 0)
         return ret;
@@ -120,7 +130,9 @@ static int live_open(Source *src, const Options *o, char *err, size_t errlen)
                                           .keyframe = k->pic, .key_pose = k->pose, .key_au = k->au,
                                           .rate_num = mi->rate_num, .rate_den = mi->rate_den };
             src->have_key = 1;
-            src->index = src->lf.index - 1;
+            src->first = src->lf.index;
+            src->index = -1;
+            src->ready = parke_live_frames_read(src->live) - 1 - src->first;
             return 0;
         }
     }
@@ -177,15 +189,18 @@ static int source_next(Source *src, ParkeStreamFrame *f, char *err, size_t errle
         if (src->next >= src->script.nframes)
             return PARKE_ERR_EOF;
         script_frame(src, f);
-        src->index++;
+        src->ready = ++src->index;
         return 0;
     }
-    if (src->index >= src->lf.index) {     /* the keyframe's own frame was taken already */
+    if (src->index >= 0) {      /* the keyframe's own frame was read by live_open */
         int ret = parke_live_next(src->live, &src->lf, err, errlen);
         if (ret < 0)
             return ret;
     }
-    src->index = src->lf.index;
+    src->index = src->lf.index - src->first;
+    src->ready = parke_live_frames_read(src->live) - 1 - src->first;
+    if (src->ready < src->index)
+        src->ready = src->index;
     src->pic = src->lf.pic;
     if (src->lf.flags & PARKE_LIVE_FACE) {
         f->pose = src->lf.pose;
@@ -278,8 +293,10 @@ static int write_png(Output *out, const ParkePicture *pic)
 static int output_picture(Output *out, const ParkePicture *pic, int rate_num, int rate_den)
 {
     char err[256];
-    if (!out->path)
+    if (!out->path) {
+        out->written++;         /* counted all the same (--window, --summary only) */
         return 0;
+    }
     if (!out->png && !out->y4m &&
         parke_y4m_open(&out->y4m, out->path, pic->w, pic->h, rate_num, rate_den, err,
                        sizeof(err)) < 0) {
@@ -355,6 +372,8 @@ typedef struct Call {
     Ring src, recon;
     Quality q_src, q_recon;
     Output out;
+    CallWindow *win;            /* --window */
+    int window_failed;
     Latency lat;
     uint64_t rx_bytes, rx_bytes_mark, tx_bytes;
     int64_t next_status;
@@ -449,6 +468,23 @@ static int wire_back(void *opaque, const uint8_t *p, size_t n)
     return ret < 0 && ret != PARKE_ERR(EPIPE) ? ret : 0;
 }
 
+/* --window: open it on the first picture, then show each one. */
+static int window_frame(Call *c, const ParkePicture *pic, int64_t now)
+{
+    char err[256];
+    if (!c->o->window)
+        return 0;
+    if (!c->win && call_window_open(&c->win, "parke-call", pic->w, pic->h, err, sizeof(err)) < 0) {
+        fprintf(stderr, "\nparke-call: %s\n", err);
+        c->window_failed = 1;
+        return PARKE_ERR(EIO);
+    }
+    int ret = call_window_show(c->win, pic, now);
+    if (call_window_closed(c->win))
+        stop = 1;               /* the user closed the window: the call ends */
+    return ret;
+}
+
 static int frame_cb(void *opaque, const ParkePicture *pic, const ParkeFrameInfo *info, int64_t now)
 {
     Call *c = opaque;
@@ -472,7 +508,8 @@ static int frame_cb(void *opaque, const ParkePicture *pic, const ParkeFrameInfo 
         quality_add(&c->q_src, ring_get(c->script_source ? &c->recon : &c->src, n), pic);
         quality_add(&c->q_recon, ring_get(&c->recon, n), pic);
     }
-    return output_frame(&c->out, n, pic, c->rate_num, c->rate_den);
+    int ret = output_frame(&c->out, n, pic, c->rate_num, c->rate_den);
+    return ret < 0 ? ret : window_frame(c, pic, now);
 }
 
 /* A packet arrived for the receiver (from the channel or the socket). */
@@ -494,9 +531,11 @@ static int local_step(Call *c)
     int n, ret = 0;
     while (ret >= 0 && (n = parke_channel_recv(c->fwd, c->now, p, sizeof(p), NULL)) > 0)
         ret = to_receiver(c, p, (size_t)n);
-    while (ret >= 0 && (n = parke_channel_recv(c->back, c->now, p, sizeof(p), NULL)) > 0)
+    /* (before the sender opens, while the keyframe is chosen, requests find
+     * nobody to answer them) */
+    while (ret >= 0 && (n = parke_channel_recv(c->back, c->now, p, sizeof(p), NULL)) > 0 && c->cs)
         ret = parke_call_sender_back(c->cs, c->now, p, (size_t)n);
-    if (ret >= 0)
+    if (ret >= 0 && c->cs)
         ret = parke_call_sender_poll(c->cs, c->now);
     if (ret >= 0)
         ret = parke_call_receiver_poll(c->cr, c->now);
@@ -539,6 +578,11 @@ static int local_quiet(const Call *c)
 }
 
 /* ---- the two ends ---- */
+
+static int64_t frame_us(const Source *src)
+{
+    return (int64_t)1000000 * src->in.rate_den / src->in.rate_num;
+}
 
 static int open_sender(Call *c, Source *src, char *err, size_t errlen)
 {
@@ -596,30 +640,45 @@ static int open_channels(Call *c, int both, char *err, size_t errlen)
     return parke_channel_open(&c->back, &bs);
 }
 
-/* The next frame into the sender at c->now; 1 at the end of the input. */
-static int send_frame(Call *c, Source *src, char *err, size_t errlen)
+/* The next frame from the source; 1 at the end of the input.  It goes out
+ * at frame_time(). */
+static int next_frame(Call *c, Source *src, ParkeStreamFrame *f, char *err, size_t errlen)
 {
-    ParkeStreamFrame f;
-    int ret = source_next(src, &f, err, errlen);
-    if (ret == PARKE_ERR_EOF || (c->o->max_s > 0 && c->now >= c->o->max_s * 1e6))
+    int ret = source_next(src, f, err, errlen);
+    if (ret == PARKE_ERR_EOF || (c->o->max_s > 0 && c->sent * c->frame_us >= c->o->max_s * 1e6))
         return 1;
-    if (ret < 0)
-        return ret;
+    return ret;
+}
+
+/* When the frame source_next gave last is there to send: its capture, or
+ * the capture of the frame that ended the keyframe window holding it. */
+static int64_t frame_time(const Source *src, int64_t frame_us)
+{
+    return src->ready * frame_us;
+}
+
+/* That frame into the sender at c->now. */
+static int send_frame(Call *c, Source *src, const ParkeStreamFrame *f)
+{
     if (c->o->compare && src->pic)
         ring_put(&c->src, c->sent, src->pic);
     c->sent++;
-    return parke_call_sender_frame(c->cs, c->now, &f);
+    return parke_call_sender_frame(c->cs, c->now, f);
 }
 
 static int run_local(Call *c, Source *src, char *err, size_t errlen)
 {
+    /* the clock starts with the capture of frame 0; the setup goes out when
+     * the keyframe has been chosen */
     int ret = open_channels(c, 1, err, errlen);
-    if (ret >= 0 && (ret = open_receiver(c)) >= 0)
+    if (ret >= 0 && (ret = open_receiver(c)) >= 0 &&
+        (ret = local_advance(c, frame_time(src, frame_us(src)))) >= 0)
         ret = open_sender(c, src, err, errlen);
     while (ret >= 0 && !stop) {
-        if ((ret = local_advance(c, c->sent * c->frame_us)) < 0)
-            break;
-        if ((ret = send_frame(c, src, err, errlen)) != 0)
+        ParkeStreamFrame f;
+        if ((ret = next_frame(c, src, &f, err, errlen)) != 0 ||
+            (ret = local_advance(c, frame_time(src, c->frame_us))) < 0 ||
+            (ret = send_frame(c, src, &f)) < 0)
             break;
     }
     if (ret >= 0)
@@ -695,13 +754,17 @@ static int run_connect(Call *c, Source *src, char *err, size_t errlen)
     int ret = open_transport(c, c->o->connect, PARKE_TRANSPORT_CONNECT);
     if (ret >= 0)
         ret = open_channels(c, 0, err, errlen);
+    /* the clock starts with the capture of frame 0: the keyframe window
+     * (analysed before the call began) is behind us already */
+    int64_t start = clock_us() - frame_time(src, frame_us(src));
+    c->now = clock_us() - start;
     if (ret >= 0)
         ret = open_sender(c, src, err, errlen);
-    int64_t start = clock_us();     /* the call starts with the setup sent */
     while (ret >= 0 && !stop) {
-        if ((ret = sender_wait(c, start, c->sent * c->frame_us)) < 0)
-            break;
-        if ((ret = send_frame(c, src, err, errlen)) != 0)
+        ParkeStreamFrame f;
+        if ((ret = next_frame(c, src, &f, err, errlen)) != 0 ||
+            (ret = sender_wait(c, start, frame_time(src, c->frame_us))) < 0 ||
+            (ret = send_frame(c, src, &f)) < 0)
             break;
     }
     if (ret >= 0)
@@ -883,6 +946,8 @@ static void usage(FILE *f)
         "  --back SPEC           the way back (default: the same rate and delay, no loss)\n"
         "  URL                   udp://A.B.C.D:PORT or tcp://A.B.C.D:PORT\n"
         "  -o OUT                received video: .y4m, - (stdout) or a PNG pattern out%%04d.png\n"
+        "  --window              show the received video (SDL2; in one process the call then\n"
+        "                        plays in real time; closing the window ends the call)\n"
         "  --texture-bytes N     keyframe size (default: 0.6 s of the link rate, 300..2048)\n"
         "  --group N             frames per packet (default 5)\n"
         "  --absolute-interval N a sync point every N frames (default 50; 0: only on request)\n"
@@ -932,6 +997,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'S': o->summary = 1; return 0;
     case 'q': o->quiet = 1; return 0;
     case 'v': o->verbose = 1; return 0;
+    case 'W': o->window = 1; return 0;
     case 'z':
         if (sscanf(arg, "%dx%d", &o->tf_w, &o->tf_h) == 2 && o->tf_w >= 64 && o->tf_h >= 64 &&
             o->tf_w <= 4096 && o->tf_h <= 4096)
@@ -971,8 +1037,19 @@ static int check_options(Options *o)
         fprintf(stderr, "parke-call: --testface and --photo need --script (and --photo --landmarks)\n");
         return -1;
     }
-    if (!o->connect && !o->out && !o->summary) {
-        fprintf(stderr, "parke-call: need -o OUT (or --summary) (--help)\n");
+    if (!o->connect && !o->out && !o->summary && !o->window) {
+        fprintf(stderr, "parke-call: need -o OUT, --window or --summary (--help)\n");
+        return -1;
+    }
+    if (o->window && o->connect) {
+        fprintf(stderr, "parke-call: --window shows what a receiver gets: not with --connect\n");
+        return -1;
+    }
+    if (o->window && !call_window_available()) {
+        char err[256];
+        CallWindow *w;
+        call_window_open(&w, "", 16, 16, err, sizeof(err));
+        fprintf(stderr, "parke-call: %s\n", err);
         return -1;
     }
     if (o->compare && (o->listen || o->connect)) {
@@ -1007,7 +1084,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "absolute-interval", 1, 0, 'a' }, { "copies", 1, 0, 'k' }, { "copy-rate", 1, 0, 'R' },
         { "no-back-channel", 0, 0, 'n' }, { "compare", 0, 0, 'm' }, { "frames", 1, 0, 'N' },
         { "wait", 1, 0, 'w' }, { "idle", 1, 0, 'I' }, { "max-time", 1, 0, 'M' },
-        { "summary", 0, 0, 'S' }, { "quiet", 0, 0, 'q' }, { "verbose", 0, 0, 'v' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
+        { "summary", 0, 0, 'S' }, { "quiet", 0, 0, 'q' }, { "verbose", 0, 0, 'v' }, { "window", 0, 0, 'W' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
     o->tf_w = 360;
@@ -1080,7 +1157,7 @@ int main(int argc, char **argv)
     if (ret >= 0) {
         ret = o.listen ? run_listen(c) : o.connect ? run_connect(c, &src, err, sizeof(err))
                                                   : run_local(c, &src, err, sizeof(err));
-        if (ret < 0 && ret != PARKE_ERR(ETIMEDOUT))
+        if (ret < 0 && ret != PARKE_ERR(ETIMEDOUT) && !c->window_failed)
             fprintf(stderr, "\nparke-call: %s\n", err[0] ? err : parke_strerror(ret));
     }
     if (ret >= 0)
@@ -1103,6 +1180,9 @@ int main(int argc, char **argv)
     ring_free(&c->src);
     ring_free(&c->recon);
     parke_picture_free(&c->out.last);
+    if (c->win && !o.quiet)
+        fprintf(stderr, "parke-call: window: %lld frames shown\n", (long long)call_window_frames(c->win));
+    call_window_close(&c->win);
     free(c->lat.ms);
     free(c);
     return ret < 0 ? 1 : 0;
