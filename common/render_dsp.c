@@ -58,6 +58,65 @@ static uint8_t fill_at(const ParkePlane *p, int x, int y)
     return (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v);
 }
 
+/* Nothing of the span [x0, x0 + n) needs a clamp: the depth inside
+ * +-PARKE_DEPTH_LIMIT, the depth test's texels (u, v >> tshift) inside the
+ * padded map, the bilinear taps inside the texture.  The values are affine
+ * along the span, so checking both ends is enough. */
+static int span_plain(const ParkeHeadSpan *c, int64_t z, int64_t gz, int64_t u, int64_t gu,
+                      int64_t v, int64_t gv, int n, int tshift)
+{
+    int64_t z1 = z + gz * (n - 1);
+    if (z < -PARKE_DEPTH_LIMIT || z > PARKE_DEPTH_LIMIT || z1 < -PARKE_DEPTH_LIMIT ||
+        z1 > PARKE_DEPTH_LIMIT)
+        return 0;
+    if (!c->seen_possible)
+        return 1;
+    int64_t tx0 = u >> tshift, ty0 = v >> tshift;
+    int64_t tx1 = (u + gu * (n - 1)) >> tshift, ty1 = (v + gv * (n - 1)) >> tshift;
+    if (tx0 < -1 || tx1 < -1 || tx0 > c->dw || tx1 > c->dw || ty0 < -1 || ty1 < -1 ||
+        ty0 > c->dh || ty1 > c->dh)
+        return 0;
+    return parke_span_inside(c->tex[0], u, v, gu, gv, n);
+}
+
+/*
+ * The head kernel without clamps (span_plain): z-buffer test, then the
+ * texture where the keyframe saw the surface, else the fill colour.  nplanes
+ * 1: luma (texels are the depth map's, depth Q17); 2: Cb and Cr (a chroma
+ * texel is two depth-map texels, depth Q16).  Same bytes as the general loop.
+ */
+static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u,
+                                   int64_t v, int64_t zk, const int nplanes)
+{
+    const int64_t gz = c->z.gx, gu = c->u.gx, gv = c->v.gx, gzk = c->zk.gx;
+    const int tshift = nplanes == 1 ? 16 : 15;
+    int32_t *zb = c->zbuf + y * c->zstride;
+    uint8_t *d0 = c->dst[0] + y * c->dst_stride;
+    uint8_t *d1 = nplanes == 2 ? c->dst[1] + y * c->dst_stride : NULL;
+    const uint8_t *p0 = c->tex[0]->data, *p1 = c->tex[1]->data;
+    const ptrdiff_t st = c->tex[0]->stride, ds = c->dstride;
+    const int32_t *dm = c->dmax + ds + 1;
+    const int64_t tol = c->tol;
+    for (int x = x0; x < x1; x++, z += gz, u += gu, v += gv, zk += gzk) {
+        int32_t zi = (int32_t)z;
+        if (zi >= zb[x])
+            continue;
+        zb[x] = zi;
+        if (c->seen_possible &&
+            (nplanes == 1 ? zk : 2 * zk) - tol <= dm[(v >> tshift) * ds + (u >> tshift)]) {
+            d0[x] = parke_sample_inside(p0, st, u - 32768, v - 32768);
+            if (nplanes == 2)
+                d1[x] = parke_sample_inside(p1, st, u - 32768, v - 32768);
+            continue;
+        }
+        if (!c->fill_ready)
+            parke_head_fill_init(c);
+        d0[x] = fill_at(&c->fill[0], x, y);
+        if (nplanes == 2)
+            d1[x] = fill_at(&c->fill[1], x, y);
+    }
+}
+
 static void head_span_luma(void *vc, int y, int x0, int x1)
 {
     ParkeHeadSpan *c = vc;
@@ -65,6 +124,10 @@ static void head_span_luma(void *vc, int y, int x0, int x1)
     int64_t u = parke_plane_at(&c->u, x0, y), gu = c->u.gx;
     int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
     int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
+    if (span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 16)) {
+        head_span_plain(c, y, x0, x1, z, u, v, zk, 1);
+        return;
+    }
     int32_t *zb = c->zbuf + y * c->zstride;
     uint8_t *d = c->dst[0] + y * c->dst_stride;
     for (int x = x0; x < x1; x++, z += gz, u += gu, v += gv, zk += gzk) {
@@ -89,6 +152,10 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     int64_t u = parke_plane_at(&c->u, x0, y), gu = c->u.gx;
     int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
     int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
+    if (span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 15)) {
+        head_span_plain(c, y, x0, x1, z, u, v, zk, 2);
+        return;
+    }
     int32_t *zb = c->zbuf + y * c->zstride;
     uint8_t *d0 = c->dst[0] + y * c->dst_stride, *d1 = c->dst[1] + y * c->dst_stride;
     for (int x = x0; x < x1; x++, z += gz, u += gu, v += gv, zk += gzk) {
