@@ -7,10 +7,12 @@
 #include "live_internal.h"
 #include "project.h"
 
+/* CPU time of this thread: the stages run on it alone, and on a loaded
+ * machine wall time measures the other processes too. */
 static double now(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 

@@ -102,7 +102,7 @@ typedef struct ParkeLiveFrame {
     ParkeRefineStats refine;
     float lm[PARKE_NUM_LANDMARKS][2];  /* the tracked (filtered) landmarks */
     double fit_rms_px;           /* landmark fit error */
-    double t_track, t_fit, t_refine;   /* seconds spent in each stage */
+    double t_track, t_fit, t_refine;   /* CPU seconds of each stage */
 } ParkeLiveFrame;
 
 typedef struct ParkeLiveKeyframe {

@@ -4,8 +4,10 @@
 #include <string.h>
 
 #include "fit_internal.h"
+#include "project.h"
 #include "refine_abs.h"
 #include "render.h"
+#include "render_region.h"
 
 #define NPOSE 6
 #define MAXP (NPOSE + PARKE_REFINE_MAX_AUS)
@@ -17,9 +19,18 @@ struct ParkeRefiner {
     const ParkeModel *model;
     ParkePicture scratch;
     int have_key;
+    int box[4];             /* bounding box of the compared pixels (l, t, r, b exclusive) */
     int32_t *idx;           /* offsets of the compared pixels in the luma plane */
     float *ref, *res0, *res1, *jac;   /* camera values, residuals, Jacobian (P x N) */
+    float *tmp;             /* N floats of scratch */
+    uint16_t *xy;           /* column and row of each compared pixel */
     size_t cap;
+    /* where each unit can change the picture: the vertices of the triangles it
+     * moves (foot[foot_first[u] .. foot_first[u + 1]]), and screen scratch */
+    uint32_t *foot, foot_first[PARKE_MAX_UNITS + 1];
+    int32_t focal;
+    ParkeVec3i *def;
+    ParkeScreenVertex *scr[2];
 };
 
 /* One parameter being refined: where it lives and its scale. */
@@ -29,6 +40,7 @@ typedef struct Param {
     double h;               /* finite-difference step, fixed-point units */
     double sigma;           /* prior deviation, fixed-point units */
     int32_t start;
+    int unit;               /* the AU, or -1 for a pose parameter */
 } Param;
 
 typedef struct Work {
@@ -59,6 +71,7 @@ int parke_refiner_new(ParkeRefiner **out, const ParkeRefineSettings *s)
         s = &def;
     }
     if (s->iterations < 0 || s->iterations > 20 || s->subsample < 1 || s->subsample > 4 ||
+
         !(s->prior >= 0) || !(s->min_gain >= 0) || (s->aus && strlen(s->aus) >= 256))
         return PARKE_ERR(EINVAL);
     ParkeRefiner *r = calloc(1, sizeof(*r));
@@ -91,8 +104,67 @@ void parke_refiner_free(ParkeRefiner **pr)
     free(r->res0);
     free(r->res1);
     free(r->jac);
+    free(r->tmp);
+    free(r->xy);
+    free(r->foot);
+    free(r->def);
+    free(r->scr[0]);
+    free(r->scr[1]);
     free(r);
     *pr = NULL;
+}
+
+/* For every AU, the vertices of the triangles with a vertex it displaces:
+ * a pixel whose value the unit changes is covered by one of these triangles
+ * before or after the change. */
+static int unit_footprints(ParkeRefiner *r, const ParkeModel *m)
+{
+    int nau = parke_model_num_aus(m);
+    free(r->foot);
+    free(r->def);
+    free(r->scr[0]);
+    free(r->scr[1]);
+    size_t cap = 0;
+    for (int u = 0; u < nau; u++)
+        cap += (size_t)m->units[u].count * 8 + 3;   /* a grown estimate, checked below */
+    uint8_t *moved = calloc(m->nverts, 2);
+    r->foot = malloc(cap * sizeof(*r->foot));
+    r->def = malloc(m->nverts * sizeof(*r->def));
+    r->scr[0] = malloc(m->nverts * sizeof(*r->scr[0]));
+    r->scr[1] = malloc(m->nverts * sizeof(*r->scr[1]));
+    int ret = moved && r->foot && r->def && r->scr[0] && r->scr[1] ? 0 : PARKE_ERR(ENOMEM);
+    uint8_t *in = moved + m->nverts;
+    size_t n = 0;
+    for (int u = 0; u < nau && ret == 0; u++) {
+        r->foot_first[u] = (uint32_t)n;
+        memset(moved, 0, (size_t)m->nverts * 2);
+        for (uint32_t k = 0; k < m->units[u].count; k++)
+            if (m->units[u].d[k].vertex < m->nverts)
+                moved[m->units[u].d[k].vertex] = 1;
+        for (uint32_t t = 0; t < m->ntris; t++) {
+            const uint16_t *v = m->tris[t].v;
+            if (moved[v[0]] || moved[v[1]] || moved[v[2]])
+                in[v[0]] = in[v[1]] = in[v[2]] = 1;
+        }
+        for (uint32_t v = 0; v < m->nverts && ret == 0; v++) {
+            if (!in[v])
+                continue;
+            if (n == cap) {
+                cap *= 2;
+                uint32_t *f = realloc(r->foot, cap * sizeof(*f));
+                if (!f) {
+                    ret = PARKE_ERR(ENOMEM);
+                    break;
+                }
+                r->foot = f;
+            }
+            r->foot[n++] = v;
+        }
+    }
+    for (int u = nau; u <= PARKE_MAX_UNITS; u++)
+        r->foot_first[u] = (uint32_t)n;
+    free(moved);
+    return ret;
 }
 
 int parke_refiner_set_keyframe(ParkeRefiner *r, const ParkeModel *model,
@@ -109,6 +181,9 @@ int parke_refiner_set_keyframe(ParkeRefiner *r, const ParkeModel *model,
             return ret;
     }
     r->model = model;
+    r->focal = focal;
+    if ((ret = unit_footprints(r, model)) < 0)
+        return ret;
     r->have_key = 1;
     return 0;
 }
@@ -123,18 +198,23 @@ static int reserve(ParkeRefiner *r, size_t n)
     free(r->res0);
     free(r->res1);
     free(r->jac);
+    free(r->tmp);
+    free(r->xy);
     r->idx = malloc(n * sizeof(*r->idx));
+    r->tmp = malloc(n * sizeof(*r->tmp));
+    r->xy = malloc(n * 2 * sizeof(*r->xy));
     r->ref = malloc(n * sizeof(*r->ref));
     r->res0 = malloc(n * sizeof(*r->res0));
     r->res1 = malloc(n * sizeof(*r->res1));
     r->jac = malloc(n * MAXP * sizeof(*r->jac));
-    r->cap = r->idx && r->ref && r->res0 && r->res1 && r->jac ? n : 0;
+    r->cap = r->idx && r->ref && r->res0 && r->res1 && r->jac && r->tmp && r->xy ? n : 0;
     return r->cap ? 0 : PARKE_ERR(ENOMEM);
 }
 
 static void add_param(Work *w, int32_t *p, int32_t lo, int32_t hi, double h, double sigma)
 {
     Param *q = &w->par[w->np++];
+    q->unit = p >= w->au && p < w->au + PARKE_MAX_UNITS ? (int)(p - w->au) : -1;
     q->p = p;
     q->lo = lo;
     q->hi = hi;
@@ -178,18 +258,56 @@ static int32_t clamp_param(const Param *q, double v)
     return (int32_t)lrint(v);
 }
 
-/* Render the working parameters; residuals into res; returns the SSE. */
-static double render_residual(ParkeRefiner *r, Work *w, float *res)
+/* Render the working parameters (the luma in the compared pixels' box only);
+ * residuals into res; returns the SSE.  With `part` (a box inside r->box)
+ * only that box is drawn, and the pixels outside it keep res0's residuals:
+ * the change drawn cannot reach them. */
+static double render_residual(ParkeRefiner *r, Work *w, float *res, const int *part)
 {
-    if (parke_renderer_draw(r->ren, &w->pose, w->au, w->nau, &r->scratch) < 0)
+    if (parke_renderer_draw_luma_box(r->ren, &w->pose, w->au, w->nau, part ? part : r->box,
+                                     &r->scratch) < 0)
         return INFINITY;
     const uint8_t *y = r->scratch.data[0];
     double sse = 0;
     for (long i = 0; i < w->n; i++) {
-        res[i] = (float)y[r->idx[i]] - r->ref[i];
+        int in = !part || (r->xy[2 * i] >= part[0] && r->xy[2 * i] < part[2] &&
+                           r->xy[2 * i + 1] >= part[1] && r->xy[2 * i + 1] < part[3]);
+        res[i] = in ? (float)y[r->idx[i]] - r->ref[i] : r->res0[i];
         sse += (double)res[i] * res[i];
     }
     return sse;
+}
+
+/* The box (within r->box) of the pixels that unit u can change between the
+ * working point's vertices (r->scr[0]) and the current w->au (r->scr[1]):
+ * its footprint triangles' vertices before and after, one pixel more. */
+static int unit_box(ParkeRefiner *r, const Work *w, int u, int box[4])
+{
+    parke_deform(r->model, w->au, w->nau, r->def);
+    if (parke_project(r->def, (int)r->model->nverts, &w->pose, r->focal, r->scr[1]) < 0)
+        return -1;
+    int32_t x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+    for (uint32_t k = r->foot_first[u]; k < r->foot_first[u + 1]; k++) {
+        for (int s = 0; s < 2; s++) {
+            const ParkeScreenVertex *v = &r->scr[s][r->foot[k]];
+            x0 = v->x < x0 ? v->x : x0, x1 = v->x > x1 ? v->x : x1;
+            y0 = v->y < y0 ? v->y : y0, y1 = v->y > y1 ? v->y : y1;
+        }
+    }
+    const int *b = r->box;
+    if (x0 > x1) {
+        box[0] = box[2] = b[0], box[1] = box[3] = b[1];   /* moves nothing */
+        return 0;
+    }
+    int sub = PARKE_SUBPIXEL_FRAC;
+    int c0 = (x0 >> sub) - 1, c1 = (x1 >> sub) + 2, r0 = (y0 >> sub) - 1, r1 = (y1 >> sub) + 2;
+    box[0] = c0 > b[0] ? c0 : b[0], box[2] = c1 < b[2] ? c1 : b[2];
+    box[1] = r0 > b[1] ? r0 : b[1], box[3] = r1 < b[3] ? r1 : b[3];
+    if (box[2] < box[0])
+        box[2] = box[0];
+    if (box[3] < box[1])
+        box[3] = box[1];
+    return 0;
 }
 
 static double prior_cost(const ParkeRefiner *r, const Work *w)
@@ -204,8 +322,12 @@ static double prior_cost(const ParkeRefiner *r, const Work *w)
 
 /* Forward-difference Jacobian at the working point (residuals res0);
  * backward at an upper bound.  Returns renders done, or -1. */
-static int jacobian(ParkeRefiner *r, Work *w, double *hstep)
+static int jacobian(ParkeRefiner *r, Work *w)
 {
+    int renders = 0;
+    parke_deform(r->model, w->au, w->nau, r->def);
+    if (parke_project(r->def, (int)r->model->nverts, &w->pose, r->focal, r->scr[0]) < 0)
+        return -1;
     for (int j = 0; j < w->np; j++) {
         Param *q = &w->par[j];
         int32_t keep = *q->p;
@@ -213,17 +335,36 @@ static int jacobian(ParkeRefiner *r, Work *w, double *hstep)
         if (keep + h > q->hi)
             h = -h;
         *q->p = clamp_param(q, keep + h);
-        hstep[j] = *q->p - keep;
-        double sse = hstep[j] != 0 ? render_residual(r, w, r->res1) : 0;
+        double step = *q->p - keep;
+        int part[4];
+        if (step != 0 && q->unit >= 0 && unit_box(r, w, q->unit, part) < 0)
+            return -1;
+        double sse = step != 0 ? render_residual(r, w, r->res1, q->unit >= 0 ? part : NULL) : 0;
+        renders += step != 0;
         *q->p = keep;
         if (!isfinite(sse))
             return -1;
         float *col = r->jac + (size_t)j * w->n;
-        float inv = hstep[j] != 0 ? (float)(1 / hstep[j]) : 0;
+        float inv = step != 0 ? (float)(1 / step) : 0;
         for (long i = 0; i < w->n; i++)
-            col[i] = hstep[j] != 0 ? (r->res1[i] - r->res0[i]) * inv : 0;
+            col[i] = step != 0 ? (r->res1[i] - r->res0[i]) * inv : 0;
     }
-    return w->np;
+    return renders;
+}
+
+/* Sum of a[i] b[i] in double with four running sums: one sum is a chain of
+ * dependent additions that takes most of a refinement's arithmetic time. */
+static double dot(const float *a, const float *b, long n)
+{
+    double s[4] = { 0, 0, 0, 0 };
+    long i = 0;
+    for (; i + 4 <= n; i += 4) {
+        for (int k = 0; k < 4; k++)
+            s[k] += (double)a[i + k] * b[i + k];
+    }
+    for (; i < n; i++)
+        s[0] += (double)a[i] * b[i];
+    return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
 /* Normal equations of the photometric term plus the prior, in the
@@ -233,17 +374,9 @@ static void normal_equations(const ParkeRefiner *r, const Work *w, double *a, do
     int np = w->np;
     for (int j = 0; j < np; j++) {
         const float *cj = r->jac + (size_t)j * w->n;
-        double s = 0;
-        for (long i = 0; i < w->n; i++)
-            s += (double)cj[i] * r->res0[i];
-        g[j] = s;
-        for (int k = 0; k <= j; k++) {
-            const float *ck = r->jac + (size_t)k * w->n;
-            double t = 0;
-            for (long i = 0; i < w->n; i++)
-                t += (double)cj[i] * ck[i];
-            a[j * np + k] = a[k * np + j] = t;
-        }
+        g[j] = dot(cj, r->res0, w->n);
+        for (int k = 0; k <= j; k++)
+            a[j * np + k] = a[k * np + j] = dot(cj, r->jac + (size_t)k * w->n, w->n);
         double pw = r->s.prior * (double)w->n / (w->par[j].sigma * w->par[j].sigma);
         a[j * np + j] += pw;
         g[j] += pw * (*w->par[j].p - w->par[j].start);
@@ -269,7 +402,7 @@ static double try_steps(ParkeRefiner *r, Work *w, const double *a0, const double
         if (parke_fit_cholesky_solve(a, d, np) == 0) {
             for (int j = 0; j < np; j++)
                 *w->par[j].p = clamp_param(&w->par[j], keep[j] + d[j]);
-            double c = render_residual(r, w, r->res1) + prior_cost(r, w);
+            double c = render_residual(r, w, r->res1, NULL) + prior_cost(r, w);
             (*renders)++;
             if (c < cost) {
                 float *tmp = r->res0;
@@ -298,16 +431,22 @@ static void broyden_update(ParkeRefiner *r, const Work *w, const int32_t *before
     }
     if (!(dd > 0))
         return;
-    float coef[MAXP];
-    for (int j = 0; j < w->np; j++)
-        coef[j] = (float)(d[j] / (w->par[j].h * w->par[j].h) / dd);
-    for (long i = 0; i < w->n; i++) {
-        double pred = 0;
-        for (int j = 0; j < w->np; j++)
-            pred += (double)r->jac[(size_t)j * w->n + i] * d[j];
-        float miss = (float)((r->res0[i] - r->res1[i]) - pred);
-        for (int j = 0; j < w->np; j++)
-            r->jac[(size_t)j * w->n + i] += miss * coef[j];
+    /* column by column, so that each loop is a plain vector operation */
+    long n = w->n;
+    float *miss = r->tmp;
+    for (long i = 0; i < n; i++)
+        miss[i] = r->res0[i] - r->res1[i];
+    for (int j = 0; j < w->np; j++) {
+        const float *c = r->jac + (size_t)j * n;
+        float dj = (float)d[j];
+        for (long i = 0; i < n; i++)
+            miss[i] -= c[i] * dj;
+    }
+    for (int j = 0; j < w->np; j++) {
+        float *c = r->jac + (size_t)j * n;
+        float k = (float)(d[j] / (w->par[j].h * w->par[j].h) / dd);
+        for (long i = 0; i < n; i++)
+            c[i] += miss[i] * k;
     }
 }
 
@@ -323,11 +462,17 @@ static long gather(ParkeRefiner *r, const ParkePicture *frame, const uint8_t *ma
     if (n == 0 || reserve(r, (size_t)n) < 0)
         return n ? -1 : 0;
     n = 0;
+    int *b = r->box;
+    b[0] = frame->w, b[1] = frame->h, b[2] = b[3] = 0;
     for (int y = 0; y < frame->h; y += step) {
         for (int x = 0; x < frame->w; x += step) {
             if (!mask[(size_t)y * frame->w + x])
                 continue;
+            b[0] = x < b[0] ? x : b[0], b[2] = x >= b[2] ? x + 1 : b[2];
+            b[1] = y < b[1] ? y : b[1], b[3] = y + 1;
             r->idx[n] = (int32_t)(y * r->scratch.stride[0] + x);
+            r->xy[2 * n] = (uint16_t)x;
+            r->xy[2 * n + 1] = (uint16_t)y;
             r->ref[n++] = frame->data[0][y * frame->stride[0] + x];
         }
     }
@@ -340,12 +485,14 @@ static void iterate(ParkeRefiner *r, Work *w, double cost, ParkeRefineStats *st)
     double lambda = 1e-3;
     int fresh = 1;   /* the Jacobian must be measured (not updated) */
     for (int it = 0; it < r->s.iterations && w->np > 0; it++) {
-        double hstep[MAXP], a[MAXP * MAXP], g[MAXP];
+        double a[MAXP * MAXP], g[MAXP];
         int32_t before[MAXP];
         if (fresh) {
-            if (jacobian(r, w, hstep) < 0)
+            int n = jacobian(r, w);
+            if (n < 0)
                 break;
-            st->renders += w->np;
+            st->renders += n;
+            st->jacobians++;
         }
         normal_equations(r, w, a, g);
         for (int j = 0; j < w->np; j++)
@@ -388,7 +535,7 @@ int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t 
     if (w.n == 0)
         return 0;
     setup_params(r, &w);
-    double cost = render_residual(r, &w, r->res0);
+    double cost = render_residual(r, &w, r->res0, NULL);
     st->renders = 1;
     if (!isfinite(cost))
         return PARKE_ERR(EINVAL);
@@ -403,20 +550,11 @@ int parke_refiner_run(ParkeRefiner *r, const ParkePicture *frame, const uint8_t 
     return 0;
 }
 
-/* Even-odd rule against the polygon. */
-static int inside(const double (*p)[2], int n, double x, double y)
-{
-    int in = 0;
-    for (int i = 0, j = n - 1; i < n; j = i++) {
-        if ((p[i][1] > y) != (p[j][1] > y) &&
-            x < p[j][0] + (y - p[j][1]) * (p[i][0] - p[j][0]) / (p[i][1] - p[j][1]))
-            in = !in;
-    }
-    return in;
-}
-
-/* Rasterise polygon poly (n points) scaled by `scale` about its centroid
- * into mask with `value`; returns the pixels set and the bounding box. */
+/* Rasterise polygon poly (n points, at most 32) scaled by `scale` about its
+ * centroid into mask with `value`: the pixels whose centre is inside by the
+ * even-odd rule; returns the pixels set and the bounding box.  Row by row:
+ * a centre is inside when an odd number of the row's edge crossings lie
+ * right of it. */
 static long fill_polygon(double (*poly)[2], int n, double scale, int w, int h, uint8_t *mask,
                          uint8_t value, int box[4])
 {
@@ -434,8 +572,26 @@ static long fill_polygon(double (*poly)[2], int n, double scale, int w, int h, u
     int y0 = isfinite(t) ? (int)fmax(0, floor(t)) : 0, y1 = isfinite(b) ? (int)fmin(h, ceil(b)) : 0;
     long count = 0;
     for (int y = y0; y < y1; y++) {
+        double yc = y + 0.5, cross[32];
+        int m = 0;
+        for (int i = 0, j = n - 1; i < n; j = i++) {
+            if ((poly[i][1] > yc) != (poly[j][1] > yc))
+                cross[m++] = poly[j][0] + (yc - poly[j][1]) * (poly[i][0] - poly[j][0]) /
+                                              (poly[i][1] - poly[j][1]);
+        }
+        for (int i = 1; i < m; i++) {   /* insertion sort: a handful of crossings */
+            double v = cross[i];
+            int k = i;
+            for (; k > 0 && cross[k - 1] > v; k--)
+                cross[k] = cross[k - 1];
+            cross[k] = v;
+        }
+        int le = 0;   /* crossings at or left of the centre */
         for (int x = x0; x < x1; x++) {
-            if (inside(poly, n, x + 0.5, y + 0.5)) {
+            double xc = x + 0.5;
+            while (le < m && !(xc < cross[le]))
+                le++;
+            if ((m - le) & 1) {
                 mask[(size_t)y * w + x] = value;
                 count++;
             }

@@ -13,9 +13,10 @@
  * step gains less than min_gain of the cost.  The result is never worse than
  * the start (the start is kept when nothing helps).
  *
- * The refiner draws with its own renderer with the background warp off
- * (the warp only moves pixels outside the head; the face pixels compared are
- * the same), which halves the cost of a render.
+ * The refiner draws with its own renderer, only the luma inside the compared
+ * pixels' box (common/render_region.h: the same bytes as a full draw with
+ * the warp off there), and for an AU's Jacobian column only the box its
+ * triangles can reach: a render costs the face, not the picture.
  */
 #ifndef PARKE_REFINE_ABS_H
 #define PARKE_REFINE_ABS_H
@@ -51,6 +52,7 @@ typedef struct ParkeRefineStats {
     int pixels;             /* face pixels compared */
     int iterations;         /* accepted steps */
     int renders;
+    int jacobians;          /* Jacobians measured by finite differences */
 } ParkeRefineStats;
 
 void parke_refine_default_settings(ParkeRefineSettings *s);

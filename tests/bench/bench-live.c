@@ -231,6 +231,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--no-broyden")) ls.refine.broyden = 0;
         else if (!strcmp(argv[i], "--iter") && i + 1 < argc) ls.refine.iterations = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--subsample") && i + 1 < argc) ls.refine.subsample = atoi(argv[++i]);
         else data = argv[i];
     }
     header();
