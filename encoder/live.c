@@ -28,6 +28,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;
+    s->cut_diff = 12;
     s->haar_fallback = 25;
 }
 

@@ -22,7 +22,9 @@
  * once, without a keyframe (parke_live_keyframe() is NULL).
  *
  * A new keyframe is chosen the same way when a face returns after a loss and
- * fails the identity check (another person), or when the background differs
+ * fails the identity check (another person), at a cut — the whole picture
+ * jumps by more than `cut_diff` from one face frame to the next — that brings
+ * another person (the identity check again), or when the background differs
  * from the keyframe's for `scene_frames` frames in a row (a scene change or
  * a camera pan: the decoder's background is the keyframe).
  */
@@ -73,6 +75,10 @@ typedef struct ParkeLiveSettings {
     double scene_diff;           /* mean |grey difference| of the background thumbnail
                                   * that counts as another scene; default 28 */
     int scene_frames;            /* frames in a row; 0 = no scene check; default 5 */
+    double cut_diff;             /* mean |grey difference| of the whole thumbnail from one
+                                  * face frame to the next that counts as a cut, after which
+                                  * the identity check runs (another person without a face
+                                  * loss between); 0 = none; default 12 */
 } ParkeLiveSettings;
 
 enum {

@@ -25,8 +25,6 @@ int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const cha
         s = *ls;
     else
         parke_live_default_settings(&s);
-    s.identity_check = 0;   /* no mid-stream keyframe in the writer yet (header) */
-    s.scene_frames = 0;
     ParkeLiveEncoder *e = calloc(1, sizeof(*e));
     if (!e) {
         snprintf(err, errlen, "out of memory");
@@ -48,17 +46,45 @@ const ParkeMediaInfo *parke_live_encoder_info(const ParkeLiveEncoder *e)
     return parke_live_info(e->lv);
 }
 
+static void keyframe_input(const ParkeLiveEncoder *e, ParkeStreamInput *in)
+{
+    const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
+    const ParkeMediaInfo *mi = parke_live_info(e->lv);
+    *in = (ParkeStreamInput){ .generic = k->generic, .specific = k->specific, .keyframe = k->pic,
+                              .key_pose = k->pose, .key_au = k->au, .rate_num = mi->rate_num,
+                              .rate_den = mi->rate_den };
+}
+
+static void count_keyframe(ParkeLiveEncoder *e)
+{
+    const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
+    if (e->st.keyframes < PARKE_LIVE_MAX_KEYS_LISTED) {
+        e->st.key_list[e->st.keyframes] = k->index;
+        e->st.key_reason[e->st.keyframes] = k->reason;
+    }
+    e->st.keyframes++;
+}
+
 static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, ParkePacketFn packet,
                        void *opaque, char *err, size_t errlen)
 {
     const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
-    const ParkeMediaInfo *mi = parke_live_info(e->lv);
-    ParkeStreamInput in = { .generic = k->generic, .specific = k->specific, .keyframe = k->pic,
-                            .key_pose = k->pose, .key_au = k->au, .rate_num = mi->rate_num,
-                            .rate_den = mi->rate_den };
+    ParkeStreamInput in;
+    keyframe_input(e, &in);
     e->st.key_index = k->index;
     e->st.key_score = k->score;
+    count_keyframe(e);
     return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
+}
+
+/* Another person or another scene: the writer sends the new keyframe before
+ * this frame (its next group is absolute). */
+static int new_keyframe(ParkeLiveEncoder *e, char *err, size_t errlen)
+{
+    ParkeStreamInput in;
+    keyframe_input(e, &in);
+    count_keyframe(e);
+    return parke_stream_writer_new_keyframe(e->w, &in, NULL, err, errlen);
 }
 
 /* Every byte of the stream so far, as a file (container header included):
@@ -69,32 +95,56 @@ static uint64_t stream_bytes(const ParkeStreamWriter *w)
     return PARKE_CONTAINER_HEADER + st->setup_bytes + st->frames_packet_bytes + st->other_bytes;
 }
 
-/* One analysed frame to the writer. */
-static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
+/* One frame to the writer: pose NULL = no face. */
+static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t *au_in, int nau)
 {
     int32_t au[PARKE_MAX_UNITS] = { 0 };
-    for (int u = 0; u < f->nau && u < PARKE_MAX_UNITS; u++)
-        au[u] = !((e->au_mask >> u) & 1) ? 0 : e->rc ? parke_rate_control_au(e->rc, f->au[u])
-                                                     : f->au[u];
+    for (int u = 0; u < nau && u < PARKE_MAX_UNITS; u++)
+        au[u] = !((e->au_mask >> u) & 1) ? 0 : e->rc ? parke_rate_control_au(e->rc, au_in[u])
+                                                     : au_in[u];
     ParkeStreamFrame sf = { .au = au };
     if (e->rc)
         sf.flags = parke_rate_control_frame(e->rc, e->coded_n);
     e->coded_n++;
-    if (f->flags & PARKE_LIVE_FACE) {
-        sf.pose = f->pose;
-        e->st.faces++;
-        e->st.refined += f->refined;
-        e->st.renders += f->refined ? f->refine.renders : 0;
+    if (pose) {
+        sf.pose = *pose;
     } else {
         sf.flags = PARKE_STREAM_FACE_ABSENT | (sf.flags & PARKE_STREAM_RESYNC);
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
-        e->st.absent++;
     }
     int ret = parke_stream_writer_frame(e->w, &sf);
     if (ret >= 0 && e->rc) {
         const ParkeStreamStats *st = parke_stream_writer_stats(e->w);
         parke_rate_control_update(e->rc, stream_bytes(e->w), st->coded + st->skipped + st->absent);
     }
+    return ret;
+}
+
+/* One analysed frame to the writer. */
+static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
+{
+    if (!(f->flags & PARKE_LIVE_FACE)) {
+        e->st.absent++;
+        return write_frame(e, NULL, f->au, 0);
+    }
+    e->st.faces++;
+    e->st.refined += f->refined;
+    e->st.renders += f->refined ? f->refine.renders : 0;
+    return write_frame(e, &f->pose, f->au, f->nau);
+}
+
+/*
+ * The frames before the first face, held back (as counts) until there is a
+ * keyframe: the first of them shows the keyframe at its own pose and
+ * expression (the receiver joins there), the others are face_lost frames that
+ * hold that picture.  So every input frame is a frame of the stream.
+ */
+static int code_before_face(ParkeLiveEncoder *e)
+{
+    const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
+    int ret = 0;
+    for (int64_t i = 0; i < e->st.before_face && ret >= 0; i++)
+        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau) : write_frame(e, NULL, k->au, 0);
     return ret;
 }
 
@@ -111,10 +161,18 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
             e->st.before_face++;
             continue;
         }
-        if (!e->w && (ret = open_writer(e, ss, packet, opaque, err, errlen)) < 0)
+        int opened = !e->w;
+        if (opened && (ret = open_writer(e, ss, packet, opaque, err, errlen)) < 0)
+            return ret;
+        if (!opened && (f.flags & PARKE_LIVE_KEYFRAME) &&
+            (ret = new_keyframe(e, err, errlen)) < 0)
             return ret;
         if (e->rc && e->coded_n == 0)
             parke_rate_control_set_setup(e->rc, stream_bytes(e->w));
+        if (opened && (ret = code_before_face(e)) < 0) {
+            snprintf(err, errlen, "frames before the first face: %s", parke_strerror(ret));
+            return ret;
+        }
         if ((ret = code_frame(e, &f)) < 0) {
             snprintf(err, errlen, "frame %lld: %s", (long long)f.index, parke_strerror(ret));
             return ret;

@@ -1,15 +1,12 @@
 /*
  * The video mode of the encoder: live analysis (live.h) feeding the stream
- * writer (stream_writer.h).  The writer is opened at the first keyframe;
- * frames before the first face have nothing to code and are not in the
- * stream (stats.before_face counts them; the stream's frame 0 is the first
- * frame with a face).  Frames without a face go out as FACE_ABSENT (the
- * writer sends face_lost / face_found).
- *
- * New keyframes mid-stream (another person, a scene change) need a writer
- * call that replaces the specific model and the keyframe texture, which
- * stream_writer.h does not have yet: until it does, the video mode turns the
- * identity and scene checks off and keeps the first keyframe.
+ * writer (stream_writer.h).  The writer is opened at the first keyframe.
+ * Every input frame is a frame of the stream: the frames before the first
+ * face are held back (as a count) and then coded as the keyframe at its own
+ * pose followed by face_lost frames that hold it; later frames without a
+ * face go out as FACE_ABSENT (the writer sends face_lost / face_found).  A
+ * new keyframe of the analysis (another person after a face loss, a scene
+ * change; live.h) is sent mid-stream by parke_stream_writer_new_keyframe.
  */
 #ifndef PARKE_LIVE_ENCODE_H
 #define PARKE_LIVE_ENCODE_H
@@ -24,14 +21,19 @@
 
 typedef struct ParkeLiveEncoder ParkeLiveEncoder;
 
+#define PARKE_LIVE_MAX_KEYS_LISTED 16
+
 typedef struct ParkeLiveEncodeStats {
     int64_t frames;             /* input frames */
-    int64_t before_face;        /* dropped: before the first keyframe */
+    int64_t before_face;        /* frames before the first face (coded as above) */
     int64_t faces, absent;      /* coded with a face / as absent */
     int64_t refined;
     int64_t renders;            /* renderer calls of the refinement */
-    int64_t key_index;          /* input frame of the keyframe, -1 none */
+    int64_t key_index;          /* input frame of the first keyframe, -1 none */
     ParkeKeyframeScore key_score;
+    int64_t keyframes;          /* keyframes sent, the first included */
+    int64_t key_list[PARKE_LIVE_MAX_KEYS_LISTED];   /* input frame of each (the first ones) */
+    int key_reason[PARKE_LIVE_MAX_KEYS_LISTED];     /* PARKE_LIVE_KEY_* */
     double analysis_s;          /* tracking + fit + refinement */
 } ParkeLiveEncodeStats;
 

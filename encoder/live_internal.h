@@ -44,6 +44,8 @@ struct ParkeLive {
     ParkePicture render_pic;
     /* the frame loop */
     int face_prev, ever_face, scene_count;
+    uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the frame before (cut detection) */
+    int have_prev_thumb;
     int have_corr;               /* corr: refined - landmark pose of the last refined frame */
     ParkePose corr;
     int ever_found, haar_on;     /* the tracker found a face once; Haar cascade loaded */

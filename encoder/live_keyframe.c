@@ -41,12 +41,19 @@ static int in_head_area(const float box[4], const ParkePicture *pic, int tx, int
            cy < box[3] + bh;
 }
 
-int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot)
+/* Mean |difference| of two thumbnails. */
+static double thumb_diff(const uint8_t *a, const uint8_t *b)
 {
-    if (lv->s.scene_frames <= 0 || !lv->have_key)
-        return 0;
-    uint8_t th[LIVE_THUMB_W * LIVE_THUMB_H];
-    thumbnail(&slot->pic, th);
+    long sum = 0;
+    for (int i = 0; i < LIVE_THUMB_W * LIVE_THUMB_H; i++)
+        sum += abs(a[i] - b[i]);
+    return (double)sum / (LIVE_THUMB_W * LIVE_THUMB_H);
+}
+
+/* The background (outside the keyframe's and this frame's head areas)
+ * against the keyframe's. */
+static int background_differs(ParkeLive *lv, const LiveSlot *slot, const uint8_t *th)
+{
     double sum = 0;
     int n = 0;
     for (int ty = 0; ty < LIVE_THUMB_H; ty++) {
@@ -59,8 +66,33 @@ int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot)
         }
     }
     /* with almost no background left to compare, say nothing */
-    int differs = n >= 32 && sum / n > lv->s.scene_diff;
-    lv->scene_count = differs ? lv->scene_count + 1 : 0;
+    return n >= 32 && sum / n > lv->s.scene_diff;
+}
+
+/* A cut (the whole picture jumps from one face frame to the next) may bring
+ * another person without a frame without a face between them: the identity
+ * check runs on the frame after the jump (the tracker re-detects there; on
+ * the two-speaker GRID clip the check's SU distance is 0.76 on that frame
+ * and one and three frames later alike). */
+static int cut_to_another_person(ParkeLive *lv, const LiveSlot *slot, const uint8_t *th)
+{
+    double d = lv->have_prev_thumb ? thumb_diff(th, lv->prev_thumb) : 0;
+    memcpy(lv->prev_thumb, th, sizeof(lv->prev_thumb));
+    lv->have_prev_thumb = 1;
+    return lv->s.cut_diff > 0 && d > lv->s.cut_diff && !parke_live_same_person(lv, slot);
+}
+
+int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot)
+{
+    if (!lv->have_key)
+        return 0;
+    uint8_t th[LIVE_THUMB_W * LIVE_THUMB_H];
+    thumbnail(&slot->pic, th);
+    if (cut_to_another_person(lv, slot, th))
+        return 1;
+    if (lv->s.scene_frames <= 0)
+        return 0;
+    lv->scene_count = background_differs(lv, slot, th) ? lv->scene_count + 1 : 0;
     return lv->scene_count >= lv->s.scene_frames;
 }
 

@@ -513,6 +513,17 @@ static void on_sigint(int sig)
     stop_flag = 1;
 }
 
+/* The keyframes sent, with the input frame each was taken from and why. */
+static void print_keyframes(const ParkeLiveEncodeStats *st)
+{
+    static const char *why[] = { "start", "another person", "scene change" };
+    fprintf(stderr, "parke-enc: %lld keyframes sent:", (long long)st->keyframes);
+    for (int64_t i = 0; i < st->keyframes && i < PARKE_LIVE_MAX_KEYS_LISTED; i++)
+        fprintf(stderr, "%s input frame %lld (%s)", i ? "," : "", (long long)st->key_list[i],
+                why[st->key_reason[i] >= 0 && st->key_reason[i] <= 2 ? st->key_reason[i] : 0]);
+    fprintf(stderr, "%s\n", st->keyframes > PARKE_LIVE_MAX_KEYS_LISTED ? ", ..." : "");
+}
+
 /* Video mode: live analysis into the same writer (encoder/live_encode.h). */
 static int encode_video(Options *o, Output *out)
 {
@@ -552,11 +563,12 @@ static int encode_video(Options *o, Output *out)
         o->stats) {
         const ParkeLiveEncodeStats *st = parke_live_encoder_stats(e);
         fprintf(stderr, "parke-enc: keyframe = input frame %lld (score %.2f); %lld frames before "
-                "the first face not coded; analysis %.1f frames/s, %lld of %lld face frames "
-                "refined, %.2f renders/frame\n", (long long)st->key_index,
+                "the first face (shown as the keyframe); analysis %.1f frames/s, %lld of %lld face "
+                "frames refined, %.2f renders/frame\n", (long long)st->key_index,
                 st->key_score.total, (long long)st->before_face,
                 st->analysis_s > 0 ? st->frames / st->analysis_s : 0, (long long)st->refined,
                 (long long)st->faces, st->faces ? (double)st->renders / st->faces : 0);
+        print_keyframes(st);
         print_stats(parke_live_encoder_writer(e), o);
         print_rate(rc, parke_live_encoder_writer(e), o);
     }
