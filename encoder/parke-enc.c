@@ -469,6 +469,9 @@ static int rate_open(const Options *o, const ParkeMediaInfo *mi, ParkeStreamSett
     rs.bits_per_second = o->bitrate;
     rs.fps = (double)mi->rate_num / mi->rate_den;
     rs.duration = o->ls.camera ? 0 : mi->duration;
+    /* the default estimate is for the default 2 KB keyframe */
+    if (ss->texture.codec == PARKE_TEXTURE_AV1 && ss->texture.target_bytes > 0)
+        rs.setup_bytes += ss->texture.target_bytes - 2048;
     if (o->horizon)
         rs.horizon = o->horizon;
     int ret = parke_rate_control_new(rc, &rs);

@@ -51,7 +51,9 @@ typedef struct ParkeRateSettings {
     double tolerance;           /* relative error that moves the level; default 0.15 */
     double duration;            /* seconds of the run when known (a file), 0 = live; default 0 */
     double horizon;             /* live: seconds the setup is repaid over; default 60 */
-    double setup_bytes;         /* setup size expected before it is known; default 3700 */
+    double setup_bytes;         /* setup size expected before it is known; default 3700
+                                 * (2 KB AV1 keyframe + model + header: 3627-3646 bytes
+                                 * on fgnet_franck and grid_bbaf2n) */
 } ParkeRateSettings;
 
 typedef struct ParkeRateControl ParkeRateControl;
