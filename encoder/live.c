@@ -23,7 +23,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     parke_keyframe_default_settings(&s->key);
     parke_track_default_settings(&s->track);
     parke_refine_default_settings(&s->refine);
-    s->refine_every = 3;
+    s->refine_every = 1;
     s->refine_region = 1.15;
     s->identity_check = 1;
     s->scene_diff = 28;

@@ -94,7 +94,7 @@ static void usage(FILE *f)
         "  --recon OUT.y4m       write exactly what a decoder will show (- = stdout)\n"
         "video mode (ablations and speed):\n"
         "  --no-refine           landmark fit only, no analysis by synthesis\n"
-        "  --refine-every N      analysis by synthesis on every Nth face frame (default 3;\n"
+        "  --refine-every N      analysis by synthesis on every Nth face frame (default 1;\n"
         "                        the frames between keep its pose correction)\n"
         "  --no-filter           no temporal filter on the fitted parameters\n"
         "  --no-interp           code every frame (= --code-every 1, the default)\n"

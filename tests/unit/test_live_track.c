@@ -51,7 +51,7 @@ static void run(const char *path, Track *tr)
     char err[512];
     ParkeLiveSettings ls;
     parke_live_default_settings(&ls);
-    ls.refine_every = 1;     /* refinement is checked on every frame, not the default every 3rd */
+    ls.refine_every = 1;     /* refinement is checked on every frame (also the default) */
     ParkeLive *lv;
     assert_int_equal(parke_live_open(&lv, path, NULL, &ls, err, sizeof(err)), 0);
     ParkeRenderer *ren;
