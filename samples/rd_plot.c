@@ -98,7 +98,7 @@ static void draw_axes(cairo_t *cr, const Axes *a, int ssim, const char *title)
     cairo_stroke(cr);
     cairo_set_font_size(cr, 12);
     /* every 1..9 x 10^k gets a tick; labels at 1, 2, 5 unless the range is narrow */
-    int narrow = a->x1 - a->x0 < 0.8;
+    int narrow = a->x1 - a->x0 < 1.2;
     for (int e = -1; e <= 6; e++)
         for (int m = 1; m <= 9; m++) {
             double k = m * pow(10, e);
@@ -191,11 +191,12 @@ int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_
         int dup = !rows[i].ok || strcmp(rows[i].clip, clip);
         for (int j = 0; j < ns && !dup; j++)
             dup = !strcmp(seen[j], rows[i].codec);
-        if (!dup) {
-            draw_codec(cr, &a, rows, n, clip, rows[i].codec, ssim, ns, ns);
+        if (!dup)
             seen[ns++] = rows[i].codec;
-        }
     }
+    /* the first codec (parke) last, on top of variants that land next to it */
+    for (int j = ns - 1; j >= 0; j--)
+        draw_codec(cr, &a, rows, n, clip, seen[j], ssim, j, j);
     cairo_set_font_size(cr, 10);
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
     text(cr, W - MR + 12, MT + 30 + 20 * ns, "hollow: target", 0);

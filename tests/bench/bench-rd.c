@@ -225,7 +225,9 @@ static void print_ablation_intro(void)
            "what coding every frame costs); no-mouth / no-brows / no-eyes / no-aus: those groups\n"
            "of action units sent as 0. parke has no texture patches yet, so there is no such\n"
            "ablation. On the 3 s GRID clips the setup (model and keyframe, about 3.7 KB) is most\n"
-           "of the bytes. Full data: [results/ablation.csv](results/ablation.csv).\n\n");
+           "of the bytes. Encoder speeds are CPU time but still move with the machine's load:\n"
+           "variants that do the same work as parke (no-filter, the AU groups) show the noise.\n"
+           "Full data: [results/ablation.csv](results/ablation.csv).\n\n");
 }
 
 /* The ablation: one parke-rd run, its table on stdout, ablation.csv and the
