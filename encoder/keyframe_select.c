@@ -7,7 +7,7 @@ void parke_keyframe_default_settings(ParkeKeyframeSettings *s)
 {
     s->sigma_angle = 10;
     s->ear_closed = 0.12;
-    s->ear_open = 0.22;
+    s->ear_open = 0.30;   /* 0.22 took a half-shut franck (EAR 0.24; open 0.31-0.36) */
     s->mar_closed = 0.04;
     s->mar_open = 0.20;
     s->sharp_half = 40;

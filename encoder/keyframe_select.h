@@ -46,7 +46,7 @@
 
 typedef struct ParkeKeyframeSettings {
     double sigma_angle;   /* degrees; default 10 */
-    double ear_closed, ear_open;   /* default 0.12, 0.22 */
+    double ear_closed, ear_open;   /* default 0.12, 0.30 */
     double mar_closed, mar_open;   /* default 0.04, 0.20 */
     double sharp_half;    /* grey levels^2; default 40 */
     double fit_half;      /* default 0.08 */

@@ -22,7 +22,7 @@
  * output differs from these renders by the parameter coding only (about
  * 0.05 dB on fgnet_franck, docs/live-encoder.md).
  *
- * Usage: bench-quality [DATA_DIR] [--clip FILE --frames N] [--sheet OUT.png]
+ * Usage: bench-quality [DATA_DIR] [--clip FILE --frames N] [--sheet OUT.png] [--ear-open E]
  * The sheet has one row per sampled frame: source | decoded keyframe texture
  * rendered | error heat map (|dY| x 4: black 0, red 32, yellow 64 and more).
  */
@@ -83,6 +83,7 @@ typedef struct Acc {
     double ceil_key[NTEX][2];       /* drawn at the keyframe's parameters */
     int tex_size[NTEX];
     int64_t key_index;
+    ParkeKeyframeScore key_score;
 } Acc;
 
 typedef struct Run {
@@ -221,6 +222,7 @@ static int set_keyframe(Run *r, const ParkeLiveKeyframe *k)
     char err[256];
     r->key = k;
     r->a.key_index = k->index;
+    r->a.key_score = k->score;
     for (int t = 0; t < NTEX; t++) {
         parke_picture_free(&r->tex[t]);
         if (!tex_bytes[t]) {
@@ -345,11 +347,15 @@ static void measure(Run *r, const ParkeLiveFrame *f)
         sheet_row(r, src);
 }
 
+static double opt_ear_open;   /* --ear-open: the keyframe's eyes-open EAR, 0 = default */
+
 static int run_clip(const char *path, int max_frames, const char *sheet, Acc *acc)
 {
     char err[512];
     ParkeLiveSettings ls;
     parke_live_default_settings(&ls);
+    if (opt_ear_open > 0)
+        ls.key.ear_open = opt_ear_open;
     ls.identity_check = 0;   /* as the video mode runs it (live_encode.c) */
     ls.scene_frames = 0;
     ParkeLive *lv;
@@ -409,8 +415,12 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
 
 static void print_clip(const char *name, const Acc *a)
 {
+    const ParkeKeyframeScore *ks = &a->key_score;
     printf("\n### %s (%lld face frames of %lld, keyframe = frame %lld)\n\n", name,
            (long long)a->faces, (long long)a->frames, (long long)a->key_index);
+    printf("Keyframe score %.2f = frontal %.2f (yaw %.1f°, pitch %.1f°) x eyes %.2f (EAR %.3f) x "
+           "mouth %.2f x sharp %.2f x fit %.2f x neutral %.2f.\n\n", ks->total, ks->frontal,
+           ks->yaw_deg, ks->pitch_deg, ks->eyes, ks->ear, ks->mouth, ks->sharp, ks->fit, ks->neutral);
     printf("| keyframe texture | bytes | texture vs its frame: frame / face box |"
            " drawn at the keyframe's parameters: frame / face box |");
     for (int k = 0; k < NREG; k++)
@@ -480,6 +490,7 @@ int main(int argc, char **argv)
         if (!strcmp(argv[i], "--clip") && i + 1 < argc) clip = argv[++i];
         else if (!strcmp(argv[i], "--frames") && i + 1 < argc) frames = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--sheet") && i + 1 < argc) sheet = argv[++i];
+        else if (!strcmp(argv[i], "--ear-open") && i + 1 < argc) opt_ear_open = atof(argv[++i]);
         else data = argv[i];
     }
     parke_av_quiet();
