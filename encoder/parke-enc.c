@@ -317,6 +317,10 @@ typedef struct Source {
     ParkePicture photo;
     ParkePhotoFit pf;
     ParkeScript script;
+    int testface;
+    ParkePicture photo2;        /* the keyframe of a script's `keyframe` line (test face) */
+    ParkePhotoFit pf2;
+    const ParkePhotoFit *cur;   /* the fit in force */
 } Source;
 
 static int source_open(Source *src, const Options *o)
@@ -325,6 +329,8 @@ static int source_open(Source *src, const Options *o)
     float lm[PARKE_NUM_LANDMARKS][2];
     int ret;
     src->generic = parke_model_builtin();
+    src->testface = o->testface;
+    src->cur = &src->pf;
     if (o->model_path) {
         if ((ret = parke_model_load(o->model_path, &src->loaded, err, sizeof(err))) < 0) {
             fprintf(stderr, "parke-enc: %s\n", err);
@@ -362,6 +368,8 @@ static void source_close(Source *src)
 {
     parke_script_free(&src->script);
     parke_photo_fit_free(&src->pf);
+    parke_photo_fit_free(&src->pf2);
+    parke_picture_free(&src->photo2);
     parke_model_free(&src->loaded);
     parke_picture_free(&src->photo);
 }
@@ -381,10 +389,40 @@ static int send_reserved(ParkeStreamWriter *w)
     return ret;
 }
 
-/* Script frames -> writer frames; `lost` starts an absence that `found` ends. */
-static int run_script(ParkeStreamWriter *w, const Source *src, int extras)
+/* A script's `keyframe` line: with --testface the test face drawn turned,
+ * smaller and off-centre (another "person", whose keyframe scale also makes
+ * a new sequence header), with --photo the photo again. */
+static int script_keyframe(ParkeStreamWriter *w, Source *src, const Options *o)
 {
-    int absent = 0, ret = extras ? send_reserved(w) : 0;
+    char err[512];
+    int ret = 0;
+    if (src->testface && !src->photo2.data[0]) {
+        float lm[PARKE_NUM_LANDMARKS][2];
+        int pw = src->photo.w, ph = src->photo.h;
+        ParkePosef pose = { .yaw = 0.15, .pitch = 0.05, .roll = 0.04, .tx = pw * 0.55,
+                            .ty = ph * 0.47, .scale = 0.25 * pw / 90.0 };
+        if ((ret = parke_testface_draw(src->generic, pw, ph, &pose, &src->photo2, lm)) < 0 ||
+            (ret = parke_photo_fit(src->generic, pw, ph, lm, PARKE_FIT_INTERP_SPRING, &src->pf2,
+                                   err, sizeof(err))) < 0) {
+            fprintf(stderr, "parke-enc: the second test face: %s\n", parke_strerror(ret));
+            return ret;
+        }
+    }
+    src->cur = src->testface ? &src->pf2 : &src->pf;
+    ParkeStreamInput in = { .generic = src->generic, .specific = src->cur->specific,
+                            .keyframe = src->testface ? &src->photo2 : &src->photo,
+                            .key_pose = src->cur->pose, .key_au = src->cur->au,
+                            .rate_num = o->rate_num, .rate_den = o->rate_den };
+    if ((ret = parke_stream_writer_new_keyframe(w, &in, NULL, err, sizeof(err))) < 0)
+        fprintf(stderr, "parke-enc: new keyframe: %s\n", err);
+    return ret;
+}
+
+/* Script frames -> writer frames; `lost` starts an absence that `found` or
+ * `keyframe` ends. */
+static int run_script(ParkeStreamWriter *w, Source *src, const Options *o)
+{
+    int absent = 0, ret = o->extras ? send_reserved(w) : 0;
     int32_t au[PARKE_MAX_UNITS];
     for (size_t i = 0; i < src->script.nframes && ret >= 0; i++) {
         const ParkeScriptFrame *sf = &src->script.frames[i];
@@ -395,11 +433,15 @@ static int run_script(ParkeStreamWriter *w, const Source *src, int extras)
             absent = 0;
         else if (sf->event == PARKE_SCRIPT_EVENT_RESYNC)
             f.flags |= PARKE_STREAM_RESYNC;
+        else if (sf->event == PARKE_SCRIPT_EVENT_KEYFRAME && (ret = script_keyframe(w, src, o)) < 0)
+            return ret;
+        if (sf->event == PARKE_SCRIPT_EVENT_KEYFRAME)
+            absent = 0;
         if (absent) {
             f.flags = PARKE_STREAM_FACE_ABSENT;
             f.lost_reason = PARKE_FACE_LOST_NO_FACE;
         }
-        parke_photo_fit_params(&src->pf, sf, &f.pose, au);
+        parke_photo_fit_params(src->cur, sf, &f.pose, au);
         ret = parke_stream_writer_frame(w, &f);
     }
     return ret < 0 ? ret : parke_stream_writer_finish(w);
@@ -447,7 +489,7 @@ static int encode(const Options *o, Source *src, Output *out)
         fprintf(stderr, "parke-enc: %s\n", err);
         return ret;
     }
-    if ((ret = run_script(w, src, o->extras)) < 0)
+    if ((ret = run_script(w, src, o)) < 0)
         fprintf(stderr, "parke-enc: %s: %s\n", o->out, parke_strerror(ret));
     else if (o->stats)
         print_stats(w, o);

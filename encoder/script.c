@@ -21,9 +21,11 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
                         const char *token, char *err, size_t errlen)
 {
     const char *eq = strchr(token, '=');
-    if (!strcmp(token, "lost") || !strcmp(token, "found") || !strcmp(token, "resync")) {
+    if (!strcmp(token, "lost") || !strcmp(token, "found") || !strcmp(token, "resync") ||
+        !strcmp(token, "keyframe")) {
         f->event = token[0] == 'l' ? PARKE_SCRIPT_EVENT_LOST :
-                   token[0] == 'f' ? PARKE_SCRIPT_EVENT_FOUND : PARKE_SCRIPT_EVENT_RESYNC;
+                   token[0] == 'f' ? PARKE_SCRIPT_EVENT_FOUND :
+                   token[0] == 'k' ? PARKE_SCRIPT_EVENT_KEYFRAME : PARKE_SCRIPT_EVENT_RESYNC;
         return 0;
     }
     char key[32];

@@ -27,6 +27,7 @@ enum {
     PARKE_SCRIPT_EVENT_LOST,     /* "lost": the face is gone from here on */
     PARKE_SCRIPT_EVENT_FOUND,    /* "found": it is back */
     PARKE_SCRIPT_EVENT_RESYNC,   /* "resync": send an absolute frame here */
+    PARKE_SCRIPT_EVENT_KEYFRAME, /* "keyframe": a new keyframe from here (ends a loss) */
 };
 
 typedef struct ParkeScript {

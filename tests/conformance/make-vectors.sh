@@ -30,6 +30,7 @@ vectors=(
   "crop|--size 128x96 --crop 80x80+24+8 --group 10"
   "jumpy|--size 96x80 --group 64 --absolute-interval 0"
   "long_group|--size 96x80 --group 64 --absolute-interval 0 --crf 50"
+  "new_keyframe|--size 128x96 --group 8"
 )
 
 for v in "${vectors[@]}"; do
