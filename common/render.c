@@ -197,10 +197,12 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
         return err;
     r->cur_scale = pose->scale;
     copy_keyframe(r, out);
-    if (r->s.draw_warp)
-        parke_render_warp_draw(r, out);
+    /* the head first: the warp then skips the pixels it covers, which the
+     * head would overwrite anyway (neither pass reads out) */
     if (r->s.draw_head)
         parke_render_head_draw(r, out);
+    if (r->s.draw_warp)
+        parke_render_warp_draw(r, out);
     r->drawn = 1;
     return 0;
 }

@@ -125,9 +125,9 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
 void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out)
 {
     const ParkeModel *m = r->model;
-    int cbox[4], all[4] = { 0, 0, r->w, r->h };
+    int all[4] = { 0, 0, r->w, r->h };
     clear_zbuf(r->zbuf, r->w, r->h, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC, r->head_box);
-    clear_zbuf(r->zbuf_c, r->cw, r->ch, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC + 1, cbox);
+    clear_zbuf(r->zbuf_c, r->cw, r->ch, r->cur, m->nverts, PARKE_SUBPIXEL_FRAC + 1, r->head_box_c);
     for (uint32_t t = 0; t < m->ntris; t++)
         parke_render_head_tri(r, t, out, all, 1);
 }

@@ -91,6 +91,12 @@ typedef struct ParkeWarpSpan {
     uint8_t *dst[2];
     ptrdiff_t dst_stride;
     const ParkeTexPlane *tex[2];
+    /* the head, drawn first: pixels it wrote (zbuf != INT32_MAX inside
+     * box, x0, y0, x1, y1 inclusive) are left alone; zbuf NULL: no head */
+    const int32_t *zbuf;
+    ptrdiff_t zstride;
+    const int *box;
+    ParkeSpanFn kernel;          /* the warp kernel for the pixels drawn */
 } ParkeWarpSpan;
 
 /* Hot kernels, filled by parke_render_dsp_init: the C versions, or SIMD
@@ -126,6 +132,7 @@ struct ParkeRenderer {
     ParkeScreenVertex *cur;
     int32_t *zbuf, *zbuf_c;
     int head_box[4];             /* luma z-buffer area cleared by the last draw */
+    int head_box_c[4];           /* the same for chroma */
     int drawn;                   /* a frame was drawn since set_keyframe */
     /* warp mesh */
     int nborder, nwarp, nwtri;

@@ -90,6 +90,28 @@ int parke_render_warp_setup(ParkeRenderer *r)
     return 0;
 }
 
+/* The warp kernel on the pixels of [x0, x1) the head did not draw.  Inside
+ * the head's box the covered pixels are skipped run by run. */
+static void warp_span_around_head(void *vc, int y, int x0, int x1)
+{
+    ParkeWarpSpan *c = vc;
+    const int *b = c->box;
+    if (!c->zbuf || y < b[1] || y > b[3] || x1 <= b[0] || x0 > b[2]) {
+        c->kernel(vc, y, x0, x1);
+        return;
+    }
+    const int32_t *zb = c->zbuf + y * c->zstride;
+    int a = x0 > b[0] ? x0 : b[0], e = x1 < b[2] + 1 ? x1 : b[2] + 1, start = x0;
+    for (int x = a; x < e; x++)
+        if (zb[x] != INT32_MAX) {
+            if (start < x)
+                c->kernel(vc, y, start, x);
+            start = x + 1;
+        }
+    if (start < x1)
+        c->kernel(vc, y, start, x1);
+}
+
 static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
 {
     int32_t x[3], y[3], u[3], v[3];
@@ -114,6 +136,8 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     /* the chroma planes (sub 5, frac 11) have the same gradients */
     parke_plane_grad(&rt, u, PARKE_TEX_FRAC, &gux, &guy);
     parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &gvx, &gvy);
+    int head = r->s.draw_head;
+    c.kernel = r->dsp.warp_span;
     if (luma) {
         parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC, gux, guy);
         parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC, gvx, gvy);
@@ -121,7 +145,10 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.dst[0] = out->data[0];
         c.dst_stride = out->stride[0];
         c.tex[0] = &r->tex[0];
-        parke_raster_scan(&rt, r->dsp.warp_span, &c);
+        c.zbuf = head ? r->zbuf : NULL;
+        c.zstride = r->w;
+        c.box = r->head_box;
+        parke_raster_scan(&rt, warp_span_around_head, &c);
     }
     if (chroma) {
         parke_plane_base(&c.u, &rc, u[0], PARKE_TEX_FRAC - 1, gux, guy);
@@ -132,7 +159,10 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.dst_stride = out->stride[1];
         c.tex[0] = &r->tex[1];
         c.tex[1] = &r->tex[2];
-        parke_raster_scan(&rc, r->dsp.warp_span, &c);
+        c.zbuf = head ? r->zbuf_c : NULL;
+        c.zstride = r->cw;
+        c.box = r->head_box_c;
+        parke_raster_scan(&rc, warp_span_around_head, &c);
     }
 }
 
