@@ -9,6 +9,8 @@ struct ParkeY4mWriter {
     int w, h;
     int error;
     char *path, *tmp;      /* NULL for stdout */
+    uint8_t *frame;        /* "FRAME\n" and the three planes packed: one write */
+    size_t frame_size;
 };
 
 static void set_err(char *err, size_t errlen, const char *path, const char *what)
@@ -28,6 +30,13 @@ int parke_y4m_open(ParkeY4mWriter **out, const char *path, int w, int h,
         return PARKE_ERR(ENOMEM);
     y->w = w;
     y->h = h;
+    y->frame_size = 6 + (size_t)w * h + 2 * (size_t)((w + 1) / 2) * ((h + 1) / 2);
+    y->frame = malloc(y->frame_size);
+    if (!y->frame) {
+        free(y);
+        return PARKE_ERR(ENOMEM);
+    }
+    memcpy(y->frame, "FRAME\n", 6);
     if (!strcmp(path, "-")) {
         y->f = stdout;
     } else {
@@ -37,6 +46,7 @@ int parke_y4m_open(ParkeY4mWriter **out, const char *path, int w, int h,
         if (!y->path || !y->tmp) {
             free(y->path);
             free(y->tmp);
+            free(y->frame);
             free(y);
             return PARKE_ERR(ENOMEM);
         }
@@ -47,6 +57,7 @@ int parke_y4m_open(ParkeY4mWriter **out, const char *path, int w, int h,
             set_err(err, errlen, path, strerror(errno));
             free(y->path);
             free(y->tmp);
+            free(y->frame);
             free(y);
             return PARKE_ERR(errno ? errno : EIO);
         }
@@ -63,16 +74,16 @@ int parke_y4m_write(ParkeY4mWriter *y, const ParkePicture *pic)
         return PARKE_ERR(EINVAL);
     if (y->error)
         return y->error;
-    if (fputs("FRAME\n", y->f) < 0)
-        y->error = PARKE_ERR(EIO);
-    for (int p = 0; p < 3 && !y->error; p++) {
+    /* one fwrite of the whole frame: stdio passes it to write() directly
+     * instead of a row at a time through its buffer */
+    uint8_t *d = y->frame + 6;
+    for (int p = 0; p < 3; p++) {
         int w = p ? (y->w + 1) / 2 : y->w, h = p ? (y->h + 1) / 2 : y->h;
-        for (int r = 0; r < h; r++)
-            if (fwrite(pic->data[p] + r * pic->stride[p], 1, w, y->f) != (size_t)w) {
-                y->error = PARKE_ERR(EIO);
-                break;
-            }
+        for (int r = 0; r < h; r++, d += w)
+            memcpy(d, pic->data[p] + r * pic->stride[p], (size_t)w);
     }
+    if (fwrite(y->frame, 1, y->frame_size, y->f) != y->frame_size)
+        y->error = PARKE_ERR(EIO);
     return y->error;
 }
 
@@ -97,6 +108,7 @@ int parke_y4m_close(ParkeY4mWriter **py, int commit)
     }
     free(y->path);
     free(y->tmp);
+    free(y->frame);
     free(y);
     *py = NULL;
     return ret;
