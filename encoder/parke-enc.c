@@ -94,6 +94,7 @@ static void usage(FILE *f)
         "  --recon OUT.y4m       write exactly what a decoder will show (- = stdout)\n"
         "video mode (ablations and speed):\n"
         "  --no-refine           landmark fit only, no analysis by synthesis\n"
+        "  --one-keyframe        keep the first keyframe (no identity, cut or scene checks)\n"
         "  --refine-every N      analysis by synthesis on every Nth face frame (default 1;\n"
         "                        the frames between keep its pose correction)\n"
         "  --no-filter           no temporal filter on the fitted parameters\n"
@@ -140,6 +141,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'L': o->ss.skip_last = 1; return 0;
     case 'X': o->extras = 1; return 0;
     case 'N': o->ls.refine_every = 0; return 0;
+    case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
     case 'E': return parse_int("--refine-every", arg, 1, 1 << 20, &o->ls.refine_every);
     case 'F': o->ls.track.smooth = 0; return 0;
     case 'I': o->ss.code_every = 1; o->manual = 1; return 0;
@@ -208,7 +210,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
-        { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
+        { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
         { "no-interp", 0, 0, 'I' }, { "aus", 1, 0, 'A' }, { "bitrate", 1, 0, 'B' },
         { "camera", 1, 0, 'C' }, { "setup-horizon", 1, 0, 'H' },
         { 0, 0, 0, 0 }
