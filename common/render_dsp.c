@@ -79,6 +79,16 @@ static int span_plain(const ParkeHeadSpan *c, int64_t z, int64_t gz, int64_t u, 
     return parke_span_inside(c->tex[0], u, v, gu, gv, n);
 }
 
+int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1)
+{
+    int tshift = c->chroma ? 15 : 16, n = x1 - x0 + 1;
+    for (int y = y0; y <= y1; y += y1 > y0 ? y1 - y0 : 1)
+        if (!span_plain(c, parke_plane_at(&c->z, x0, y), c->z.gx, parke_plane_at(&c->u, x0, y),
+                        c->u.gx, parke_plane_at(&c->v, x0, y), c->v.gx, n, tshift))
+            return 0;
+    return 1;
+}
+
 /*
  * The head kernel without clamps (span_plain): z-buffer test, then the
  * texture where the keyframe saw the surface, else the fill colour.  nplanes
@@ -124,7 +134,7 @@ static void head_span_luma(void *vc, int y, int x0, int x1)
     int64_t u = parke_plane_at(&c->u, x0, y), gu = c->u.gx;
     int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
     int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
-    if (span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 16)) {
+    if (c->plain || span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 16)) {
         head_span_plain(c, y, x0, x1, z, u, v, zk, 1);
         return;
     }
@@ -152,7 +162,7 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     int64_t u = parke_plane_at(&c->u, x0, y), gu = c->u.gx;
     int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
     int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
-    if (span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 15)) {
+    if (c->plain || span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 15)) {
         head_span_plain(c, y, x0, x1, z, u, v, zk, 2);
         return;
     }

@@ -38,9 +38,11 @@ static void clear_zbuf(int32_t *zb, int w, int h, const ParkeScreenVertex *sv, u
     r0 = r0 < 0 ? 0 : r0;
     c1 = c1 >= w ? w - 1 : c1;
     r1 = r1 >= h ? h - 1 : r1;
-    for (int64_t y = r0; y <= r1; y++)
+    for (int64_t y = r0; y <= r1; y++) {
+        int32_t *row = zb + y * w;
         for (int64_t x = c0; x <= c1; x++)
-            zb[y * w + x] = INT32_MAX;
+            row[x] = INT32_MAX;
+    }
     box[0] = (int)c0, box[1] = (int)r0, box[2] = (int)c1, box[3] = (int)r1;
 }
 
@@ -59,6 +61,22 @@ static int stretched(const int32_t u[3], const int32_t v[3], int64_t area2, int 
     int64_t ka = ((int64_t)u[1] - u[0]) * ((int64_t)v[2] - v[0]) -
                  ((int64_t)u[2] - u[0]) * ((int64_t)v[1] - v[0]);
     return (i128)ka * limit * sc * sc < (i128)area2 * sk * sk;
+}
+
+/* Every span of the pass lies in the box of its rows and of the columns
+ * around its vertices: if no pixel there needs a clamp, no span test is
+ * needed (a triangle about one pixel large has spans of about one pixel). */
+static int tri_plain(const ParkeHeadSpan *c, const ParkeRasterTri *t)
+{
+    int32_t xmin = t->x[0], xmax = t->x[0];
+    for (int k = 1; k < 3; k++) {
+        xmin = t->x[k] < xmin ? t->x[k] : xmin;
+        xmax = t->x[k] > xmax ? t->x[k] : xmax;
+    }
+    int x0 = (xmin >> t->sub) - 1, x1 = (xmax >> t->sub) + 1;
+    x0 = x0 < t->cx0 ? t->cx0 : x0;
+    x1 = x1 > t->cx1 - 1 ? t->cx1 - 1 : x1;
+    return x0 <= x1 && parke_head_box_plain(c, x0, t->row0, x1, t->row1 - 1);
 }
 
 void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, const int clip[4],
@@ -118,6 +136,7 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         c.zstride = pass ? r->cw : r->w;
         c.tex[0] = &r->tex[pass];
         c.tex[1] = &r->tex[2];
+        c.plain = tri_plain(&c, pt);
         parke_raster_scan(pt, pass ? r->dsp.head_span_chroma : r->dsp.head_span_luma, &c);
     }
 }

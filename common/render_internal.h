@@ -72,6 +72,7 @@ typedef struct ParkeHeadSpan {
     const ParkeRasterTri *tri;
     const uint8_t *corner_fill;  /* [corner][component], 9 bytes */
     int seen_possible;           /* the keyframe saw the triangle's front */
+    int plain;                   /* no span of this pass needs a clamp */
     int chroma;
     uint8_t *dst[2];
     ptrdiff_t dst_stride;
@@ -112,6 +113,10 @@ void parke_render_dsp_init_c(ParkeRenderDSP *dsp);    /* plain C */
 void parke_render_warp_span_c(void *ctx, int y, int x0, int x1);
 void parke_render_warp_span_sse2(void *ctx, int y, int x0, int x1);
 void parke_head_fill_init(ParkeHeadSpan *c);
+/* No pixel of the box [x0, x1] x [y0, y1] (inclusive) needs a clamp in the
+ * head kernel (depth, depth-map texel, bilinear taps), so neither does a
+ * span inside it; the planes are affine, so the corners decide. */
+int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1);
 
 struct ParkeRenderer {
     ParkeRenderSettings s;
