@@ -61,6 +61,7 @@ void parke_rate_default_settings(ParkeRateSettings *s)
     s->duration = 0;
     s->horizon = 60;
     s->setup_bytes = 3700;
+    s->no_skip = 0;
 }
 
 static double level_bps(const ParkeRateControl *rc, int i)
@@ -78,12 +79,19 @@ static double param_bps(const ParkeRateControl *rc, double t)
     return p > 0 ? p : 0;
 }
 
-/* The dearest level of the group (any group when group is 0) under bps. */
+/* Whether level i may be used: of the group (any when group is 0), and
+ * coding every frame when the settings ask for no skipped frames. */
+static int allowed(const ParkeRateControl *rc, int i, int group)
+{
+    return (!group || levels[i].group == group) && (!rc->s.no_skip || levels[i].code_every == 1);
+}
+
+/* The dearest allowed level under bps (the cheapest allowed when none is). */
 static int fit_level(const ParkeRateControl *rc, int group, double bps)
 {
     int best = -1;
     for (int i = 0; i < NLEVELS; i++)
-        if ((!group || levels[i].group == group) && (best < 0 || level_bps(rc, i) <= bps))
+        if (allowed(rc, i, group) && (best < 0 || level_bps(rc, i) <= bps))
             best = i;
     return best;
 }
@@ -102,8 +110,8 @@ int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s)
     rc->s = *s;
     rc->st.setup_bytes = s->setup_bytes;
     rc->st.param_bps = param_bps(rc, 0);
-    rc->st.below_table = rc->st.param_bps < level_bps(rc, 0);
     rc->level = fit_level(rc, 0, rc->st.param_bps);
+    rc->st.below_table = rc->st.param_bps < level_bps(rc, rc->level);
     rc->group = levels[rc->level].group;
     rc->st.lowest = rc->st.highest = rc->level;
     rc->last_absolute = -1;
@@ -127,8 +135,8 @@ void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes)
     rc->bytes0 = bytes;   /* not part of the first second's rate */
     double t = (double)rc->frames0 / rc->s.fps;
     rc->st.param_bps = param_bps(rc, t);
-    rc->st.below_table = rc->st.param_bps < level_bps(rc, 0);
     rc->level = fit_level(rc, rc->group, rc->st.param_bps);
+    rc->st.below_table = rc->st.param_bps < level_bps(rc, rc->level);
     note_level(rc);
 }
 
@@ -174,7 +182,7 @@ int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au)
 static int neighbour(const ParkeRateControl *rc, int dir)
 {
     for (int i = rc->level + dir; i >= 0 && i < NLEVELS; i += dir)
-        if (levels[i].group == rc->group)
+        if (allowed(rc, i, rc->group))
             return i;
     return -1;
 }

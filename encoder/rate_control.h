@@ -54,6 +54,9 @@ typedef struct ParkeRateSettings {
     double setup_bytes;         /* setup size expected before it is known; default 3700
                                  * (2 KB AV1 keyframe + model + header: 3627-3646 bytes
                                  * on fgnet_franck and grid_bbaf2n) */
+    int no_skip;                /* 1: only levels that code every frame (code_every 1), so
+                                 * that an ablation without the decoder's interpolation
+                                 * runs at the same target; default 0 */
 } ParkeRateSettings;
 
 typedef struct ParkeRateControl ParkeRateControl;

@@ -8,7 +8,7 @@
  * is repaid over a file's duration (a clip dearer or cheaper than the table
  * still ends within 5 % of the target) or, live, over the horizon, after
  * which the parameters get the whole target; a setup over the budget leaves
- * the cheapest level.
+ * the cheapest level; no_skip keeps to levels that code every frame.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -189,6 +189,34 @@ static void test_setup_over_budget(void **state)
     parke_rate_control_free(&rc);
 }
 
+/* no_skip: every level used codes every frame, whatever the target and the loop do. */
+static void test_no_skip(void **state)
+{
+    (void)state;
+    const double targets[] = { 500, 1000, 1500, 3000 };
+    for (size_t i = 0; i < sizeof(targets) / sizeof(targets[0]); i++) {
+        ParkeRateSettings s;
+        parke_rate_default_settings(&s);
+        s.bits_per_second = targets[i];
+        s.setup_bytes = 0;
+        s.no_skip = 1;
+        ParkeRateControl *rc;
+        assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+        const ParkeRateLevel *l = parke_rate_control_level(rc);
+        assert_int_equal(l->code_every, 1);
+        /* under the cheapest such level (38.4 bits/frame) the controller says so */
+        assert_int_equal(parke_rate_control_stats(rc)->below_table, targets[i] < 38.4 * 25);
+        uint64_t bytes = 0, frames = 0;
+        for (int k = 0; k < 10; k++) {
+            second(rc, k % 2 ? 3 * targets[i] : targets[i] / 3, &bytes, &frames);
+            assert_int_equal(parke_rate_control_level(rc)->code_every, 1);
+        }
+        for (int64_t n = 0; n < 200; n++)
+            assert_false(parke_rate_control_frame(rc, n) & PARKE_STREAM_SKIP);
+        parke_rate_control_free(&rc);
+    }
+}
+
 static void test_frame_flags(void **state)
 {
     (void)state;
@@ -222,6 +250,7 @@ int main(void)
         cmocka_unit_test(test_open_loop),
         cmocka_unit_test(test_closed_loop),
         cmocka_unit_test(test_frame_flags),
+        cmocka_unit_test(test_no_skip),
         cmocka_unit_test(test_setup_repaid_file),
         cmocka_unit_test(test_setup_repaid_live),
         cmocka_unit_test(test_setup_over_budget),
