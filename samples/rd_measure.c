@@ -11,16 +11,16 @@ void rd_progress(const char *label, int64_t done, int64_t total, int quiet)
     /* a bar only for a person watching; logs get the per-run summary lines */
     if (quiet || !isatty(2))
         return;
-    enum { WIDTH = 30 };
+    enum { WIDTH = 20 };
     int fill = total > 0 ? (int)(WIDTH * (done > total ? total : done) / total) : 0;
     char bar[WIDTH + 1];
     for (int i = 0; i < WIDTH; i++)
         bar[i] = i < fill ? '#' : '.';
     bar[WIDTH] = 0;
     if (total > 0)
-        fprintf(stderr, "\r%-34.34s [%s] %lld/%lld ", label, bar, (long long)done, (long long)total);
+        fprintf(stderr, "\r%-44.44s [%s] %lld/%lld ", label, bar, (long long)done, (long long)total);
     else
-        fprintf(stderr, "\r%-34.34s %lld frames ", label, (long long)done);
+        fprintf(stderr, "\r%-44.44s %lld frames ", label, (long long)done);
     fflush(stderr);
 }
 

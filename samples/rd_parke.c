@@ -154,9 +154,14 @@ static int write_y4m_frame(int fd, const ParkePicture *pic)
     return 0;
 }
 
-/* Feed the clip (cut to max_frames) as y4m into fd; returns frames or < 0. */
-static int64_t feed_clip(int fd, const RdClip *clip, char *err, size_t errlen)
+/* Feed the clip (cut to max_frames) as y4m into fd; returns frames or < 0.
+ * The pipe holds less than a frame, so what is fed is what parke-enc has
+ * taken: the progress bar shows the encoding. */
+static int64_t feed_clip(int fd, const RdClip *clip, const RdMeasure *meas, char *err,
+                         size_t errlen)
 {
+    char label[128];
+    snprintf(label, sizeof(label), "%s: coding", meas->label ? meas->label : "parke");
     ParkeMediaIn *m;
     const ParkePicture *pic;
     int64_t n = 0;
@@ -175,7 +180,8 @@ static int64_t feed_clip(int fd, const RdClip *clip, char *err, size_t errlen)
             ret = PARKE_ERR(EPIPE);
             break;
         }
-        n++;
+        if ((++n & 15) == 0)
+            rd_progress(label, n, meas->total, meas->quiet);
     }
     parke_media_close(&m);
     return ret == PARKE_ERR_EOF || ret >= 0 ? n : ret;
@@ -218,8 +224,8 @@ static pid_t spawn(char *const argv[], int in_fd, int close_fd, const char *log)
  * its stdin (R 0: its own rate).  On a pipe parke-enc does not know the
  * clip's duration, which its rate control repays the setup over: S says it. */
 static int encode(const RdParke *p, const RdClip *clip, int64_t bitrate, const char *const *extra,
-                  const char *out, const char *log, int64_t *frames, double *cpu, char *err,
-                  size_t errlen)
+                  const char *out, const char *log, const RdMeasure *m, int64_t *frames,
+                  double *cpu, char *err, size_t errlen)
 {
     char rate[32], horizon[32], *argv[48];
     int a = 0, fd[2];
@@ -249,7 +255,7 @@ static int encode(const RdParke *p, const RdClip *clip, int64_t bitrate, const c
         close(fd[1]);
         return PARKE_ERR(errno);
     }
-    *frames = feed_clip(fd[1], clip, err, errlen);
+    *frames = feed_clip(fd[1], clip, m, err, errlen);
     close(fd[1]);
     if (wait_child(pid, cpu) < 0) {
         snprintf(err, errlen, "parke-enc failed (see %s)", log);
@@ -305,7 +311,7 @@ int rd_parke_run(const RdParke *p, const RdClip *clip, int64_t bitrate, const ch
     snprintf(log, sizeof(log), "%s/parke.log", tmp_dir);
     signal(SIGPIPE, SIG_IGN);
     unlink(log);
-    int ret = encode(p, clip, bitrate, extra, stream, log, &frames, &enc_cpu, err, errlen);
+    int ret = encode(p, clip, bitrate, extra, stream, log, m, &frames, &enc_cpu, err, errlen);
     if (ret >= 0 && (stat(stream, &st) < 0 || frames <= 0)) {
         snprintf(err, errlen, "parke-enc wrote no stream");
         ret = PARKE_ERR_DATA;
