@@ -68,6 +68,15 @@ int parke_call_sender_back(ParkeCallSender *cs, int64_t now_us, const uint8_t *p
 /* Send repetitions due by now_us; the next time one is due (INT64_MAX: none). */
 int parke_call_sender_poll(ParkeCallSender *cs, int64_t now_us);
 int64_t parke_call_sender_next(const ParkeCallSender *cs);
+/* A new keyframe from the next frame on (stream_writer.h
+ * parke_stream_writer_new_keyframe; s as there, may be NULL).  protect = 0
+ * sends it once, without copies: right for a better picture of the same
+ * person and model (a receiver that misses part of it keeps the keyframe it
+ * has, or resyncs at the absolute group that follows), where copies would
+ * only hold the frames up on a thin link; another person needs protect = 1. */
+int parke_call_sender_new_keyframe(ParkeCallSender *cs, int64_t now_us, const ParkeStreamInput *in,
+                                   const ParkeStreamSettings *s, int protect, char *err,
+                                   size_t errlen);
 /* Flush the last group and send end_of_stream; its copies and any others
  * still waiting go out on later polls (poll until next is INT64_MAX). */
 int parke_call_sender_finish(ParkeCallSender *cs, int64_t now_us);

@@ -113,6 +113,22 @@ static int answer_setup(ParkeCallSender *cs)
     return ret;
 }
 
+int parke_call_sender_new_keyframe(ParkeCallSender *cs, int64_t now_us, const ParkeStreamInput *in,
+                                   const ParkeStreamSettings *s, int protect, char *err,
+                                   size_t errlen)
+{
+    if (!cs || !in)
+        return PARKE_ERR(EINVAL);
+    cs->now = now_us;
+    int ret = parke_protect_poll(cs->prot, now_us);
+    if (ret < 0)
+        return ret;
+    cs->direct = !protect;
+    ret = parke_stream_writer_new_keyframe(cs->w, in, s, err, errlen);
+    cs->direct = 0;
+    return ret;
+}
+
 int parke_call_sender_back(ParkeCallSender *cs, int64_t now_us, const uint8_t *packet,
                            size_t size)
 {

@@ -44,12 +44,18 @@
 #include "transport.h"
 
 #define RING 512                /* pictures kept for comparison (about 20 s at 25 fps) */
-#define CALL_KEY_WINDOW 8       /* frames the live encoder looks at for the first keyframe */
+#define CALL_KEY_WINDOW 8
+#define CLOCK_TYPE 250          /* parke-call's clock packet (a reserved type, docs/call.md) */
+#define UPGRADE_AFTER_US 2000000 /* the second keyframe at least this long after the first */
+#define UPGRADE_QUEUE_US 100000  /* and only when the link has drained to this */       /* frames the live encoder looks at for the first keyframe */
 
 typedef struct Options {
     const char *input, *photo, *landmarks, *script, *out, *listen, *connect, *channel, *back;
     int testface, tf_w, tf_h;
     int texture_bytes, group, absolute_interval, copies, no_back;
+    double vertex_step_mm;      /* --vertex-step, 0: from the link */
+    int upgrade_bytes;          /* --upgrade-bytes: the second keyframe's texture, 0: none,
+                                 * -1: from the link */
     int compare, summary, quiet, verbose, window;
     int64_t copy_rate;          /* --copy-rate, -1: a quarter of the channel rate */
     double wait_s, idle_s, max_s;
@@ -369,6 +375,14 @@ typedef struct Call {
     ParkeChannel *fwd, *back;   /* NULL: straight to the transport */
     ParkeTransport *tp;         /* separate processes */
     int64_t sent;               /* frames given to the sender */
+    ParkeStreamSettings stream; /* the sender's writer settings */
+    int64_t upgrade_at;         /* the second keyframe not before then, INT64_MAX: sent */
+    int64_t link_bps;           /* the --channel rate, 0: not known */
+    int64_t peer_start;         /* receiver: the sender's clock at call time 0, 0: not known */
+    int64_t rx_start;           /* receiver: its clock at its call time 0 (the first packet) */
+    int64_t next_clock;         /* sender: the next clock packet */
+    int64_t start;              /* sender: CLOCK_MONOTONIC of call time 0 */
+    int64_t link_free;          /* what was sent has left a link of that rate by then */
     Ring src, recon;
     Quality q_src, q_recon;
     Output out;
@@ -453,6 +467,11 @@ static int wire_fwd(void *opaque, const uint8_t *p, size_t n)
 {
     Call *c = opaque;
     c->tx_bytes += n;
+    if (c->link_bps > 0) {      /* when what was sent will have left the link */
+        if (c->link_free < c->now)
+            c->link_free = c->now;
+        c->link_free += (int64_t)n * 8000000 / c->link_bps;
+    }
     if (c->fwd)
         return parke_channel_send(c->fwd, c->now, p, n) < 0 ? PARKE_ERR(EIO) : 0;
     int ret = parke_transport_send(c->tp, p, n);
@@ -516,7 +535,38 @@ static int frame_cb(void *opaque, const ParkePicture *pic, const ParkeFrameInfo 
 static int to_receiver(Call *c, const uint8_t *p, size_t n)
 {
     c->rx_bytes += n;
+    ParkePacketHeader h;
+    const uint8_t *payload;
+    if (parke_packet_peek(p, n, &h) > 0 && h.type == CLOCK_TYPE) {
+        if (parke_packet_parse(p, n, &h, &payload) == (int)n && h.payload_length == 8) {
+            int64_t t = 0;
+            for (int i = 0; i < 8; i++)
+                t = t << 8 | payload[i];
+            c->peer_start = t;
+        }
+        return 0;               /* parke-call's own: not for the decoder */
+    }
     return parke_call_receiver_packet(c->cr, c->now, p, n);
+}
+
+/* Across processes: the sender's CLOCK_MONOTONIC time of call time 0 (the
+ * capture of frame 0), in a packet of a reserved type that only parke-call
+ * sends and reads (docs/call.md), every second: the receiver measures
+ * latency and time to first frame from it, both ends being on one machine. */
+static int send_clock(Call *c, int64_t start)
+{
+    uint8_t payload[8], pkt[64];
+    for (int i = 0; i < 8; i++)
+        payload[i] = (uint8_t)((uint64_t)start >> (56 - 8 * i));
+    ParkePacketHeader h = { .version = PARKE_PACKET_VERSION, .type = CLOCK_TYPE,
+                            .payload_length = 8 };
+    int n = parke_packet_write(pkt, sizeof(pkt), &h, payload);
+    if (n < 0)
+        return n;
+    c->tx_bytes += (uint64_t)n;
+    c->next_clock = c->now + 1000000;
+    n = parke_transport_send(c->tp, pkt, (size_t)n);
+    return n < 0 && n != PARKE_ERR(EPIPE) ? n : 0;
 }
 
 static int64_t min64(int64_t a, int64_t b)
@@ -590,6 +640,7 @@ static int open_sender(Call *c, Source *src, char *err, size_t errlen)
     ParkeCallSenderSettings ss;
     parke_call_sender_default_settings(&ss);
     ss.stream.texture.target_bytes = o->texture_bytes;
+    ss.stream.vertex_step = (int)lround(o->vertex_step_mm * 65536);
     if (o->group)
         ss.stream.group_frames = o->group;
     if (o->absolute_interval >= 0)
@@ -605,12 +656,15 @@ static int open_sender(Call *c, Source *src, char *err, size_t errlen)
     parke_channel_default_settings(&chs);
     if (o->channel && parke_channel_parse(&chs, o->channel, err, errlen) == 0)
         ss.protect.copy_rate_bps = chs.rate_bps / 4;
+    c->link_bps = chs.rate_bps;
     if (o->copy_rate >= 0)
         ss.protect.copy_rate_bps = o->copy_rate;
     c->script_source = src->live == NULL;
     c->rate_num = src->in.rate_num;
     c->rate_den = src->in.rate_den;
     c->frame_us = (int64_t)1000000 * c->rate_den / c->rate_num;
+    c->stream = ss.stream;
+    c->upgrade_at = o->upgrade_bytes > 0 ? c->now + UPGRADE_AFTER_US : INT64_MAX;
     return parke_call_sender_open(&c->cs, &ss, &src->in, c->now, wire_fwd, c, err, errlen);
 }
 
@@ -657,9 +711,26 @@ static int64_t frame_time(const Source *src, int64_t frame_us)
     return src->ready * frame_us;
 }
 
-/* That frame into the sender at c->now. */
-static int send_frame(Call *c, Source *src, const ParkeStreamFrame *f)
+/* The second keyframe: the same picture, model and pose (the analysis
+ * tracks against them), its texture coded with more bytes, once the first
+ * setup and its copies have left (they would queue in front of it). */
+static int upgrade(Call *c, Source *src, const ParkeStreamFrame *f, char *err, size_t errlen)
 {
+    if (c->now < c->upgrade_at || parke_call_sender_next(c->cs) != INT64_MAX ||
+        c->link_free > c->now + UPGRADE_QUEUE_US || (f->flags & PARKE_STREAM_FACE_ABSENT))
+        return 0;
+    c->upgrade_at = INT64_MAX;
+    ParkeStreamSettings s = c->stream;
+    s.texture.target_bytes = c->o->upgrade_bytes;
+    return parke_call_sender_new_keyframe(c->cs, c->now, &src->in, &s, 0, err, errlen);
+}
+
+/* That frame into the sender at c->now. */
+static int send_frame(Call *c, Source *src, const ParkeStreamFrame *f, char *err, size_t errlen)
+{
+    int ret = upgrade(c, src, f, err, errlen);
+    if (ret < 0)
+        return ret;
     if (c->o->compare && src->pic)
         ring_put(&c->src, c->sent, src->pic);
     c->sent++;
@@ -678,7 +749,7 @@ static int run_local(Call *c, Source *src, char *err, size_t errlen)
         ParkeStreamFrame f;
         if ((ret = next_frame(c, src, &f, err, errlen)) != 0 ||
             (ret = local_advance(c, frame_time(src, c->frame_us))) < 0 ||
-            (ret = send_frame(c, src, &f)) < 0)
+            (ret = send_frame(c, src, &f, err, errlen)) < 0)
             break;
     }
     if (ret >= 0)
@@ -728,6 +799,8 @@ static int sender_service(Call *c)
         parke_transport_send(c->tp, p, (size_t)n);
     if (ret >= 0)
         ret = parke_call_sender_poll(c->cs, c->now);
+    if (ret >= 0 && c->now >= c->next_clock)
+        ret = send_clock(c, c->start);
     parke_transport_flush(c->tp, 0);
     status_line(c, 0);
     return ret;
@@ -755,16 +828,20 @@ static int run_connect(Call *c, Source *src, char *err, size_t errlen)
     if (ret >= 0)
         ret = open_channels(c, 0, err, errlen);
     /* the clock starts with the capture of frame 0: the keyframe window
-     * (analysed before the call began) is behind us already */
-    int64_t start = clock_us() - frame_time(src, frame_us(src));
-    c->now = clock_us() - start;
+     * (analysed before the call began) is behind us already; as on the
+     * virtual clock, the time the setup takes to code is not counted */
+    c->now = frame_time(src, frame_us(src));
     if (ret >= 0)
         ret = open_sender(c, src, err, errlen);
+    int64_t start = clock_us() - c->now;
+    c->start = start;
+    if (ret >= 0)
+        ret = send_clock(c, start);
     while (ret >= 0 && !stop) {
         ParkeStreamFrame f;
         if ((ret = next_frame(c, src, &f, err, errlen)) != 0 ||
             (ret = sender_wait(c, start, frame_time(src, c->frame_us))) < 0 ||
-            (ret = send_frame(c, src, &f)) < 0)
+            (ret = send_frame(c, src, &f, err, errlen)) < 0)
             break;
     }
     if (ret >= 0)
@@ -822,6 +899,7 @@ static int run_listen(Call *c)
     if (ret >= 0 && (n = ret = first_packet(c, p, sizeof(p))) > 0)
         ret = open_receiver(c);
     int64_t start = clock_us(), last_packet = 0;
+    c->rx_start = start;
     if (ret >= 0)
         ret = to_receiver(c, p, (size_t)n);
     while (ret >= 0 && !stop) {
@@ -855,6 +933,8 @@ static void summary(Call *c)
     if (c->lat.n) {
         qsort(c->lat.ms, c->lat.n, sizeof(double), cmp_double);
         for (size_t i = 0; i < c->lat.n; i++)
+            c->lat.ms[i] += (double)(c->peer_start ? c->rx_start - c->peer_start : 0) / 1000;
+        for (size_t i = 0; i < c->lat.n; i++)
             lat_mean += c->lat.ms[i] / (double)c->lat.n;
         lat_med = c->lat.ms[c->lat.n / 2];
         lat_max = c->lat.ms[c->lat.n - 1];
@@ -876,7 +956,12 @@ static void summary(Call *c)
     }
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c->cr);
     const ParkeJitterStats *js = parke_call_receiver_jitter(c->cr);
-    double ttff = st->first_frame_us >= 0 ? st->first_frame_us / 1e6 : -1;
+    /* across processes, times from the sender's clock when it sent it */
+    int64_t offset = c->peer_start ? c->rx_start - c->peer_start : 0;
+    double ttff = st->first_frame_us >= 0 ? (st->first_frame_us + offset) / 1e6 : -1;
+    const char *clock = !o->listen ? "the capture of frame 0, on the call's clock"
+                        : c->peer_start ? "the sender's capture of frame 0 (its clock packet)"
+                                        : "this end's first packet: the sender sent no clock";
     double rec_mean = st->recoveries ? (double)st->recovery_frames_sum / st->recoveries * fs : 0;
     double rec_max = (double)st->recovery_frames_max * fs;
     double psnr = quality_psnr(&c->q_src);
@@ -892,7 +977,7 @@ static void summary(Call *c)
                 (unsigned long long)st->interpolated, (unsigned long long)st->concealed,
                 (unsigned long long)st->absent, st->first_frame_us >= 0 ? st->first_frame_number : 0);
         fprintf(stderr, "parke-call: time to first frame %.2f s; end-to-end latency mean %.0f ms, "
-                "median %.0f ms, max %.0f ms\n", ttff, lat_mean, lat_med, lat_max);
+                "median %.0f ms, max %.0f ms (from %s)\n", ttff, lat_mean, lat_med, lat_max, clock);
         fprintf(stderr, "parke-call: %llu losses of state, %llu recoveries (mean %.2f s, max %.2f "
                 "s of concealed video); packets lost %llu, duplicates %llu, reordered %llu, late "
                 "%llu; refresh requests %llu sync, %llu setup\n",
@@ -920,13 +1005,14 @@ static void summary(Call *c)
                "latency_ms_median=%.1f latency_ms_max=%.1f losses=%llu recoveries=%llu "
                "recovery_s_mean=%.3f recovery_s_max=%.3f psnr_src=%.3f ssim_src=%.4f "
                "psnr_lossfree=%.3f ssim_lossfree=%.4f kbps=%.3f packets_lost=%llu "
-               "sync_requests=%llu setup_requests=%llu peak_rss_kb=%ld\n",
+               "sync_requests=%llu setup_requests=%llu peak_rss_kb=%ld clock=%s\n",
                (long long)c->sent, (long long)c->out.written, (unsigned long long)st->decoded,
                (unsigned long long)st->interpolated, (unsigned long long)st->concealed, ttff,
                st->first_frame_number, lat_mean, lat_med, lat_max, (unsigned long long)st->losses,
                (unsigned long long)st->recoveries, rec_mean, rec_max, psnr, ssim, psnr_lf, ssim_lf,
                kbps, (unsigned long long)js->lost, (unsigned long long)st->sync_requests,
-               (unsigned long long)st->setup_requests, ru.ru_maxrss);
+               (unsigned long long)st->setup_requests, ru.ru_maxrss,
+               !c->o->listen ? "call" : c->peer_start ? "sender" : "first_packet");
 }
 
 /* ---- options ---- */
@@ -948,7 +1034,12 @@ static void usage(FILE *f)
         "  -o OUT                received video: .y4m, - (stdout) or a PNG pattern out%%04d.png\n"
         "  --window              show the received video (SDL2; in one process the call then\n"
         "                        plays in real time; closing the window ends the call)\n"
-        "  --texture-bytes N     keyframe size (default: 0.6 s of the link rate, 300..2048)\n"
+        "  --texture-bytes N     first keyframe's size (default: 0.5 s of the link, 300..2048)\n"
+        "  --vertex-step MM      the model's residual step (default from the link: 4 mm up to\n"
+        "                        6 kbit/s, 2 mm up to 12 kbit/s, 1 mm above, else 0.25 mm)\n"
+        "  --upgrade-bytes N     a second, better keyframe texture once the first setup is\n"
+        "                        through (default: 1 s of the link, when more than the first;\n"
+        "                        0: none)\n"
         "  --group N             frames per packet (default 5)\n"
         "  --absolute-interval N a sync point every N frames (default 50; 0: only on request)\n"
         "  --copies N            setup packets sent N times (default 2)\n"
@@ -1007,6 +1098,8 @@ static int parse_option(Options *o, int c, const char *arg)
     }
     int ret = 0;
     switch (c) {
+    case 'U': ret = parse_num("--upgrade-bytes", arg, 0, 1 << 20, &v); o->upgrade_bytes = (int)v; break;
+    case 'V': ret = parse_num("--vertex-step", arg, 1.0 / 65536, 16, &o->vertex_step_mm); break;
     case 'x': ret = parse_num("--texture-bytes", arg, 100, 1 << 20, &v); o->texture_bytes = (int)v; break;
     case 'g': ret = parse_num("--group", arg, 1, 64, &v); o->group = (int)v; break;
     case 'a': ret = parse_num("--absolute-interval", arg, 0, 1 << 30, &v); o->absolute_interval = (int)v; break;
@@ -1059,18 +1152,31 @@ static int check_options(Options *o)
     return 0;
 }
 
-/* The keyframe's size follows the link: about 0.6 s of its rate. */
-static void default_texture(Options *o)
+/* The setup follows the link, when it is known.  The first keyframe must
+ * reach the receiver within about a second of the link: the texture gets
+ * half a second of it (300..2048 bytes) and the model's vertex step is coarse
+ * on a thin link (fgnet_franck's model codes in 1477 bytes at 0.25 mm, 695
+ * at 1 mm, 224 at 4 mm, and the call's Y-PSNR moved by under 0.06 dB between
+ * them).  A second keyframe (--upgrade-bytes: one second of the link for
+ * the texture, when that is more) follows once the first setup and its
+ * copies are through. */
+static void default_setup(Options *o)
 {
-    if (o->texture_bytes)
-        return;
     ParkeChannelSettings s;
     char err[256];
     parke_channel_default_settings(&s);
-    o->texture_bytes = 2048;
-    if (o->channel && parke_channel_parse(&s, o->channel, err, sizeof(err)) == 0 && s.rate_bps > 0) {
-        int64_t b = s.rate_bps * 6 / 80;
-        o->texture_bytes = b < 300 ? 300 : b > 2048 ? 2048 : (int)b;
+    int64_t rate = 0;
+    if (o->channel && parke_channel_parse(&s, o->channel, err, sizeof(err)) == 0)
+        rate = s.rate_bps;
+    if (!o->texture_bytes) {
+        int64_t b = rate * 5 / 80;
+        o->texture_bytes = !rate ? 2048 : b < 300 ? 300 : b > 2048 ? 2048 : (int)b;
+    }
+    if (!o->vertex_step_mm && rate)
+        o->vertex_step_mm = rate <= 6000 ? 4 : rate <= 12000 ? 2 : 1;
+    if (o->upgrade_bytes < 0) {
+        int64_t b = rate / 8;
+        o->upgrade_bytes = b > 2048 ? 2048 : b > o->texture_bytes ? (int)b : 0;
     }
 }
 
@@ -1080,7 +1186,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "input", 1, 0, 'i' }, { "photo", 1, 0, 'p' }, { "landmarks", 1, 0, 'l' },
         { "script", 1, 0, 's' }, { "listen", 1, 0, 'L' }, { "connect", 1, 0, 'C' },
         { "channel", 1, 0, 'c' }, { "back", 1, 0, 'b' }, { "testface", 0, 0, 'T' },
-        { "size", 1, 0, 'z' }, { "texture-bytes", 1, 0, 'x' }, { "group", 1, 0, 'g' },
+        { "size", 1, 0, 'z' }, { "texture-bytes", 1, 0, 'x' }, { "vertex-step", 1, 0, 'V' }, { "upgrade-bytes", 1, 0, 'U' }, { "group", 1, 0, 'g' },
         { "absolute-interval", 1, 0, 'a' }, { "copies", 1, 0, 'k' }, { "copy-rate", 1, 0, 'R' },
         { "no-back-channel", 0, 0, 'n' }, { "compare", 0, 0, 'm' }, { "frames", 1, 0, 'N' },
         { "wait", 1, 0, 'w' }, { "idle", 1, 0, 'I' }, { "max-time", 1, 0, 'M' },
@@ -1091,6 +1197,7 @@ static int parse_args(int argc, char **argv, Options *o)
     o->tf_h = 288;
     o->absolute_interval = -1;
     o->copy_rate = -1;
+    o->upgrade_bytes = -1;
     o->wait_s = 30;
     o->idle_s = 5;
     int c;
@@ -1117,7 +1224,7 @@ static int parse_args(int argc, char **argv, Options *o)
             return -1;
         }
     }
-    default_texture(o);
+    default_setup(o);
     return 0;
 }
 

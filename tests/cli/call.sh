@@ -32,6 +32,8 @@ for i in $(seq 0 99); do
     echo "yaw=$(( (i % 20) - 10 )) pitch=$(( (i % 8) - 4 )) AU26=0.$(( i % 10 ))"
 done > "$tmp/s.txt"
 face="--testface --size 128x96 --script $tmp/s.txt"
+# 8 s for the relay at 10 % loss: a lost setup fragment can cost 2-3 s of a call
+cat "$tmp/s.txt" "$tmp/s.txt" > "$tmp/s8.txt"
 
 "$call" --help | grep -q -- '--channel' || fail "--help"
 "$call" 2>/dev/null; [ $? = 2 ] || fail "no arguments: not exit 2"
@@ -70,7 +72,7 @@ done
 
 # through the relay, with a flood of garbage at the receiver's port
 port=$((port + 1)); rport=$((port + 1))
-"$call" --listen udp://127.0.0.1:$port -o "$tmp/rx.y4m" --frames 100 --idle 2 --summary \
+"$call" --listen udp://127.0.0.1:$port -o "$tmp/rx.y4m" --frames 200 --idle 2 --summary \
     >"$tmp/rx" 2>"$tmp/rxerr" &
 rx=$!; pids+=($rx)
 "$bin/parke-relay" --listen udp://127.0.0.1:$rport --to udp://127.0.0.1:$port \
@@ -79,17 +81,19 @@ relay=$!; pids+=($relay)
 sleep 0.3
 ( for i in $(seq 1 200); do head -c $(( (i * 37) % 1400 + 1 )) /dev/urandom; done \
     > /dev/udp/127.0.0.1/$port ) 2>/dev/null &
-"$call" $face --connect udp://127.0.0.1:$rport --texture-bytes 500 --copy-rate 2400 --quiet ||
+"$call" --testface --size 128x96 --script "$tmp/s8.txt" --connect udp://127.0.0.1:$rport --texture-bytes 500 --copy-rate 2400 --quiet ||
     fail "sender through the relay"
 wait $rx || fail "receiver behind the relay: $(tail -1 "$tmp/rxerr")"
 wait $relay
 grep -q 'forward' "$tmp/relay" || fail "relay statistics"
-[ "$(y4m_frames "$tmp/rx.y4m")" = 100 ] || fail "relay: $(y4m_frames "$tmp/rx.y4m") frames"
-[ "$(value decoded "$tmp/rx")" -gt 20 ] || fail "relay: $(value decoded "$tmp/rx") decoded"
+[ "$(y4m_frames "$tmp/rx.y4m")" = 200 ] || fail "relay: $(y4m_frames "$tmp/rx.y4m") frames"
+# (at 10 % loss a lost setup fragment costs seconds: 49 and 54 of 200 decoded in two runs here)
+[ "$(value decoded "$tmp/rx")" -gt 40 ] || fail "relay: $(value decoded "$tmp/rx") decoded"
+[ "$(value recoveries "$tmp/rx")" -ge 1 ] || fail "relay: no recovery through the back path"
 
 # the sender disappears in the middle: the receiver ends by itself
 port=$((port + 2))
-"$call" --listen udp://127.0.0.1:$port -o "$tmp/rx.y4m" --idle 1 --quiet &
+"$call" --listen udp://127.0.0.1:$port -o "$tmp/rx.y4m" --idle 1 --quiet 2>"$tmp/rxerr" &
 rx=$!; pids+=($rx)
 sleep 0.3
 "$call" $face --connect udp://127.0.0.1:$port 2>"$tmp/txerr" &
@@ -100,7 +104,7 @@ for i in $(seq 1 100); do     # until it has sent a second's worth of frames
 done
 sleep 1; kill -9 $tx 2>/dev/null; wait $tx 2>/dev/null
 wait $rx; rc=$?
-[ $rc = 0 ] || fail "receiver after the sender vanished: exit $rc"
+[ $rc = 0 ] || fail "receiver after the sender vanished: exit $rc: $(tail -1 "$tmp/rxerr")"
 [ "$(y4m_frames "$tmp/rx.y4m")" -gt 0 ] || fail "receiver after the sender vanished: no frames"
 
 # a receiver that gets nothing gives up
