@@ -38,10 +38,13 @@ static void clear_zbuf(int32_t *zb, int w, int h, const ParkeScreenVertex *sv, u
     r0 = r0 < 0 ? 0 : r0;
     c1 = c1 >= w ? w - 1 : c1;
     r1 = r1 >= h ? h - 1 : r1;
-    for (int64_t y = r0; y <= r1; y++) {
-        int32_t *row = zb + y * w;
+    /* one row, then copies of it (memcpy is the fastest store loop) */
+    if (c0 <= c1 && r0 <= r1) {
+        int32_t *first = zb + r0 * w + c0;
         for (int64_t x = c0; x <= c1; x++)
-            row[x] = INT32_MAX;
+            first[x - c0] = INT32_MAX;
+        for (int64_t y = r0 + 1; y <= r1; y++)
+            memcpy(zb + y * w + c0, first, (size_t)(c1 - c0 + 1) * sizeof(*zb));
     }
     box[0] = (int)c0, box[1] = (int)r0, box[2] = (int)c1, box[3] = (int)r1;
 }
