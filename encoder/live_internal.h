@@ -10,6 +10,7 @@
 
 #define LIVE_THUMB_W 32
 #define LIVE_THUMB_H 24
+#define LIVE_CUT_SETTLE 2        /* face frames in a row after a cut before its identity check */
 
 /* A frame read and tracked, waiting to be analysed. */
 typedef struct LiveSlot {
@@ -44,8 +45,9 @@ struct ParkeLive {
     ParkePicture render_pic;
     /* the frame loop */
     int face_prev, ever_face, scene_count;
-    uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the frame before (cut detection) */
-    int have_prev_thumb;
+    uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the last face frame (cut detection) */
+    int64_t prev_thumb_next;     /* its input frame + 1, 0 none */
+    int cut_wait;                /* face frames left until a cut's identity check, 0 none */
     int have_corr;               /* corr: refined - landmark pose of the last refined frame */
     ParkePose corr;
     int ever_found, haar_on;     /* the tracker found a face once; Haar cascade loaded */

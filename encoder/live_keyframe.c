@@ -70,16 +70,26 @@ static int background_differs(ParkeLive *lv, const LiveSlot *slot, const uint8_t
 }
 
 /* A cut (the whole picture jumps from one face frame to the next) may bring
- * another person without a frame without a face between them: the identity
- * check runs on the frame after the jump (the tracker re-detects there; on
- * the two-speaker GRID clip the check's SU distance is 0.76 on that frame
- * and one and three frames later alike). */
+ * another person without a frame without a face between them.  The identity
+ * check runs LIVE_CUT_SETTLE face frames after the jump, and only when every
+ * frame since had a face: a cut to a picture without one (a blank frame, on
+ * which the tracker still holds the old face for a frame) is a face loss, and
+ * the identity check of the returning face decides.  On the two-speaker GRID
+ * clip the check's SU distance is 0.76 on the frame after the cut and one and
+ * three frames later alike. */
 static int cut_to_another_person(ParkeLive *lv, const LiveSlot *slot, const uint8_t *th)
 {
-    double d = lv->have_prev_thumb ? thumb_diff(th, lv->prev_thumb) : 0;
+    int next = lv->prev_thumb_next > 0 && slot->index == lv->prev_thumb_next;
+    double d = next ? thumb_diff(th, lv->prev_thumb) : 0;
     memcpy(lv->prev_thumb, th, sizeof(lv->prev_thumb));
-    lv->have_prev_thumb = 1;
-    return lv->s.cut_diff > 0 && d > lv->s.cut_diff && !parke_live_same_person(lv, slot);
+    lv->prev_thumb_next = slot->index + 1;
+    if (!next)
+        lv->cut_wait = 0;
+    if (lv->s.cut_diff > 0 && d > lv->s.cut_diff)
+        lv->cut_wait = LIVE_CUT_SETTLE + 1;
+    if (lv->cut_wait == 0 || --lv->cut_wait > 0)
+        return 0;
+    return !parke_live_same_person(lv, slot);
 }
 
 int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot)
@@ -162,6 +172,7 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
                                    .fit = lv->pf.fit };
     lv->have_key = lv->key_pending = 1;
     lv->scene_count = 0;
+    lv->cut_wait = 0;
     return 0;
 }
 
