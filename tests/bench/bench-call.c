@@ -19,7 +19,7 @@
 
 typedef struct Result {
     double first_frame_s, psnr_src, ssim_src, psnr_lf, ssim_lf, kbps;
-    double rec_mean, rec_max, lat_med;
+    double rec_mean, rec_max, lat_med, lat_max;
     long concealed, decoded, shown, losses, rss_kb;
     int ok;
 } Result;
@@ -56,6 +56,7 @@ static void run_once(const char *args, Result *r)
         r->rec_mean = field(line, "recovery_s_mean");
         r->rec_max = field(line, "recovery_s_max");
         r->lat_med = field(line, "latency_ms_median");
+        r->lat_max = field(line, "latency_ms_max");
         r->concealed = (long)field(line, "concealed");
         r->decoded = (long)field(line, "decoded");
         r->shown = (long)field(line, "frames_shown");
@@ -98,23 +99,36 @@ static const char *face_args(const char *script)
     return buf;
 }
 
-static void first_frame(const char *script)
+/* The setup parke-call sizes to the link (samples/parke-call.c default_setup). */
+static void setup_for(int rate, int *tex, double *step_mm, int *upgrade)
 {
-    printf("### Time to first frame (test face, 150 ms delay, no loss)\n\n");
-    printf("| link | keyframe bytes | first frame | median latency | sent kbit/s |\n|---|---:|---:|---:|---:|\n");
+    *tex = rate * 5 / 80 < 300 ? 300 : rate * 5 / 80 > 2048 ? 2048 : rate * 5 / 80;
+    *step_mm = rate <= 6000 ? 4 : rate <= 12000 ? 2 : 1;
+    *upgrade = rate / 8 > 2048 ? 2048 : rate / 8 > *tex ? rate / 8 : 0;
+}
+
+static void first_frame(const char *source, const char *what)
+{
+    printf("### Time to first frame (%s, 150 ms delay, no loss)\n\n", what);
+    printf("Counted from the capture of frame 0: the keyframe window (8 frames), the setup on the "
+           "link, the delay.\n\n");
+    printf("| link | first keyframe: texture bytes, vertex step | second keyframe texture | first "
+           "frame | median latency | max latency | sent kbit/s |\n|---|---:|---:|---:|---:|---:|---:|\n");
     const int rates[] = { 2400, 4800, 9600 };
     for (int i = 0; i < 3; i++) {
         char args[8192];
         Result r;
-        int tex = rates[i] * 6 / 80 < 300 ? 300 : rates[i] * 6 / 80;
+        int tex, up;
+        double step;
+        setup_for(rates[i], &tex, &step, &up);
         snprintf(args, sizeof(args), "%s --channel rate=%d,delay=150ms -o /dev/null --max-time 20",
-                 face_args(script), rates[i]);
+                 source, rates[i]);
         run(args, &r);
         if (r.ok)
-            printf("| %.1f kbit/s | %d | %.2f s | %.0f ms | %.2f |\n", rates[i] / 1000.0, tex,
-                   r.first_frame_s, r.lat_med, r.kbps);
+            printf("| %.1f kbit/s | %d, %g mm | %d | %.2f s | %.0f ms | %.0f ms | %.2f |\n",
+                   rates[i] / 1000.0, tex, step, up, r.first_frame_s, r.lat_med, r.lat_max, r.kbps);
         else
-            printf("| %.1f kbit/s | | failed | | |\n", rates[i] / 1000.0);
+            printf("| %.1f kbit/s | | | failed | | | |\n", rates[i] / 1000.0);
     }
     printf("\n");
 }
@@ -216,7 +230,7 @@ int main(int argc, char **argv)
         return 1;
     int quick = getenv("PARKE_BENCH_QUICK") != NULL;
     printf("## Calls (bench-call: parke-call in one process on its virtual clock, seed 1)\n\n");
-    first_frame(script);
+    first_frame(face_args(script), "test face");
     loss_table(face_args(script), "test face, 30 s", 0);
     const char *data = getenv("PARKE_SHARED_DATA");
     char clip[4200];
@@ -224,6 +238,7 @@ int main(int argc, char **argv)
     if (!quick && access(clip, R_OK) == 0) {
         char src[4300];
         snprintf(src, sizeof(src), "--input %s --max-time 20", clip);
+        first_frame(src, "fgnet_franck, first 20 s, live encoder");
         loss_table(src, "fgnet_franck, first 20 s, live encoder", 1);
     } else {
         printf("(clip table skipped: %s)\n\n", quick ? "PARKE_BENCH_QUICK" : "no ../shared/data");

@@ -182,6 +182,7 @@ typedef struct Setup {
     int back_channel;
     int absolute_interval;
     int garbage;                /* strangers' packets and garbage at every step */
+    int upgrade_frame;          /* > 0: a better keyframe texture (unprotected) here */
 } Setup;
 
 static void log_cb(void *opaque, int level, const char *msg)
@@ -235,6 +236,12 @@ static void run_call(Call *c, const Setup *su)
     int32_t au[PARKE_MAX_UNITS];
     for (int i = 0; i < NFRAMES; i++) {
         advance_to(c, (int64_t)i * FRAME_US);
+        if (su->upgrade_frame && i == su->upgrade_frame) {
+            ParkeStreamSettings up = ss.stream;
+            up.texture.target_bytes = 1500;
+            assert_int_equal(parke_call_sender_new_keyframe(c->cs, c->now, &in, &up, 0, err,
+                                                            sizeof(err)), 0);
+        }
         ParkeScriptFrame sf;
         parke_photo_fit_start(&pf, &sf);
         sf.yaw = 15 * sin(i * 0.1);
@@ -307,7 +314,7 @@ static void test_clean_call(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50 , 0 };
+    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50 , 0 , 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     assert_complete(&c);
@@ -321,11 +328,45 @@ static void test_clean_call(void **state)
     close_call(&c);
 }
 
+/* A second keyframe (the same picture coded with more bytes) in the middle
+ * of a clean call: the receiver takes it without a lost frame, every frame
+ * still equals the sender's, and it goes out once (no copies of it reach the
+ * jitter buffer). */
+static void test_upgrade(void **state)
+{
+    (void)state;
+    Call c;
+    Setup plain = { "rate=9600,delay=150ms", NULL, 1, 50, 0, 0 };
+    run_call(&c, &plain);
+    uint64_t dups = parke_call_receiver_jitter(c.cr)->duplicates;
+    uint64_t syncs = parke_call_sender_stats(c.cs)->sync_answers;
+    close_call(&c);
+    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50, 0, 60 };
+    run_call(&c, &su);
+    const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
+    assert_complete(&c);
+    assert_int_equal(st->concealed, 0);
+    assert_int_equal(c.compared, NFRAMES);
+    assert_int_equal(parke_stream_writer_stats(parke_call_sender_writer(c.cs))->keyframes, 2);
+    assert_true(parke_decoder_stats(parke_call_receiver_decoder(c.cr))->messages >
+                parke_stream_writer_stats(parke_call_sender_writer(c.cs))->groups);
+    /* the only new duplicates: the second copies of absolute groups that
+     * answered SYNC requests (the receiver asks while the new model waits for
+     * its absolute group behind the texture) */
+    ParkeCallSenderSettings ds;
+    parke_call_sender_default_settings(&ds);
+    uint64_t more_syncs = parke_call_sender_stats(c.cs)->sync_answers - syncs;
+    assert_int_equal(parke_call_receiver_jitter(c.cr)->duplicates,
+                     dups + more_syncs * (uint64_t)(ds.protect.absolute_copies - 1));
+    assert_int_equal(parke_decoder_stats(parke_call_receiver_decoder(c.cr))->refused_messages, 0);
+    close_call(&c);
+}
+
 static void test_loss_resync_agreement(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=3", NULL, 1, 0 , 0 };
+    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=3", NULL, 1, 0 , 0 , 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     const ParkeCallSenderStats *ss = parke_call_sender_stats(c.cs);
@@ -350,7 +391,7 @@ static void test_no_back_channel(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=5", NULL, 0, 25 , 0 };
+    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=5", NULL, 0, 25 , 0 , 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     assert_complete(&c);
@@ -366,7 +407,7 @@ static void test_udp_loopback(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,jitter=80ms,reorder,loss=5%,dup=5%,seed=11", "udp", 1, 50 , 0 };
+    Setup su = { "rate=9600,delay=100ms,jitter=80ms,reorder,loss=5%,dup=5%,seed=11", "udp", 1, 50 , 0 , 0 };
     run_call(&c, &su);
     const ParkeJitterStats *js = parke_call_receiver_jitter(c.cr);
     printf("udp: reordered %llu, duplicates %llu, lost %llu\n", (unsigned long long)js->reordered,
@@ -383,7 +424,7 @@ static void test_tcp_loopback(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=4800,delay=150ms,jitter=30ms,reorder,loss=5%,dup=3%,seed=12", "tcp", 1, 50 , 0 };
+    Setup su = { "rate=4800,delay=150ms,jitter=30ms,reorder,loss=5%,dup=3%,seed=12", "tcp", 1, 50 , 0 , 0 };
     run_call(&c, &su);
     assert_complete(&c);
     assert_true(parke_call_receiver_jitter(c.cr)->duplicates > 0);
@@ -400,7 +441,7 @@ static void test_lossy_start(void **state)
         Call c;
         char spec[128];
         snprintf(spec, sizeof(spec), "rate=9600,delay=100ms,loss=20%%,seed=%d", seed);
-        Setup su = { spec, NULL, 1, 50 , 0 };
+        Setup su = { spec, NULL, 1, 50 , 0 , 0 };
         run_call(&c, &su);
         assert_complete(&c);
         assert_true(parke_call_receiver_stats(c.cr)->first_frame_number < 50);
@@ -412,7 +453,7 @@ static void test_strangers_and_garbage(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,loss=5%,seed=2", NULL, 1, 50, 1 };
+    Setup su = { "rate=9600,delay=100ms,loss=5%,seed=2", NULL, 1, 50, 1 , 0 };
     run_call(&c, &su);
     assert_complete(&c);
     assert_true(parke_call_receiver_jitter(c.cr)->invalid > 100);
@@ -425,6 +466,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_clean_call),
+        cmocka_unit_test(test_upgrade),
         cmocka_unit_test(test_loss_resync_agreement),
         cmocka_unit_test(test_no_back_channel),
         cmocka_unit_test(test_udp_loopback),
