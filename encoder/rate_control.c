@@ -61,6 +61,7 @@ void parke_rate_default_settings(ParkeRateSettings *s)
     s->duration = 0;
     s->horizon = 60;
     s->setup_bytes = 3700;
+    s->min_share = 0.5;
     s->no_skip = 0;
 }
 
@@ -76,7 +77,7 @@ static double param_bps(const ParkeRateControl *rc, double t)
     if (rc->s.duration <= 0 && t >= rc->s.horizon)
         return b;
     double p = b - 8 * rc->st.setup_bytes / over;
-    return p > 0 ? p : 0;
+    return p > rc->s.min_share * b ? p : rc->s.min_share * b;
 }
 
 /* Whether level i may be used: of the group (any when group is 0), and
@@ -102,7 +103,7 @@ int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s)
     if (!(s->bits_per_second >= PARKE_RATE_MIN_BPS && s->bits_per_second <= PARKE_RATE_MAX_BPS) ||
         !(s->fps > 0 && s->fps <= 1000) || !(s->tolerance > 0 && s->tolerance < 1) ||
         !(s->duration >= 0 && s->duration < 1e9) || !(s->horizon >= 1 && s->horizon < 1e9) ||
-        !(s->setup_bytes >= 0 && s->setup_bytes < 1e9))
+        !(s->setup_bytes >= 0 && s->setup_bytes < 1e9) || !(s->min_share >= 0 && s->min_share <= 1))
         return PARKE_ERR(EINVAL);
     ParkeRateControl *rc = calloc(1, sizeof(*rc));
     if (!rc)

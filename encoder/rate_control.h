@@ -20,7 +20,11 @@
  * parameters' share.  With the run's duration T known (a file) the
  * parameters get B - 8 * setup / T for the whole run; live (T unknown) they
  * get B - 8 * setup / horizon for the first `horizon` seconds and B after,
- * so that from the horizon on all bytes average at most B.  Before the
+ * so that from the horizon on all bytes average at most B.  The share never
+ * falls under min_share * B: on a clip too short to repay its setup (3.6 KB
+ * is 9.7 kbit/s over GRID's 3 s) the target is out of reach whatever the
+ * parameters do, and the cheapest level would cost the mouth about 1 dB
+ * (face crop on grid_bbaf2n) for 6 % of the bytes.  Before the
  * writer has coded the setup, the open loop uses `setup_bytes` as its
  * size; parke_rate_control_set_setup() gives the real one.  What the loop
  * has spent is compared with what it may have spent so far (the setup plus
@@ -54,6 +58,9 @@ typedef struct ParkeRateSettings {
     double setup_bytes;         /* setup size expected before it is known; default 3700
                                  * (2 KB AV1 keyframe + model + header: 3627-3646 bytes
                                  * on fgnet_franck and grid_bbaf2n) */
+    double min_share;           /* the parameters keep at least this fraction of the target
+                                 * when the setup cannot be repaid (a clip of a few
+                                 * seconds); default 0.5 */
     int no_skip;                /* 1: only levels that code every frame (code_every 1), so
                                  * that an ablation without the decoder's interpolation
                                  * runs at the same target; default 0 */

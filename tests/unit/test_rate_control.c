@@ -8,7 +8,8 @@
  * is repaid over a file's duration (a clip dearer or cheaper than the table
  * still ends within 5 % of the target) or, live, over the horizon, after
  * which the parameters get the whole target; a setup over the budget leaves
- * the cheapest level; no_skip keeps to levels that code every frame.
+ * half the target to the parameters (min_share); no_skip keeps to levels
+ * that code every frame.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -59,6 +60,9 @@ static void test_bad_targets(void **state)
     assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
     parke_rate_default_settings(&s);
     s.setup_bytes = -1;
+    assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
+    parke_rate_default_settings(&s);
+    s.min_share = 1.5;
     assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
 }
 
@@ -182,10 +186,22 @@ static void test_setup_over_budget(void **state)
     ParkeRateControl *rc;
     assert_int_equal(parke_rate_control_new(&rc, &s), 0);
     parke_rate_control_set_setup(rc, 3600);
-    assert_true(parke_rate_control_stats(rc)->below_table);
-    assert_true(parke_rate_control_stats(rc)->param_bps == 0);
+    /* the parameters keep half the target, not the cheapest level */
+    assert_true(parke_rate_control_stats(rc)->param_bps == 500);
     const ParkeRateLevel *l = parke_rate_control_level(rc);
-    assert_true(l->code_every >= 12 && l->group == 50);
+    assert_true(l->bits_per_frame * 25 <= 500 && l->code_every < 12);
+    /* and the loop aims at that share, not at repaying the setup */
+    uint64_t bytes = 3600, frames = 0;
+    for (int i = 0; i < 3; i++)
+        second(rc, l->bits_per_frame * 25, &bytes, &frames);
+    assert_true(parke_rate_control_level(rc) == l);
+    parke_rate_control_free(&rc);
+    /* min_share 0: the cheapest level */
+    s.min_share = 0;
+    assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+    parke_rate_control_set_setup(rc, 3600);
+    assert_true(parke_rate_control_stats(rc)->below_table);
+    assert_true(parke_rate_control_level(rc)->code_every >= 12);
     parke_rate_control_free(&rc);
 }
 
