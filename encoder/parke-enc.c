@@ -34,6 +34,8 @@ typedef struct Options {
     const char *input, *rate_arg, *aus;   /* video mode */
     ParkeLiveSettings ls;
     int bitrate, manual;            /* manual: writer settings given, no rate control */
+    int no_interp;                  /* --no-interp: no skipped frames (with the rate control:
+                                       only its levels that code every frame) */
     int horizon;                    /* --setup-horizon, 0 = the rate control's default */
     int testface, tf_w, tf_h, size_set;
     int rate_num, rate_den;
@@ -98,13 +100,14 @@ static void usage(FILE *f)
         "  --refine-every N      analysis by synthesis on every Nth face frame (default 1;\n"
         "                        the frames between keep its pose correction)\n"
         "  --no-filter           no temporal filter on the fitted parameters\n"
-        "  --no-interp           code every frame (= --code-every 1, the default)\n"
+        "  --no-interp           code every frame, none interpolated by the decoder (the\n"
+        "                        rate control keeps to its levels without skipping)\n"
         "  --bitrate BITS/S      all bytes of the stream per second (default 1000; %d..%d):\n"
         "                        the setup (model, keyframe) is repaid over the file's\n"
         "                        duration, live or on a pipe over --setup-horizon; group,\n"
         "                        code-every, resync interval and AU step from a measured\n"
-        "                        table, corrected each second.  --group, --code-every,\n"
-        "                        --absolute-interval or --no-interp turn it off\n"
+        "                        table, corrected each second.  --group, --code-every\n"
+        "                        or --absolute-interval turn it off\n"
         "  --setup-horizon S     seconds the setup is repaid over when the duration is\n"
         "                        unknown (default 60)\n"
         "  --aus GROUPS          AU groups sent: mouth,brows,eyes,all,none (default all);\n"
@@ -144,7 +147,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
     case 'E': return parse_int("--refine-every", arg, 1, 1 << 20, &o->ls.refine_every);
     case 'F': o->ls.track.smooth = 0; return 0;
-    case 'I': o->ss.code_every = 1; o->manual = 1; return 0;
+    case 'I': o->ss.code_every = 1; o->no_interp = 1; return 0;
     case 'B': return parse_int("--bitrate", arg, PARKE_RATE_MIN_BPS, PARKE_RATE_MAX_BPS, &o->bitrate);
     case 'A': o->aus = arg; return 0;
     case 'H': return parse_int("--setup-horizon", arg, 1, 1 << 20, &o->horizon);
@@ -238,8 +241,8 @@ static int parse_args(int argc, char **argv, Options *o)
         o->ls.camera_w = o->size_set ? o->tf_w : 0;
         o->ls.camera_h = o->size_set ? o->tf_h : 0;
         if (o->manual && o->bitrate) {
-            fprintf(stderr, "parke-enc: --bitrate and --group/--code-every/--absolute-interval/"
-                    "--no-interp exclude each other\n");
+            fprintf(stderr, "parke-enc: --bitrate and --group/--code-every/--absolute-interval "
+                    "exclude each other\n");
             return -1;
         }
         if (!o->bitrate)
@@ -512,6 +515,7 @@ static int rate_open(const Options *o, const ParkeMediaInfo *mi, ParkeStreamSett
     parke_rate_default_settings(&rs);
     rs.bits_per_second = o->bitrate;
     rs.fps = (double)mi->rate_num / mi->rate_den;
+    rs.no_skip = o->no_interp;
     rs.duration = o->ls.camera ? 0 : mi->duration;
     /* the default estimate is for the default 2 KB keyframe */
     if (ss->texture.codec == PARKE_TEXTURE_AV1 && ss->texture.target_bytes > 0)

@@ -66,8 +66,8 @@ void rd_parke_probe(RdParke *p);
 void rd_parke_free(RdParke *p);
 /* Whether parke-enc accepts the option (the text "--NAME" in its help). */
 int rd_parke_accepts(const RdParke *p, const char *option);
-/* The first of args that sets parke-enc's writer by hand (--no-interp,
- * --group, ...), which turns its rate control off; NULL when there is none. */
+/* The first of args that sets parke-enc's writer by hand (--group,
+ * --code-every, ...), which turns its rate control off; NULL when there is none. */
 const char *rd_parke_manual(const char *const *args);
 /* Code the clip with parke at the target rate, decode it, measure into m and row. */
 /* bitrate 0: no --bitrate (parke-enc's own rate). */

@@ -118,8 +118,8 @@ int rd_parke_accepts(const RdParke *p, const char *option)
 
 const char *rd_parke_manual(const char *const *args)
 {
-    static const char *manual[] = { "--no-interp", "--group", "--code-every",
-                                    "--absolute-interval", "--resync-interval" };
+    static const char *manual[] = { "--group", "--code-every", "--absolute-interval",
+                                    "--resync-interval" };
     for (int i = 0; args && args[i]; i++)
         for (size_t k = 0; k < sizeof(manual) / sizeof(manual[0]); k++) {
             size_t n = strlen(manual[k]);

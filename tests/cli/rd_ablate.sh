@@ -44,9 +44,16 @@ for c in parke parke-no-aus parke-no-refine+no-mouth; do
     grep -q "^face,$c,1000,.*,20," "$csv" || fail "no $c row at 1000 bit/s of 20 frames"
     grep -q "| face | $c | 1.00 |" "$tmp/out/rd.md" || fail "rd.md has no $c row"
 done
-# no-interp codes every frame without rate control: one row at its own rate
-grep -q '^face,parke-no-interp,0,.*--no-interp turns the rate control off' "$csv" ||
-    fail "no parke-no-interp row at its own rate"
+# no-interp codes every frame under the same rate control: a row at the target
+grep -q '^face,parke-no-interp,1000,.*,20,' "$csv" || fail "no parke-no-interp row at 1000 bit/s"
+# writer switches turn the rate control off: one row at parke's own rate
+"$rd" "$tmp/face.y4m" --frames 20 --rates 1k,2k --codecs parke --ablate no-eyes \
+    --parke-arg=--group --parke-arg=5 -o "$tmp/own" --quiet 2>"$tmp/err" ||
+    fail "--parke-arg=--group run: exit $? ($(cat "$tmp/err"))"
+grep -q '^face,parke,0,.*--group turns the rate control off' "$tmp/own/rd.csv" &&
+    grep -q '^face,parke-no-eyes,0,' "$tmp/own/rd.csv" &&
+    [ "$(tail -n +2 "$tmp/own/rd.csv" | wc -l)" = 2 ] ||
+    fail "--group: not one row per codec at its own rate: $(cat "$tmp/own/rd.csv")"
 # the switches reach parke-enc: without AUs the talking face is drawn differently
 psnr() { awk -F, -v c="$1" '$2 == c { print $8 }' "$csv"; }
 [ -n "$(psnr parke)" ] && [ "$(psnr parke)" != "$(psnr parke-no-aus)" ] ||
@@ -55,7 +62,9 @@ ab=$tmp/out/ablation.md
 grep -q '^| face | parke | 1.00 | [0-9.]* | ' "$ab" || fail "ablation.md has no parke row"
 grep -q '^| face | parke-no-aus | 1.00 | [0-9.]* ([-+][0-9.]*) | [0-9.]* ([-+][0-9.]*) |' "$ab" ||
     fail "ablation.md: no parke-no-aus row with differences: $(cat "$ab")"
-grep -q '^| face | parke-no-interp | - | ' "$ab" || fail "ablation.md has no parke-no-interp row"
+grep -q '^| face | parke-no-interp | 1.00 | ' "$ab" || fail "ablation.md has no parke-no-interp row"
+grep -q '^| face | parke-no-eyes | - | ' "$tmp/own/ablation.md" ||
+    fail "ablation.md: no row at parke's own rate for --group: $(cat "$tmp/own/ablation.md")"
 f=$tmp/out/face-psnr.png
 [ "$(head -c 4 "$f" 2>/dev/null | tail -c 3)" = PNG ] || fail "$f is not a PNG"
 exit $((fails > 0))
