@@ -10,7 +10,8 @@
  * /dev/null, start-up included); then the drawn frames' parameters are
  * replayed on the decoder's renderer to split the time.  CPU time
  * (user + sys), best of N runs.
- * Usage: bench-dec [DATA_DIR] [--runs N] [--frames-only]
+ * Usage: bench-dec [DATA_DIR] [--runs N] [--split]   (--split: only the
+ * renderer replay, for quick comparisons)
  */
 #include <fcntl.h>
 #include <stdio.h>
@@ -251,6 +252,8 @@ typedef struct Row {
     double params, copy, warp, head, all;
 } Row;
 
+static int split_only;
+
 static int measure(const char *name, const char *path, const char *dec, const Stream *s, int runs,
                    Row *row)
 {
@@ -263,7 +266,7 @@ static int measure(const char *name, const char *path, const char *dec, const St
     if (!k.rec || (row->frames = decode_sink(s, &k, 1)) <= 0)
         return -1;
     row->drawn = k.nrec;
-    for (int i = 0; i < runs; i++) {
+    for (int i = 0; i < runs && !split_only; i++) {
         double c0 = cpu_now(), w0 = wall_now();
         if (decode(s, NULL) != row->frames)
             return -1;
@@ -294,6 +297,18 @@ static int measure(const char *name, const char *path, const char *dec, const St
     parke_decoder_close(&d);
     free(k.rec);
     return 0;
+}
+
+static void print_split(const Row *rows, int n)
+{
+    printf("| stream | deform + project | keyframe copy | warp | head | renderer total |\n"
+           "|---|---:|---:|---:|---:|---:|\n");
+    for (int i = 0; i < n; i++) {
+        const Row *r = &rows[i];
+        double f = 1e6 / r->frames;
+        printf("| %s | %.0f | %.0f | %.0f | %.0f | %.0f |\n", r->name, r->params * f, r->copy * f,
+               r->warp * f, r->head * f, r->all * f);
+    }
 }
 
 static void print_rows(const Row *rows, int n, int runs)
@@ -334,6 +349,8 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--runs") && i + 1 < argc)
             runs = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--split"))
+            split_only = 1;
         else
             data = argv[i];
     }
@@ -366,7 +383,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench-dec: the franck stream failed\n");
         return 1;
     }
-    print_rows(rows, n, runs);
+    if (split_only)
+        print_split(rows, n);
+    else
+        print_rows(rows, n, runs);
     for (int i = 0; i < 2; i++)
         free(s[i].data);
     return 0;
