@@ -30,8 +30,9 @@ if ! command -v ffmpeg >/dev/null; then
     exit 0
 fi
 
-# Manual writer settings: the same coding for the joined clip and the clip alone.
-opts="--group 10 --absolute-interval 50"
+# Manual writer settings: the same coding for the joined clip and the clip alone
+# (no refinement: it is not what is tested here, and it is the slow part under ASan).
+opts="--group 10 --absolute-interval 50 --no-refine"
 frames() { "$bin/parke-dec" "$1" --md5 | grep -c '^frame'; }
 # Y-PSNR of decoded frames FIRST.. against a clip
 psnr() {
@@ -63,7 +64,7 @@ awk -v a="${p2:-0}" -v b="${p1:-99}" 'BEGIN { exit !(a > b - 3 && a > 20) }' ||
 ffmpeg -nostdin -loglevel error -f lavfi -i "color=black:s=360x288:r=25:d=0.4" -i "$a" \
     -filter_complex "[0:v]format=yuv420p[k];[k][1:v]concat=n=2:v=1[v]" -map "[v]" \
     -f yuv4mpegpipe "$tmp/black.y4m"
-"$bin/parke-enc" "$tmp/black.y4m" --stats --recon "$tmp/brec.y4m" -o "$tmp/black.parke" \
+"$bin/parke-enc" "$tmp/black.y4m" --no-refine --stats --recon "$tmp/brec.y4m" -o "$tmp/black.parke" \
     2>"$tmp/err" || fail "parke-enc black start: $(cat "$tmp/err")"
 grep -q '10 frames before the first face' "$tmp/err" || fail "black start: not 10 frames before the face"
 n=$(frames "$tmp/black.parke")
