@@ -92,6 +92,7 @@ int main(int argc, char **argv)
     int n = argc > 1 ? atoi(argv[1]) : 1000;
     ParkeModel *m = synth_head();
     const ParkeModel *b = parke_model_builtin();
+    printf("## Renderer speed (bench-render)\n\n");
     printf("%d frames of a moving head (yaw +-20 deg, pitch, roll, jaw), best of 3;\n"
            "head a third of the picture height, perspective f = 600 px\n\n", n);
     printf("| model | size | passes | ms/frame | frames/s |\n|---|---|---|---|---|\n");
