@@ -17,6 +17,7 @@
 #include <cmocka.h>
 
 #include "testface_fit.h"
+#include "stream_capture.h"
 
 #include "md5.h"
 #include "packet.h"
@@ -26,47 +27,6 @@
 #include "testface.h"
 
 #define NFRAMES 80
-#define MAX_PACKETS 256
-
-typedef struct Recon {
-    uint32_t number;
-    int kind;
-    uint64_t hash;
-    uint32_t rc_state;
-    uint8_t md5[16];
-} Recon;
-
-typedef struct Capture {
-    uint8_t *packet[MAX_PACKETS];
-    size_t size[MAX_PACKETS];
-    int npackets;
-    Recon recon[NFRAMES];
-    int nrecon;
-} Capture;
-
-static int packet_cb(void *opaque, const uint8_t *pkt, size_t size)
-{
-    Capture *c = opaque;
-    assert_true(c->npackets < MAX_PACKETS);
-    c->packet[c->npackets] = malloc(size);
-    assert_non_null(c->packet[c->npackets]);
-    memcpy(c->packet[c->npackets], pkt, size);
-    c->size[c->npackets++] = size;
-    return 0;
-}
-
-static int recon_cb(void *opaque, const ParkeReconFrame *f)
-{
-    Capture *c = opaque;
-    assert_true(c->nrecon < NFRAMES);
-    Recon *r = &c->recon[c->nrecon++];
-    r->number = f->frame_number;
-    r->kind = f->kind;
-    r->hash = f->state_hash;
-    r->rc_state = f->rc_state;
-    parke_md5_picture(f->pic, r->md5);
-    return 0;
-}
 
 /* A talking, nodding, blinking head with a face loss and a resync. */
 static void script_frame(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int32_t *au)
@@ -144,12 +104,6 @@ static void jumpy_frame(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int
     memset(f, 0, sizeof(*f));
     f->au = au;
     parke_photo_fit_params(pf, &sf, &f->pose, au);
-}
-
-static void free_capture(Capture *c)
-{
-    for (int i = 0; i < c->npackets; i++)
-        free(c->packet[i]);
 }
 
 typedef struct Decoded {
