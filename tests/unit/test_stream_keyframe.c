@@ -100,41 +100,6 @@ static void encode(Capture *c, int absent, int repeat, ParkeStreamStats *stats)
     assert_int_equal(c->nrecon, NFRAMES);
 }
 
-typedef struct Decoded {
-    ParkeFrameInfo info[NFRAMES + 8];
-    uint8_t md5[NFRAMES + 8][16];
-    uint64_t hash[NFRAMES + 8];
-    int n;
-} Decoded;
-
-static void receive_all(ParkeDecoder *dec, Decoded *d)
-{
-    ParkePicture pic;
-    ParkeFrameInfo fi;
-    int ret;
-    while ((ret = parke_decoder_receive_frame(dec, &pic, &fi)) == 0) {
-        assert_true(d->n < NFRAMES + 8);
-        d->info[d->n] = fi;
-        parke_md5_picture(&pic, d->md5[d->n]);
-        d->hash[d->n++] = parke_decoder_state_hash(dec);
-    }
-    assert_true(ret == PARKE_ERR(EAGAIN) || ret == PARKE_ERR_EOF);
-}
-
-static void decode(const Capture *c, Decoded *d)
-{
-    ParkeDecoder *dec;
-    assert_int_equal(parke_decoder_open(&dec, NULL), 0);
-    memset(d, 0, sizeof(*d));
-    for (int i = 0; i < c->npackets; i++) {
-        assert_int_equal(parke_decoder_send_packet(dec, c->packet[i], c->size[i]), 0);
-        receive_all(dec, d);
-    }
-    assert_int_equal(parke_decoder_drain(dec), 0);
-    receive_all(dec, d);
-    parke_decoder_close(&dec);
-}
-
 /* Packets of `type` with their payloads. */
 static int count_type(const Capture *c, uint8_t type, const uint8_t **payload, size_t *size, int max)
 {
@@ -160,15 +125,11 @@ static void check_agree(int absent, int repeat)
     Decoded d;
     ParkeStreamStats st;
     encode(&c, absent, repeat, &st);
-    decode(&c, &d);
+    decode(&c, -1, &d);
     assert_int_equal(d.n, NFRAMES);
     for (int i = 0; i < NFRAMES; i++) {
         assert_int_equal(d.info[i].frame_number, (uint32_t)i);
-        assert_int_equal(d.info[i].frame_number, c.recon[i].number);
-        assert_int_equal(d.info[i].kind, c.recon[i].kind);
-        assert_int_equal(d.info[i].rc_state, c.recon[i].rc_state);
-        assert_true(d.hash[i] == c.recon[i].hash);
-        assert_memory_equal(d.md5[i], c.recon[i].md5, 16);
+        assert_agree(&c.recon[i], &d, i);
     }
     if (absent)
         assert_int_equal(d.info[SWITCH - 1].kind, PARKE_FRAME_FACE_ABSENT);
