@@ -16,21 +16,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "exe_dir.h"
 #include "media.h"
 #include "rd.h"
-
-static int bin_dir(char *dir, size_t len)
-{
-    ssize_t n = readlink("/proc/self/exe", dir, len - 1);
-    if (n <= 0)
-        return -1;
-    dir[n] = 0;
-    char *slash = strrchr(dir, '/');
-    if (!slash)
-        return -1;
-    *slash = 0;
-    return 0;
-}
 
 /* Run argv with stdout captured into a malloc'd string (stderr discarded). */
 static char *capture(char *const argv[])
@@ -74,7 +62,7 @@ void rd_parke_probe(RdParke *p)
 {
     char dir[4000];
     memset(p, 0, sizeof(*p));
-    if (bin_dir(dir, sizeof(dir)) < 0) {
+    if (parke_exe_dir(dir, sizeof(dir)) < 0) {
         snprintf(p->why, sizeof(p->why), "cannot find the program folder");
         return;
     }

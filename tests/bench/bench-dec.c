@@ -25,6 +25,7 @@
 
 #include "container.h"
 #include "dec_internal.h"
+#include "exe_dir.h"
 #include "picture_io.h"
 #include "project.h"
 #include "render_internal.h"
@@ -63,19 +64,6 @@ static void keep_best(Times *best, double cpu0, double wall0)
     double c = cpu_now() - cpu0, w = wall_now() - wall0;
     if (c < best->cpu)
         *best = (Times){ c, w };
-}
-
-static int bin_dir(char *dir, size_t len)
-{
-    ssize_t n = readlink("/proc/self/exe", dir, len - 1);
-    if (n <= 0)
-        return -1;
-    dir[n] = 0;
-    char *slash = strrchr(dir, '/');
-    if (!slash)
-        return -1;
-    *slash = 0;
-    return 0;
 }
 
 static int load(const char *path, Stream *s)
@@ -356,7 +344,7 @@ int main(int argc, char **argv)
     }
     runs = runs < 1 ? 1 : runs;
     char dir[3000], enc[3100], dec[3100], path[2][3100], cmd[12000];
-    if (bin_dir(dir, sizeof(dir)) < 0)
+    if (parke_exe_dir(dir, sizeof(dir)) < 0)
         return 1;
     snprintf(enc, sizeof(enc), "%s/parke-enc", dir);
     snprintf(dec, sizeof(dec), "%s/parke-dec", dir);

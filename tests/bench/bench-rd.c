@@ -28,6 +28,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "exe_dir.h"
+
 extern char **environ;
 
 typedef struct Group {
@@ -290,13 +292,11 @@ int main(int argc, char **argv)
     }
     if (!data)
         data = PARKE_SOURCE_DIR "/../shared/data";
-    ssize_t n = readlink("/proc/self/exe", rd, sizeof(rd) - 16);
-    if (n <= 0 || !strrchr(rd, '/') || !mkdtemp(tmp)) {
+    if (parke_exe_dir(rd, sizeof(rd) - 16) < 0 || !mkdtemp(tmp)) {
         fprintf(stderr, "bench-rd: cannot find parke-rd or make a temporary folder\n");
         return 1;
     }
-    rd[n] = 0;
-    strcpy(strrchr(rd, '/'), "/parke-rd");
+    strcat(rd, "/parke-rd");
     if (mkdir(out, 0755) < 0 && errno != EEXIST) {
         fprintf(stderr, "bench-rd: cannot create %s\n", out);
         return 1;
