@@ -169,8 +169,10 @@ static void print_intro(const char *rates)
 static int comparison(const char *rd, const char *data, const char *tmp, const char *out,
                       const char *rates, const char *codecs)
 {
-    char path[4200], line[4096];
-    snprintf(path, sizeof(path), "%s/rd.csv", out);
+    /* rd.csv replaces the committed one only when every group ran */
+    char path[4200], line[4096], partial[4200];
+    snprintf(partial, sizeof(partial), "%s/rd.csv.partial", out);
+    snprintf(path, sizeof(path), "%s", partial);
     FILE *csv = fopen(path, "w");
     FILE *md = tmpfile();
     if (!csv || !md) {
@@ -197,6 +199,12 @@ static int comparison(const char *rd, const char *data, const char *tmp, const c
         keep_plots(groups[g].clips, 7, 7, "", tmp, out);
     }
     fclose(csv);
+    snprintf(path, sizeof(path), "%s/rd.csv", out);
+    if (failed || rename(partial, path) < 0) {
+        unlink(partial);
+        fprintf(stderr, "bench-rd: %s left as it was\n", path);
+        failed = 1;
+    }
     print_intro(rates);
     rewind(md);
     while (fgets(line, sizeof(line), md))
@@ -255,7 +263,9 @@ static int ablation(const char *rd, const char *data, const char *tmp, const cha
         fprintf(stderr, "bench-rd: parke-rd --ablate: exit %d\n", ret);
     snprintf(from, sizeof(from), "%s/rd.csv", tmp);
     snprintf(to, sizeof(to), "%s/ablation.csv", out);
-    if (copy_file(from, to) < 0)
+    if (ret != 0)
+        fprintf(stderr, "bench-rd: %s left as it was\n", to);
+    else if (copy_file(from, to) < 0)
         fprintf(stderr, "bench-rd: cannot write %s\n", to);
     unlink(from);
     snprintf(from, sizeof(from), "%s/rd.md", tmp);
