@@ -9,8 +9,8 @@
  * duration), Y-PSNR (from the summed MSE) and SSIM as ffmpeg's psnr and ssim
  * filters define them, Y-PSNR of the face region (the first frame's face
  * detection, a centred box without a face), encoder and decoder frames per
- * second of CPU time.  DIR gets rd.csv, rd.md, CLIP-psnr.png, CLIP-ssim.png
- * and CLIP-strip.png.  A bad clip, rate or codec is reported and skipped.
+ * second of CPU time.  DIR gets rd.csv, rd.md, CLIP-psnr.png, CLIP-ssim.png,
+ * CLIP-strip.png and CLIP-sheet.png (source and decoded frames side by side).  A bad clip, rate or codec is reported and skipped.
  */
 #include <getopt.h>
 #include <stdio.h>
@@ -39,6 +39,7 @@ typedef struct Options {
     double seconds;
     int64_t frames, strip_frame;
     int64_t strip_rate;
+    int sheet_rows;
     const char *extra[MAX_EXTRA + 1]; /* ablation switches for parke-enc, NULL-terminated */
     int nextra;
     const char *aus;
@@ -77,6 +78,8 @@ static void usage(FILE *f)
         "  --rate N[/D]      frame rate of raw streams (foreman_cif.264: 30000/1001)\n"
         "  --strip-rate R    target rate of the frame strip (default: the lowest rate)\n"
         "  --strip-frame N   frame shown in the strip (default: the middle one)\n"
+        "  --sheet-rows N    frames in the contact sheet, spread over the clip, each beside\n"
+        "                    the strip's codecs (default 6, 0 = no sheet, at most 12)\n"
         "  --quiet           no progress bar\n"
         "Ablations (passed to parke-enc when it accepts them; otherwise a message):\n"
         "  --no-refine       no analysis-by-synthesis refinement\n"
@@ -173,6 +176,7 @@ static int parse_args(Options *o, int argc, char **argv)
         { "rates", 1, 0, 'r' }, { "codecs", 1, 0, 'c' }, { "best", 0, 0, 'B' },
         { "lowest", 0, 0, 'L' }, { "seconds", 1, 0, 's' }, { "frames", 1, 0, 'n' },
         { "rate", 1, 0, 'F' }, { "strip-rate", 1, 0, 'S' }, { "strip-frame", 1, 0, 'f' },
+        { "sheet-rows", 1, 0, 'R' },
         { "quiet", 0, 0, 'q' }, { "no-refine", 0, 0, 1 }, { "no-filter", 0, 0, 2 },
         { "no-interp", 0, 0, 3 }, { "no-texture", 0, 0, 4 }, { "aus", 1, 0, 'a' },
         { "parke-arg", 1, 0, 'P' }, { "ablate", 1, 0, 'X' },
@@ -181,6 +185,7 @@ static int parse_args(Options *o, int argc, char **argv)
     static const char *ablation[] = { NULL, "--no-refine", "--no-filter", "--no-interp", "--no-texture" };
     static char all[] = "parke,av1,vp9,x264";
     parse_codecs(o, all);
+    o->sheet_rows = 6;
     int c;
     char *end, err[256];
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
@@ -218,6 +223,13 @@ static int parse_args(Options *o, int argc, char **argv)
         case 'n': case 'f':
             if ((c == 'n' ? (o->frames = strtoll(optarg, &end, 10)) : (o->strip_frame = strtoll(optarg, &end, 10))) < (c == 'n') || *end) {
                 fprintf(stderr, "parke-rd: bad frame count '%s'\n", optarg);
+                return -1;
+            }
+            break;
+        case 'R':
+            o->sheet_rows = (int)strtol(optarg, &end, 10);
+            if (*end || !*optarg || o->sheet_rows < 0 || o->sheet_rows > RD_SHEET_MAX) {
+                fprintf(stderr, "parke-rd: --sheet-rows: expected 0..%d, got '%s'\n", RD_SHEET_MAX, optarg);
                 return -1;
             }
             break;
@@ -276,6 +288,10 @@ typedef struct ClipRun {
     ParkePicture strip[RD_MAX_CODECS + 1];
     char strip_label[RD_MAX_CODECS + 1][96];
     int nstrip;
+    /* the contact sheet: the strip's columns (0 = the source) at these frames */
+    int64_t sheet_frame[RD_SHEET_MAX];
+    int nsheet;
+    ParkePicture sheet[RD_MAX_CODECS + 1][RD_SHEET_MAX];
 } ClipRun;
 
 static void clip_name(const char *path, char *name, size_t len)
@@ -366,6 +382,9 @@ static int probe_clip(const Options *o, const char *path, ClipRun *cr)
     cr->clip.frames = cr->total;
     cr->strip_frame = o->strip_frame ? o->strip_frame : cr->total / 2;
     cr->strip_rate = o->strip_rate ? o->strip_rate : o->rates[0];
+    cr->nsheet = cr->total >= o->sheet_rows ? o->sheet_rows : (int)cr->total;
+    for (int k = 0; k < cr->nsheet; k++) /* the middles of equal parts */
+        cr->sheet_frame[k] = (2 * k + 1) * cr->total / (2 * cr->nsheet);
     int64_t i = 0;
     while (i < cr->strip_frame && parke_media_read(m, &pic, err, sizeof(err)) >= 0)
         i++;
@@ -463,7 +482,9 @@ static RdRow *run_one(Experiment *ex, ClipRun *cr, const char *codec, int64_t ra
     int want_strip = (rate == cr->strip_rate || rate == 0) && cr->nstrip > 0 && cr->nstrip <= RD_MAX_CODECS;
     RdMeasure m = { .face = cr->face, .strip_index = cr->strip_frame, .total = cr->total,
                     .label = label, .quiet = ex->o->quiet,
-                    .strip = want_strip ? &cr->strip[cr->nstrip] : NULL };
+                    .strip = want_strip ? &cr->strip[cr->nstrip] : NULL,
+                    .sheet_index = cr->sheet_frame, .nsheet = cr->nsheet,
+                    .sheet = want_strip ? cr->sheet[cr->nstrip] : NULL, .sheet_src = cr->sheet[0] };
     rd_progress(label, 0, cr->total, ex->o->quiet);
     const RdVariant *v = variant_of(ex->o, codec);
     const char *args[MAX_EXTRA + RD_VARIANT_ARGS + 1];
@@ -637,6 +658,11 @@ static void write_plots(const Experiment *ex, const ClipRun *cr)
         snprintf(path, sizeof(path), "%s/%s-strip.png", dir, cr->name);
         if (rd_plot_strip(path, cr->strip, labels, cr->nstrip, strip_crop(cr), err, sizeof(err)) < 0)
             fprintf(stderr, "parke-rd: %s\n", err);
+        labels[0] = "source";
+        snprintf(path, sizeof(path), "%s/%s-sheet.png", dir, cr->name);
+        if (cr->nsheet && rd_plot_sheet(path, cr->sheet, labels, cr->nstrip, cr->sheet_frame,
+                                        cr->nsheet, strip_crop(cr), err, sizeof(err)) < 0)
+            fprintf(stderr, "parke-rd: %s\n", err);
     }
 }
 
@@ -710,8 +736,11 @@ int main(int argc, char **argv)
         clips++;
         run_clip(&ex, &cr, usable);
         write_plots(&ex, &cr);
-        for (int k = 0; k <= RD_MAX_CODECS; k++)
+        for (int k = 0; k <= RD_MAX_CODECS; k++) {
             parke_picture_free(&cr.strip[k]);
+            for (int r = 0; r < RD_SHEET_MAX; r++)
+                parke_picture_free(&cr.sheet[k][r]);
+        }
         write_tables(&ex);
     }
     int ret = write_tables(&ex);

@@ -11,6 +11,7 @@
 #define RD_MAX_CODECS 24       /* codecs and parke variants of one experiment */
 #define RD_CODEC_LEN 48
 #define RD_VARIANT_ARGS 8
+#define RD_SHEET_MAX 12        /* rows (frames) of a contact sheet */
 
 /* One clip x codec x rate. */
 typedef struct RdRow {
@@ -34,6 +35,10 @@ typedef struct RdMeasure {
     int64_t frames;
     int64_t strip_index;      /* copy the picture shown for this frame into strip */
     ParkePicture *strip;      /* allocated by the callback when it copies; may be NULL */
+    const int64_t *sheet_index; /* the contact sheet's frames, nsheet of them */
+    int nsheet;
+    ParkePicture *sheet;      /* nsheet decoded pictures of this run, or NULL */
+    ParkePicture *sheet_src;  /* the same frames of the source, kept once */
     int64_t total;            /* for the progress bar; 0 = unknown */
     const char *label;        /* progress bar text */
     int quiet;
@@ -97,5 +102,11 @@ void rd_plot_shutdown(void);
 /* crop: the region of each picture shown (the face, with a margin). */
 int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
                   ParkeRect crop, char *err, size_t errlen);
+/* A contact sheet: a row per frame (frames[r] is its number), a column per
+ * picture set (cols[c][r]; column 0 the source), labels per column. */
+int rd_plot_sheet(const char *path, const ParkePicture (*cols)[RD_SHEET_MAX],
+                  const char *const *labels,
+                  int ncols, const int64_t *frames, int nrows, ParkeRect crop, char *err,
+                  size_t errlen);
 
 #endif

@@ -30,11 +30,21 @@ static uint64_t region_sse(const ParkePicture *a, const ParkePicture *b, ParkeRe
                            b->data[0] + r.y * b->stride[0] + r.x, b->stride[0], r.w, r.h);
 }
 
-static int keep_strip(RdMeasure *m, const ParkePicture *shown)
+static int keep(ParkePicture *dst, const ParkePicture *shown)
 {
-    if (!m->strip->data[0] && parke_picture_alloc(m->strip, shown->w, shown->h) < 0)
+    if (!dst->data[0] && parke_picture_alloc(dst, shown->w, shown->h) < 0)
         return PARKE_ERR(ENOMEM);
-    parke_picture_copy(m->strip, shown);
+    parke_picture_copy(dst, shown);
+    return 0;
+}
+
+/* The frame's pictures for the contact sheet, when it is one of its rows. */
+static int keep_sheet(RdMeasure *m, int64_t index, const ParkePicture *src, const ParkePicture *dec)
+{
+    for (int k = 0; m->sheet && k < m->nsheet; k++)
+        if (index == m->sheet_index[k] &&
+            (keep(&m->sheet[k], dec) < 0 || (!m->sheet_src[k].data[0] && keep(&m->sheet_src[k], src) < 0)))
+            return PARKE_ERR(ENOMEM);
     return 0;
 }
 
@@ -57,7 +67,8 @@ int rd_measure_frame(void *opaque, int64_t index, const ParkePicture *src, const
     m->ssim_sum += ssim[3];
     m->ssim_y_sum += ssim[0];
     m->frames++;
-    if (m->strip && index == m->strip_index && keep_strip(m, dec) < 0)
+    if ((m->strip && index == m->strip_index && keep(m->strip, dec) < 0) ||
+        keep_sheet(m, index, src, dec) < 0)
         return PARKE_ERR(ENOMEM);
     if ((m->frames & 15) == 0)
         rd_progress(m->label, m->frames, m->total, m->quiet);

@@ -320,5 +320,7 @@ int rd_parke_run(const RdParke *p, const RdClip *clip, int64_t bitrate, const ch
     }
     unlink(stream);
     unlink(y4m);
+    if (ret >= 0) /* kept only when it explains a failure */
+        unlink(log);
     return ret;
 }

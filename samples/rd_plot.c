@@ -1,7 +1,8 @@
 /*
  * Plots of parke-rd with cairo: rate-quality curves (log rate axis, every
- * codec of a clip on one chart, legend) and a strip of decoded frames (the
- * face region of each, scaled to one tile size, so that the strips stay small).
+ * codec of a clip on one chart, legend), a strip of decoded frames and a
+ * contact sheet of several (the face region of each, scaled to one tile size,
+ * so that they stay small).
  */
 #include <math.h>
 #include <stdio.h>
@@ -172,6 +173,26 @@ static void draw_codec(cairo_t *cr, const Axes *a, const RdRow *rows, size_t n, 
     text(cr, W - MR + 42, ly, codec, 0);
 }
 
+static int write_png(cairo_surface_t *s, cairo_t *cr, const char *path, char *err, size_t errlen)
+{
+    cairo_status_t st = cairo_surface_write_to_png(s, path);
+    cairo_destroy(cr);
+    cairo_surface_destroy(s);
+    if (st != CAIRO_STATUS_SUCCESS) {
+        snprintf(err, errlen, "%s: %s", path, cairo_status_to_string(st));
+        return PARKE_ERR(EIO);
+    }
+    return 0;
+}
+
+static cairo_t *white_page(cairo_surface_t *s)
+{
+    cairo_t *cr = cairo_create(s);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    return cr;
+}
+
 int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_t n,
                    const char *clip, int ssim, char *err, size_t errlen)
 {
@@ -181,9 +202,7 @@ int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_
         return PARKE_ERR(EINVAL);
     }
     cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(s);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
+    cairo_t *cr = white_page(s);
     draw_axes(cr, &a, ssim, title);
     const char *seen[RD_MAX_CODECS * 4];
     int ns = 0;
@@ -201,14 +220,7 @@ int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
     text(cr, W - MR + 12, MT + 30 + 20 * ns, "hollow: target", 0);
     text(cr, W - MR + 12, MT + 43 + 20 * ns, "not reached", 0);
-    cairo_status_t st = cairo_surface_write_to_png(s, path);
-    cairo_destroy(cr);
-    cairo_surface_destroy(s);
-    if (st != CAIRO_STATUS_SUCCESS) {
-        snprintf(err, errlen, "%s: %s", path, cairo_status_to_string(st));
-        return PARKE_ERR(EIO);
-    }
-    return 0;
+    return write_png(s, cr, path, err, errlen);
 }
 
 /* The picture as a cairo image (RGB24). */
@@ -254,6 +266,27 @@ static void draw_tile(cairo_t *cr, const ParkePicture *pic, ParkeRect crop, int 
     cairo_surface_destroy(img);
 }
 
+/* Up to three lines of label in the w x h box at (x, y), cut at its edge so
+ * that long names do not overlap. */
+static void draw_label(cairo_t *cr, const char *l, int x, int y, int w, int h)
+{
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_font_size(cr, 10);
+    cairo_save(cr);
+    cairo_rectangle(cr, x, y, w, h);
+    cairo_clip(cr);
+    for (int line = 0; line < 3 && *l; line++) {
+        size_t len = strcspn(l, "\n");
+        char line_text[96];
+        snprintf(line_text, sizeof(line_text), "%.*s", (int)len, l);
+        text(cr, x, y + 12 + 12 * line, line_text, 0);
+        l += len + (l[len] == '\n');
+    }
+    cairo_restore(cr);
+}
+
+enum { TILE = 120, LH = 46, GAP = 4 };
+
 int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
                   ParkeRect crop, char *err, size_t errlen)
 {
@@ -261,39 +294,46 @@ int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const 
         snprintf(err, errlen, "no frames for the strip");
         return PARKE_ERR(EINVAL);
     }
-    enum { TILE = 120, LH = 46 };
-    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (TILE + 4) + 4, TILE + LH + 4);
-    cairo_t *cr = cairo_create(s);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n * (TILE + GAP) + GAP,
+                                                    TILE + LH + GAP);
+    cairo_t *cr = white_page(s);
     for (int i = 0; i < n; i++) {
-        int x = 4 + i * (TILE + 4);
+        int x = GAP + i * (TILE + GAP);
         if (pics[i].data[0] && pics[i].w == pics[0].w && pics[i].h == pics[0].h)
             draw_tile(cr, &pics[i], crop, x, LH, TILE);
-        cairo_set_source_rgb(cr, 0, 0, 0);
-        cairo_set_font_size(cr, 10);
-        /* up to three lines, cut at the tile's edge so that long names do not overlap */
-        cairo_save(cr);
-        cairo_rectangle(cr, x, 0, TILE, LH);
-        cairo_clip(cr);
-        const char *l = labels[i];
-        for (int line = 0; line < 3 && *l; line++) {
-            size_t len = strcspn(l, "\n");
-            char line_text[96];
-            snprintf(line_text, sizeof(line_text), "%.*s", (int)len, l);
-            text(cr, x, 12 + 12 * line, line_text, 0);
-            l += len + (l[len] == '\n');
+        draw_label(cr, labels[i], x, 0, TILE, LH);
+    }
+    return write_png(s, cr, path, err, errlen);
+}
+
+int rd_plot_sheet(const char *path, const ParkePicture (*cols)[RD_SHEET_MAX],
+                  const char *const *labels,
+                  int ncols, const int64_t *frames, int nrows, ParkeRect crop, char *err,
+                  size_t errlen)
+{
+    enum { LW = 64 }; /* the frame numbers */
+    if (ncols < 2 || nrows <= 0 || !cols[0][0].data[0] || crop.w <= 0 || crop.h <= 0) {
+        snprintf(err, errlen, "no frames for the contact sheet");
+        return PARKE_ERR(EINVAL);
+    }
+    const ParkePicture *ref = &cols[0][0];
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, LW + ncols * (TILE + GAP),
+                                                    LH + nrows * (TILE + GAP));
+    cairo_t *cr = white_page(s);
+    for (int c = 0; c < ncols; c++)
+        draw_label(cr, labels[c], LW + c * (TILE + GAP), 0, TILE, LH);
+    for (int r = 0; r < nrows; r++) {
+        char name[32];
+        int y = LH + r * (TILE + GAP);
+        snprintf(name, sizeof(name), "frame %lld", (long long)frames[r]);
+        draw_label(cr, name, GAP, y + TILE / 2 - 12, LW - GAP, 24);
+        for (int c = 0; c < ncols; c++) {
+            const ParkePicture *p = &cols[c][r];
+            if (p->data[0] && p->w == ref->w && p->h == ref->h)
+                draw_tile(cr, p, crop, LW + c * (TILE + GAP), y, TILE);
         }
-        cairo_restore(cr);
     }
-    cairo_status_t st = cairo_surface_write_to_png(s, path);
-    cairo_destroy(cr);
-    cairo_surface_destroy(s);
-    if (st != CAIRO_STATUS_SUCCESS) {
-        snprintf(err, errlen, "%s: %s", path, cairo_status_to_string(st));
-        return PARKE_ERR(EIO);
-    }
-    return 0;
+    return write_png(s, cr, path, err, errlen);
 }
 
 void rd_plot_shutdown(void)
@@ -319,6 +359,15 @@ int rd_plot_curves(const char *path, const char *title, const RdRow *rows, size_
 
 int rd_plot_strip(const char *path, const ParkePicture *pics, const char *const *labels, int n,
                   ParkeRect crop, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "plots need cairo (libcairo2-dev) at build time");
+    return PARKE_ERR_UNSUPPORTED;
+}
+
+int rd_plot_sheet(const char *path, const ParkePicture (*cols)[RD_SHEET_MAX],
+                  const char *const *labels,
+                  int ncols, const int64_t *frames, int nrows, ParkeRect crop, char *err,
+                  size_t errlen)
 {
     snprintf(err, errlen, "plots need cairo (libcairo2-dev) at build time");
     return PARKE_ERR_UNSUPPORTED;

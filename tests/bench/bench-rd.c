@@ -105,11 +105,11 @@ static void clip_base(const char *path, char *name, size_t len)
 static void keep_plots(const char *const *clips, int n, int keep, const char *infix,
                        const char *tmp, const char *out)
 {
-    static const char *kinds[] = { "psnr", "ssim", "strip" };
+    static const char *kinds[] = { "psnr", "ssim", "strip", "sheet" };
     char name[128], from[4200], to[4200];
     for (int c = 0; c < n && clips[c]; c++) {
         clip_base(clips[c], name, sizeof(name));
-        for (int k = 0; k < 3; k++) {
+        for (int k = 0; k < 4; k++) {
             snprintf(from, sizeof(from), "%s/%s-%s.png", tmp, name, kinds[k]);
             snprintf(to, sizeof(to), "%s/%s-%s%s.png", out, name, infix, kinds[k]);
             if (c < keep && access(from, R_OK) == 0 && copy_file(from, to) < 0)
@@ -216,8 +216,10 @@ static int comparison(const char *rd, const char *data, const char *tmp, const c
             char name[128];
             clip_base(groups[g].clips[c], name, sizeof(name));
             printf("%s:\n\n![%s Y-PSNR](results/%s-psnr.png) ![%s SSIM](results/%s-ssim.png)\n"
-                   "![%s frames](results/%s-strip.png)\n\n",
-                   name, name, name, name, name, name, name);
+                   "![%s frames](results/%s-strip.png)\n\n"
+                   "Contact sheet (source, then each codec at the lowest target):\n\n"
+                   "![%s contact sheet](results/%s-sheet.png)\n\n",
+                   name, name, name, name, name, name, name, name, name);
         }
     return failed;
 }
@@ -253,7 +255,7 @@ static int ablation(const char *rd, const char *data, const char *tmp, const cha
         argv[a++] = paths[c];
     }
     char *opts[] = { "--rates", "1000", "--codecs", "parke", "--ablate", "all",
-                     "--seconds", "60", "-o", (char *)tmp, NULL };
+                     "--seconds", "60", "--sheet-rows", "0", "-o", (char *)tmp, NULL };
     for (int i = 0; opts[i]; i++)
         argv[a++] = opts[i];
     argv[a] = NULL;

@@ -17,6 +17,8 @@ rd=$bin/parke-rd
 "$rd" x.mp4 --rates abc,-1,0 -o "$tmp/o" 2>"$tmp/err"; [ $? = 2 ] || fail "no usable rate: not exit 2"
 grep -q "rate 'abc' makes no sense" "$tmp/err" || fail "no message for rate abc"
 grep -q "no usable rate" "$tmp/err" || fail "no message for 'no usable rate'"
+"$rd" x.mp4 --rates 1k --sheet-rows 13 -o "$tmp/o" 2>"$tmp/err"; [ $? = 2 ] || fail "--sheet-rows 13: not exit 2"
+grep -q -- "--sheet-rows: expected 0..12, got '13'" "$tmp/err" || fail "no message for --sheet-rows 13"
 "$rd" "$tmp/none.mp4" --rates 8k --codecs av1 -o "$tmp/o2" --quiet 2>"$tmp/err"
 [ $? = 1 ] || fail "only a missing clip: not exit 1"
 grep -q "none.mp4.*skipped" "$tmp/err" || fail "no message for the missing clip"
@@ -45,8 +47,14 @@ grep -q '| grid_bbaf2n | x264 | 30.00 |' "$tmp/out/rd.md" || fail "rd.md has no 
     fail "x264 --best at 2 kbit/s: exit $? ($(cat "$tmp/err"))"
 grep -q '^grid_bbaf2n,x264,2000,[0-9.]*,0,12,.*target not reached: lowest reached [0-9.]* kbit/s (libx264 refuses the target: opened at' \
     "$tmp/best/rd.csv" || fail "x264 --best at 2 kbit/s: no row saying so: $(cat "$tmp/best/rd.csv")"
-for p in psnr ssim strip; do
+for p in psnr ssim strip sheet; do
     f=$tmp/out/grid_bbaf2n-$p.png
     [ "$(head -c 4 "$f" 2>/dev/null | tail -c 3)" = PNG ] || fail "$f is not a PNG"
 done
+# the contact sheet: 6 rows (frames) of 124 px under a 46 px header; a column
+# for the frame numbers (64 px), the source, av1 and x264 (124 px each)
+size=$(od -An -tu1 -j16 -N8 "$tmp/out/grid_bbaf2n-sheet.png" | awk '{ print $3 * 256 + $4 "x" $7 * 256 + $8 }')
+[ "$size" = 436x790 ] || fail "contact sheet is $size, want 436x790"
+left=$(ls -A "$tmp/out" | grep -v -e '^grid_bbaf2n-\(psnr\|ssim\|strip\|sheet\)\.png$' -e '^rd\.\(csv\|md\)$')
+[ -z "$left" ] || fail "parke-rd left behind in its folder: $left"
 exit $((fails > 0))
