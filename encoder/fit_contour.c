@@ -74,22 +74,41 @@ static void candidates(ParkeFitContourSet *cs, const ParkeModel *m, const uint8_
     }
 }
 
-/* Base point and unit displacements of vertex v. */
-static void vertex_rows(const ParkeModel *m, int v, double *base, double *disp)
+/* Base points and unit displacements of every candidate: one pass over the
+ * units' displacements (slots of a vertex chained from first[v]), instead of
+ * one pass per candidate; each row is summed in the same order as before. */
+static int candidate_rows(ParkeFitContourSet *cs, const ParkeModel *m, size_t nu)
 {
-    base[0] = m->verts[v].x / 65536.0;
-    base[1] = m->verts[v].y / 65536.0;
-    base[2] = m->verts[v].z / 65536.0;
-    for (uint32_t u = 0; u < m->nunits; u++) {
-        double *d = disp + 3 * u;
-        d[0] = d[1] = d[2] = 0;
-        for (uint32_t i = 0; i < m->units[u].count; i++)
-            if (m->units[u].d[i].vertex == v) {
-                d[0] += m->units[u].d[i].dx / 65536.0;
-                d[1] += m->units[u].d[i].dy / 65536.0;
-                d[2] += m->units[u].d[i].dz / 65536.0;
+    enum { NSLOT = PARKE_FIT_JAW_END * PARKE_FIT_MAX_CAND };
+    int *first = malloc(sizeof(int) * m->nverts), next[NSLOT];
+    if (!first)
+        return PARKE_ERR(ENOMEM);
+    for (uint32_t v = 0; v < m->nverts; v++)
+        first[v] = -1;
+    for (int k = 0; k < PARKE_FIT_JAW_END; k++)
+        for (int c = 0; c < cs->ncand[k]; c++) {
+            int slot = k * PARKE_FIT_MAX_CAND + c, v = cs->vert[k][c];
+            double *base = cs->base + (size_t)slot * 3;
+            base[0] = m->verts[v].x / 65536.0;
+            base[1] = m->verts[v].y / 65536.0;
+            base[2] = m->verts[v].z / 65536.0;
+            memset(cs->disp + (size_t)slot * nu * 3, 0, sizeof(double) * 3 * m->nunits);
+            next[slot] = first[v];
+            first[v] = slot;
+        }
+    for (uint32_t u = 0; u < m->nunits; u++)
+        for (uint32_t i = 0; i < m->units[u].count; i++) {
+            const ParkeDisplacement *e = &m->units[u].d[i];
+            for (int slot = e->vertex < m->nverts ? first[e->vertex] : -1; slot >= 0;
+                 slot = next[slot]) {
+                double *d = cs->disp + ((size_t)slot * nu + u) * 3;
+                d[0] += e->dx / 65536.0;
+                d[1] += e->dy / 65536.0;
+                d[2] += e->dz / 65536.0;
             }
-    }
+        }
+    free(first);
+    return 0;
 }
 
 int parke_fit_contour_init(const ParkeModel *m, const ParkeFitLmModel *lmm, ParkeFitContourSet *cs)
@@ -108,14 +127,15 @@ int parke_fit_contour_init(const ParkeModel *m, const ParkeFitLmModel *lmm, Park
     }
     for (int k = 0; k < PARKE_FIT_JAW_END; k++) {
         candidates(cs, m, skin, k);
-        for (int c = 0; c < cs->ncand[k]; c++)
-            vertex_rows(m, cs->vert[k][c], cs->base + (k * PARKE_FIT_MAX_CAND + c) * 3,
-                        cs->disp + (k * PARKE_FIT_MAX_CAND + c) * nu * 3);
         memcpy(cs->obase[k], lmm->base[k], sizeof(cs->obase[k]));
         memcpy(cs->odisp + k * nu * 3, lmm->disp + (size_t)k * lmm->nunits * 3,
                sizeof(double) * 3 * (size_t)lmm->nunits);
     }
     free(skin);
+    if (candidate_rows(cs, m, nu) < 0) {
+        parke_fit_contour_free(cs);
+        return PARKE_ERR(ENOMEM);
+    }
     return 0;
 }
 

@@ -41,19 +41,33 @@ static void sample(const ParkeSpLevel *lv, const float *cur, float a, float b, c
     }
 }
 
+/*
+ * The features of a level do not depend on the shape the trees add to, so
+ * all leaves are found first and added after: the walks' mispredicted
+ * branches no longer stall the leaf loads, and the leaf to come is
+ * prefetched (the leaves are most of the 100 MB model, none in cache).  The
+ * additions keep the tree order, so the result is the same to the bit.
+ */
 static void run_trees(const ParkeShapePredictor *sp, const ParkeSpLevel *lv, const float *feat,
                       float *restrict cur)
 {
-    const int ns = sp->nsplits;
-    for (int t = 0; t < lv->ntrees; t++) {
+    enum { AHEAD = 8 };
+    const int ns = sp->nsplits, nt = lv->ntrees;
+    const float *leaf[PARKE_SP_MAX_TREES];
+    for (int t = 0; t < nt; t++) {
         const ParkeSpSplit *s = lv->splits + (size_t)t * ns;
         int i = 0;
         while (i < ns)
-            i = feat[s[i].idx1] - feat[s[i].idx2] > s[i].thresh ? 2 * i + 1 : 2 * i + 2;
-        const float *restrict leaf =
-            lv->leaves + ((size_t)t * sp->nleaves + (size_t)(i - ns)) * PARKE_SP_COORDS;
+            i = 2 * i + 2 - (feat[s[i].idx1] - feat[s[i].idx2] > s[i].thresh);
+        leaf[t] = lv->leaves + ((size_t)t * sp->nleaves + (size_t)(i - ns)) * PARKE_SP_COORDS;
+    }
+    for (int t = 0; t < nt; t++) {
+        if (t + AHEAD < nt)
+            for (int k = 0; k < PARKE_SP_COORDS; k += 16)
+                __builtin_prefetch(leaf[t + AHEAD] + k);
+        const float *restrict l = leaf[t];
         for (int k = 0; k < PARKE_SP_COORDS; k++)
-            cur[k] += leaf[k];
+            cur[k] += l[k];
     }
 }
 

@@ -54,6 +54,7 @@ static int truncated(Cur *c, const char *what)
 /* a.1: control byte (sign 0x80, length 1..8 in the low nibble), then |value| LE. */
 static inline int get_int(Cur *c, int64_t *v, const char *what)
 {
+    *v = 0; /* defined on every error path too (gcc -O3 cannot see that callers stop there) */
     if (c->ret)
         return c->ret;
     if (c->pos >= c->size)
