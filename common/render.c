@@ -66,6 +66,7 @@ static void drop_keyframe(ParkeRenderer *r)
     free(r->wkey);
     free(r->wcur);
     free(r->wtri);
+    parke_render_patch_free(r);
     ParkeRenderSettings s = r->s;
     ParkeRenderDSP dsp = r->dsp;
     memset(r, 0, sizeof(*r));
@@ -149,6 +150,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
         return err;
     r->model = model;
     r->nau = parke_model_num_aus(model);
+    parke_render_patch_keyframe(r, au_q12, nau);
     r->focal = focal;
     r->key_scale = pose->scale;
     r->w = keyframe->w;
@@ -196,6 +198,7 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     if (err < 0)
         return err;
     r->cur_scale = pose->scale;
+    parke_render_patch_select(r, au_q12, nau);
     copy_keyframe(r, out);
     /* the head first: the warp then skips the pixels it covers, which the
      * head would overwrite anyway (neither pass reads out) */

@@ -67,6 +67,18 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
 int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
                         int nau, ParkePicture *out);
 
+/*
+ * A second texture (docs/renderer.md §13): patch is the picture of the
+ * rectangle at (px, py) (even) of a frame taken at pose / au_q12; the lip,
+ * teeth and mouth triangles sample it in frames whose mouth is nearer the
+ * patch's than the keyframe's.  Replaces an earlier patch; set_keyframe
+ * drops it.  Returns 0, PARKE_ERR(EINVAL) (no keyframe, rectangle outside
+ * the frame), PARKE_ERR(ENOMEM) (then the renderer has no patch).
+ */
+int parke_renderer_set_patch(ParkeRenderer *r, const ParkePicture *patch, int px, int py,
+                             const ParkePose *pose, const int32_t *au_q12, int nau);
+int parke_renderer_clear_patch(ParkeRenderer *r);   /* 0, or PARKE_ERR(EINVAL) for NULL */
+
 /* Where the last parke_renderer_draw drew the head: mask[y * stride + x] =
  * 1 for luma pixels a head triangle wrote, else 0 (w x h bytes), e.g. to
  * weigh the encoder's photometric error.  PARKE_ERR(EINVAL) before the

@@ -85,6 +85,10 @@ static int tri_plain(const ParkeHeadSpan *c, const ParkeRasterTri *t)
 void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, const int clip[4],
                            int chroma)
 {
+    if (r->patch_on && r->patch_tri[t]) {
+        parke_render_patch_tri(r, t, out, clip, chroma);   /* render_patch.c */
+        return;
+    }
     const ParkeTriangle *tri = &r->model->tris[t];
     int32_t x[3], y[3], z[3], u[3], v[3], zk[3];
     for (int k = 0; k < 3; k++) {

@@ -143,6 +143,14 @@ struct ParkeRenderer {
     int nborder, nwarp, nwtri;
     int32_t *wkey, *wcur;        /* 2 per point, Q4 luma */
     uint16_t *wtri;
+    /* texture patch (render_patch.c) */
+    int have_patch, patch_on;    /* patch_on: the frame drawn samples it */
+    int patch_x, patch_y;        /* its rectangle's corner in the frame */
+    ParkeTexPlane ptex[3];
+    int32_t *ppos;               /* 2 per vertex: patch texture position, Q4 from the corner */
+    uint8_t *patch_tri;          /* per triangle: samples the patch when patch_on */
+    uint8_t mouth_unit[PARKE_MAX_UNITS];  /* the unit moves a mouth triangle's corner */
+    int32_t key_au[PARKE_MAX_UNITS], patch_au[PARKE_MAX_UNITS];  /* clamped, Q12 */
 };
 
 /* render_keyframe.c */
@@ -154,6 +162,14 @@ int parke_render_warp_setup(ParkeRenderer *r);
 void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key,
                               int32_t *pts);
 void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out);
+/* render_patch.c */
+void parke_render_patch_free(ParkeRenderer *r);
+void parke_render_patch_keyframe(ParkeRenderer *r, const int32_t *au_q12, int nau);
+/* patch_on for a frame at these AUs (after the projection). */
+void parke_render_patch_select(ParkeRenderer *r, const int32_t *au_q12, int nau);
+/* One mouth triangle from the patch (same clip and passes as parke_render_head_tri). */
+void parke_render_patch_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, const int clip[4],
+                            int chroma);
 /* render_head.c */
 void parke_render_head_draw(ParkeRenderer *r, ParkePicture *out);
 /* One head triangle (r->cur, r->cur_scale set): the luma pass clipped to

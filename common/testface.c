@@ -192,8 +192,19 @@ static void landmarks(const ParkeModel *m, const double *proj, float lm[PARKE_NU
 int parke_testface_draw(const ParkeModel *m, int w, int h, const ParkePosef *pose_in,
                         ParkePicture *pic, float lm[PARKE_NUM_LANDMARKS][2])
 {
-    if (!m || w < 64 || h < 64 || w > 4096 || h > 4096)
+    return parke_testface_draw_au(m, w, h, pose_in, NULL, 0, pic, lm);
+}
+
+int parke_testface_draw_au(const ParkeModel *m, int w, int h, const ParkePosef *pose_in,
+                           const int32_t *au_q12, int nau, ParkePicture *pic,
+                           float lm[PARKE_NUM_LANDMARKS][2])
+{
+    if (!m || w < 64 || h < 64 || w > 4096 || h > 4096 || nau < 0 || nau > PARKE_MAX_UNITS ||
+        (nau && !au_q12))
         return PARKE_ERR(EINVAL);
+    double auf[PARKE_MAX_UNITS];
+    for (int u = 0; u < nau; u++)
+        auf[u] = au_q12[u] / 4096.0;
     /* frontal, centred a little above the middle, outer eye corners ~30 % of w apart */
     ParkePosef pose = { .tx = w * 0.5, .ty = h * 0.45, .scale = 0.3 * w / 90.0 };
     if (pose_in)
@@ -209,10 +220,10 @@ int parke_testface_draw(const ParkeModel *m, int w, int h, const ParkePosef *pos
         goto end;
     ParkePose fixed;
     parke_pose_quantise(&pose, &fixed);
-    parke_deform(m, NULL, 0, dv);
+    parke_deform(m, au_q12, nau, dv);
     if ((ret = parke_project(dv, (int)m->nverts, &fixed, 0, sv)) < 0)
         goto end;
-    parke_project_ref(m, NULL, 0, &pose, 0, proj);
+    parke_project_ref(m, nau ? auf : NULL, nau, &pose, 0, proj);
     landmarks(m, proj, lm);
     c.lm = (const float(*)[2])lm;
     background(&c, &pose);

@@ -19,5 +19,10 @@
  */
 int parke_testface_draw(const ParkeModel *m, int w, int h, const ParkePosef *pose,
                         ParkePicture *pic, float lm[PARKE_NUM_LANDMARKS][2]);
+/* The same with the face's expression: AU intensities au_q12 (Q12, by model
+ * unit, nau entries; the mouth opened by AU25/AU26 shows teeth and cavity). */
+int parke_testface_draw_au(const ParkeModel *m, int w, int h, const ParkePosef *pose,
+                           const int32_t *au_q12, int nau, ParkePicture *pic,
+                           float lm[PARKE_NUM_LANDMARKS][2]);
 
 #endif

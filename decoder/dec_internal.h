@@ -7,6 +7,7 @@
  *   dec_sequence.c  sequence header, specific model, keyframe texture
  *   dec_frames.c    frames groups, face lost/found, end of stream: the timeline
  *   dec_output.c    receive_frame: synthesis of queued frames
+ *   dec_patch.c     texture patch: the renderer's second texture
  */
 #ifndef PARKE_DEC_INTERNAL_H
 #define PARKE_DEC_INTERNAL_H
@@ -101,6 +102,7 @@ int parke_dec_keyframe_texture(ParkeDecoder *d, const ParkeMessage *m);
 int parke_dec_frames(ParkeDecoder *d, const ParkeMessage *m);
 int parke_dec_face_event(ParkeDecoder *d, const ParkeMessage *m);
 int parke_dec_end_of_stream(ParkeDecoder *d, const ParkeMessage *m);
+int parke_dec_texture_patch(ParkeDecoder *d, const ParkeMessage *m);   /* dec_patch.c */
 /* Drop everything of the current sequence (a new header, a refused one). */
 void parke_dec_reset_sequence(ParkeDecoder *d);
 /* Frames waiting to be received. */

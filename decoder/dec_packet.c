@@ -18,8 +18,9 @@ static int dispatch(ParkeDecoder *d, const ParkeMessage *m)
     case PARKE_PKT_FACE_LOST:
     case PARKE_PKT_FACE_FOUND: return parke_dec_face_event(d, m);
     case PARKE_PKT_END_OF_STREAM: return parke_dec_end_of_stream(d, m);
+    case PARKE_PKT_TEXTURE_PATCH: return parke_dec_texture_patch(d, m);
     }
-    /* reserved types (0, 8..255): skipped without any other effect (5.1) */
+    /* reserved types (0, 9..255): skipped without any other effect (5.1) */
     parke_dec_log(d, PARKE_LOG_DEBUG, "packet seq %u: skipping a message of reserved type %u",
                   m->seq, m->type);
     return 0;

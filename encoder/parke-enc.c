@@ -380,7 +380,7 @@ static void source_close(Source *src)
 }
 
 /* Messages of reserved types (5.1): unfragmented (types 0 and 9) and a
- * fragmented texture_patch of a later version (type 8). */
+ * fragmented one of a later version (type 10). */
 static int send_reserved(ParkeStreamWriter *w)
 {
     static uint8_t junk[2500];
@@ -388,7 +388,7 @@ static int send_reserved(ParkeStreamWriter *w)
         junk[i] = (uint8_t)(i * 37 + (i >> 3));
     int ret = parke_stream_writer_send_raw(w, 0, junk, 40);
     if (ret >= 0)
-        ret = parke_stream_writer_send_raw(w, PARKE_PKT_TEXTURE_PATCH, junk, sizeof(junk));
+        ret = parke_stream_writer_send_raw(w, 10, junk, sizeof(junk));
     if (ret >= 0)
         ret = parke_stream_writer_send_raw(w, 9, junk, 300);
     return ret;

@@ -6,7 +6,7 @@
 
 int parke_packet_type_known(unsigned type)
 {
-    return type >= PARKE_PKT_SEQUENCE_HEADER && type <= PARKE_PKT_END_OF_STREAM;
+    return type >= PARKE_PKT_SEQUENCE_HEADER && type <= PARKE_PKT_TEXTURE_PATCH;
 }
 
 const char *parke_packet_type_name(unsigned type)
@@ -20,8 +20,11 @@ const char *parke_packet_type_name(unsigned type)
 
 int parke_packet_type_fragmentable(unsigned type)
 {
+    /* reserved types may be fragmented (5.1), so a later version can add
+     * large messages; the back channel's requests are never split */
     return type == PARKE_PKT_SPECIFIC_MODEL || type == PARKE_PKT_KEYFRAME_TEXTURE ||
-           type == PARKE_PKT_TEXTURE_PATCH;
+           type == PARKE_PKT_TEXTURE_PATCH ||
+           (!parke_packet_type_known(type) && type != PARKE_PKT_REFRESH_REQUEST);
 }
 
 size_t parke_packet_header_size(const ParkePacketHeader *h)

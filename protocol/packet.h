@@ -38,7 +38,7 @@ enum ParkePacketType {
     PARKE_PKT_FACE_LOST = 5,
     PARKE_PKT_FACE_FOUND = 6,
     PARKE_PKT_END_OF_STREAM = 7,
-    PARKE_PKT_TEXTURE_PATCH = 8,    /* reserved for a later version */
+    PARKE_PKT_TEXTURE_PATCH = 8,    /* fragmentable; a second texture (5.10) */
     /* Back channel, receiver to sender (docs/bitstream.md 5.9); a decoder
      * skips it like a reserved type (parke_packet_type_known() is 0). */
     PARKE_PKT_REFRESH_REQUEST = 9,
@@ -57,11 +57,12 @@ typedef struct ParkePacketHeader {
     uint16_t frag_count;        /* 2..65535, frag_index < frag_count */
 } ParkePacketHeader;
 
-/* 1 when type is one this version decodes (1..7), 0 for reserved types. */
+/* 1 when type is one this version decodes (1..8), 0 for reserved types. */
 int parke_packet_type_known(unsigned type);
 /* "sequence_header", "frames", ... or "reserved" (for logs). */
 const char *parke_packet_type_name(unsigned type);
-/* 1 for the types whose messages may be split into fragments. */
+/* 1 for the types whose messages may be split into fragments (2, 3, 8 and the
+ * reserved types but 9). */
 int parke_packet_type_fragmentable(unsigned type);
 
 /* The validator used by writer and parser: PARKE_ERR_UNSUPPORTED for

@@ -47,6 +47,7 @@
 #define PARKE_MAX_VERTEX_OFFSET (1 << 24)   /* |residual| in Q16 mm (256 mm) */
 #define PARKE_MAX_GROUP_FRAMES 64
 #define PARKE_MAX_TEXTURE_BYTES (1u << 20)
+#define PARKE_MAX_PATCH_BYTES (1u << 16)    /* texture_patch picture */
 
 /* Pose components in the order they are coded. */
 enum ParkePoseComponent {
@@ -105,6 +106,17 @@ typedef struct ParkeMsgKeyframeTexture {
     const uint8_t *data;        /* coded picture; parse points into the input */
     size_t size;                /* 1..PARKE_MAX_TEXTURE_BYTES */
 } ParkeMsgKeyframeTexture;
+
+/* texture_patch (5.10): a second texture, taken at other parameters. */
+typedef struct ParkeMsgTexturePatch {
+    ParkeQuantParams params;    /* pose and AUs of the frame the patch was taken at */
+    uint16_t patch_x, patch_y;  /* even; the rectangle lies inside the frame */
+    uint16_t patch_w, patch_h;  /* 16..4096 */
+    uint8_t codec_id;           /* enum ParkeTextureCodec */
+    uint8_t patch_flags;        /* reserved, 0 (else unsupported) */
+    const uint8_t *data;        /* coded picture; parse points into the input */
+    size_t size;                /* 1..PARKE_MAX_PATCH_BYTES */
+} ParkeMsgTexturePatch;
 
 enum ParkeFrameType {
     PARKE_FRAME_CODED = 0,      /* absolute or predicted (by position in the group) */
@@ -177,6 +189,14 @@ int parke_msg_keyframe_texture_write(ParkeBitWriter *bw, const ParkeMsgKeyframeT
 /* m->data points into the reader's buffer. */
 int parke_msg_keyframe_texture_parse(ParkeBitReader *br, ParkeMsgKeyframeTexture *m,
                                      const ParkeSequenceHeader *sh);
+
+/* ---- texture patch ---- */
+int parke_msg_texture_patch_check(const ParkeMsgTexturePatch *m, const ParkeSequenceHeader *sh);
+int parke_msg_texture_patch_write(ParkeBitWriter *bw, const ParkeMsgTexturePatch *m,
+                                  const ParkeSequenceHeader *sh);
+/* m->data points into the reader's buffer. */
+int parke_msg_texture_patch_parse(ParkeBitReader *br, ParkeMsgTexturePatch *m,
+                                  const ParkeSequenceHeader *sh);
 
 /* ---- frame parameters ---- */
 /*

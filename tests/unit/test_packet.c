@@ -368,7 +368,8 @@ static void test_fragmenter_limits(void **state)
     assert_string_equal(parke_packet_type_name(PARKE_PKT_FRAMES), "frames");
     assert_string_equal(parke_packet_type_name(255), "reserved");
     assert_true(parke_packet_type_known(PARKE_PKT_END_OF_STREAM));
-    assert_false(parke_packet_type_known(PARKE_PKT_TEXTURE_PATCH));
+    assert_true(parke_packet_type_known(PARKE_PKT_TEXTURE_PATCH));
+    assert_false(parke_packet_type_known(10));
     assert_int_equal(seq, 11);
     assert_int_equal(parke_fragmenter_init(&f, PARKE_PKT_FRAMES, 0, 0, &seq, msg,
                                            sizeof(msg)), PARKE_ERR_LIMIT);

@@ -403,6 +403,67 @@ static void random_track(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int
     }
 }
 
+/* texture_patch (5.10): parameters, rectangle and picture survive the
+ * round trip; the validator refuses what 5.10 and section 7 forbid. */
+static void test_texture_patch(void **state)
+{
+    (void)state;
+    ParkeSequenceHeader sh;
+    make_header(&sh, 3);
+    uint8_t data[200], buf[300];
+    for (size_t i = 0; i < sizeof(data); i++)
+        data[i] = (uint8_t)rnd();
+    ParkeMsgTexturePatch t = { .patch_x = 140, .patch_y = 180, .patch_w = 80, .patch_h = 48,
+                               .codec_id = PARKE_TEXTURE_AV1, .data = data, .size = sizeof(data) };
+    t.params.pose[PARKE_POSE_YAW] = -17;
+    t.params.pose[PARKE_POSE_TX] = 700;
+    t.params.pose[PARKE_POSE_SCALE] = 500;
+    t.params.au[0] = 3;
+    t.params.au[2] = 25;
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int n = parke_msg_texture_patch_write(&bw, &t, &sh);
+    assert_true(n > (int)sizeof(data) + 10);
+    ParkeMsgTexturePatch back;
+    ParkeBitReader br;
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_texture_patch_parse(&br, &back, &sh), 0);
+    assert_memory_equal(&back.params, &t.params, sizeof(t.params));
+    assert_int_equal(back.patch_x, 140);
+    assert_int_equal(back.patch_y, 180);
+    assert_int_equal(back.patch_w, 80);
+    assert_int_equal(back.patch_h, 48);
+    assert_int_equal(back.codec_id, PARKE_TEXTURE_AV1);
+    assert_int_equal(back.size, sizeof(data));
+    assert_memory_equal(back.data, data, sizeof(data));
+
+    ParkeMsgTexturePatch bad = t;
+    bad.patch_x = 141;                   /* odd corner */
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_DATA);
+    bad = t;
+    bad.patch_x = 290;                   /* past the frame's right edge */
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_DATA);
+    bad = t;
+    bad.patch_h = 15;
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_LIMIT);
+    bad = t;
+    bad.size = PARKE_MAX_PATCH_BYTES + 1;
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_LIMIT);
+    bad = t;
+    bad.codec_id = 2;
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_UNSUPPORTED);
+    bad = t;
+    bad.patch_flags = 1;
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_UNSUPPORTED);
+    bad = t;
+    bad.params.pose[PARKE_POSE_SCALE] = 0;
+    assert_int_equal(parke_msg_texture_patch_check(&bad, &sh), PARKE_ERR_LIMIT);
+    parke_bw_init(&bw, buf, sizeof(buf));
+    assert_int_equal(parke_msg_texture_patch_write(&bw, &bad, &sh), PARKE_ERR(EINVAL));
+    parke_br_init(&br, buf, 6);          /* cut inside the fixed fields */
+    assert_int_equal(parke_msg_texture_patch_parse(&br, &back, &sh), PARKE_ERR_DATA);
+}
+
 static void test_frames_round_trip(void **state)
 {
     static ParkeQuantParams track[NF];
@@ -637,6 +698,7 @@ int main(void)
         cmocka_unit_test(test_quantisation_rules),
         cmocka_unit_test(test_specific_model),
         cmocka_unit_test(test_texture_and_small_messages),
+        cmocka_unit_test(test_texture_patch),
         cmocka_unit_test(test_frames_round_trip),
         cmocka_unit_test(test_fill_skipped),
         cmocka_unit_test(test_frames_loss_and_resync),
