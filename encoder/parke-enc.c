@@ -12,6 +12,7 @@
  * clip) will be another frame source feeding the same writer.
  */
 #include <getopt.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -40,6 +41,7 @@ typedef struct Options {
     int testface, tf_w, tf_h, size_set;
     int rate_num, rate_den;
     int stats, interp, extras;
+    int patch;                      /* --patch: the test face's open mouth as a texture patch */
     ParkeStreamSettings ss;
 } Options;
 
@@ -88,6 +90,8 @@ static void usage(FILE *f)
         "  --repeat-setup N      resend header, model and keyframe every N frames (late joiners)\n"
         "  --reserved-messages   also write messages of reserved types, which decoders must\n"
         "                        skip (conformance streams)\n"
+        "  --patch               with --testface: send the test face's open mouth as a texture\n"
+        "                        patch (AV1, about 400 bytes) before the first frame\n"
         "  --pred2 pose|au|both  second-order prediction (default: first order)\n"
         "  --focal PX            perspective camera with this focal length (default orthographic)\n"
         "  --crop WxH+X+Y        send only this rectangle of the keyframe (X, Y even; the rest\n"
@@ -143,6 +147,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'S': o->stats = 1; return 0;
     case 'L': o->ss.skip_last = 1; return 0;
     case 'X': o->extras = 1; return 0;
+    case 'Q': o->patch = 1; return 0;
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
     case 'E': return parse_int("--refine-every", arg, 1, 1 << 20, &o->ls.refine_every);
@@ -210,7 +215,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "stats", 0, 0, 'S' }, { "texture-bytes", 1, 0, 'b' }, { "crf", 1, 0, 'q' },
         { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
-        { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' },
+        { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -251,6 +256,10 @@ static int parse_args(int argc, char **argv, Options *o)
     }
     if (o->bitrate) {
         fprintf(stderr, "parke-enc: --bitrate is for the video mode\n");
+        return -1;
+    }
+    if (o->patch && !o->testface) {
+        fprintf(stderr, "parke-enc: --patch draws the test face's open mouth: it needs --testface\n");
         return -1;
     }
     if (optind != argc || !o->out || !o->script ||
@@ -423,11 +432,61 @@ static int script_keyframe(ParkeStreamWriter *w, Source *src, const Options *o)
     return ret;
 }
 
+/* The rectangle around landmarks 48-67 (the mouth), 4 px of margin, even
+ * corner, at least 16 x 16, inside the w x h frame. */
+static void mouth_rect(const float lm[PARKE_NUM_LANDMARKS][2], int w, int h, int rect[4])
+{
+    float x0 = lm[48][0], y0 = lm[48][1], x1 = x0, y1 = y0;
+    for (int i = 49; i < 68; i++) {
+        x0 = fminf(x0, lm[i][0]), x1 = fmaxf(x1, lm[i][0]);
+        y0 = fminf(y0, lm[i][1]), y1 = fmaxf(y1, lm[i][1]);
+    }
+    int xa = ((int)x0 - 4) & ~1, ya = ((int)y0 - 4) & ~1, xb = (int)x1 + 5, yb = (int)y1 + 5;
+    xa = xa < 0 ? 0 : xa > w - 16 ? (w - 16) & ~1 : xa;
+    ya = ya < 0 ? 0 : ya > h - 16 ? (h - 16) & ~1 : ya;
+    xb = xb > w ? w : xb < xa + 16 ? xa + 16 : xb;
+    yb = yb > h ? h : yb < ya + 16 ? ya + 16 : yb;
+    rect[0] = xa, rect[1] = ya, rect[2] = xb - xa, rect[3] = yb - ya;
+}
+
+/* --patch: the test face drawn with its mouth wide open (AU25 = AU26 = 1)
+ * where the keyframe was drawn, its mouth rectangle sent as a texture patch
+ * at the keyframe's pose with those AUs. */
+static int send_testface_patch(ParkeStreamWriter *w, const Source *src)
+{
+    int32_t au[PARKE_MAX_UNITS] = { 0 }, key_au[PARKE_MAX_UNITS];
+    int u25 = parke_model_find_unit(src->generic, "AU25"), u26 = parke_model_find_unit(src->generic, "AU26");
+    if (u25 < 0 || u26 < 0 || src->pf.nau > PARKE_MAX_UNITS)
+        return PARKE_ERR(EINVAL);
+    au[u25] = au[u26] = 4096;
+    memcpy(key_au, src->pf.au, sizeof(key_au));
+    key_au[u25] = key_au[u26] = 4096;
+    ParkePicture open;
+    float lm[PARKE_NUM_LANDMARKS][2];
+    int ret = parke_testface_draw_au(src->generic, src->photo.w, src->photo.h, NULL, au, src->pf.nau,
+                                     &open, lm);
+    if (ret < 0)
+        return ret;
+    int rect[4];
+    mouth_rect(lm, open.w, open.h, rect);
+    ParkeTextureSettings ts;
+    parke_texture_default_settings(&ts);
+    ts.target_bytes = 400;
+    char err[256];
+    if ((ret = parke_stream_writer_send_patch(w, &open, rect, &src->pf.pose, key_au, &ts, err,
+                                              sizeof(err))) < 0)
+        fprintf(stderr, "parke-enc: texture patch: %s\n", err);
+    parke_picture_free(&open);
+    return ret;
+}
+
 /* Script frames -> writer frames; `lost` starts an absence that `found` or
  * `keyframe` ends. */
 static int run_script(ParkeStreamWriter *w, Source *src, const Options *o)
 {
     int absent = 0, ret = o->extras ? send_reserved(w) : 0;
+    if (ret >= 0 && o->patch)
+        ret = send_testface_patch(w, src);
     int32_t au[PARKE_MAX_UNITS];
     for (size_t i = 0; i < src->script.nframes && ret >= 0; i++) {
         const ParkeScriptFrame *sf = &src->script.frames[i];

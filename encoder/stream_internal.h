@@ -35,6 +35,8 @@ struct ParkeStreamWriter {
     uint32_t last_setup;            /* frame number of the last setup repetition */
     uint8_t *setup_msg[3];          /* header, model, texture messages in force, kept to repeat */
     size_t setup_size[3];
+    uint8_t *patch_msg;             /* the texture patch in force, kept to repeat */
+    size_t patch_size;
     int face_absent;
 };
 
@@ -45,6 +47,10 @@ int parke_stream_send(ParkeStreamWriter *w, uint8_t type, uint32_t timestamp,
 int parke_stream_flush(ParkeStreamWriter *w);
 /* Send face_found when the face is absent (the next group is absolute). */
 int parke_stream_end_absence(ParkeStreamWriter *w);
+/* stream_patch.c: resend the patch in force after a repeated setup (which
+ * drops it at the receiver); forget it when the keyframe changes. */
+int parke_stream_repeat_patch(ParkeStreamWriter *w);
+void parke_stream_drop_patch(ParkeStreamWriter *w);
 /* The receiver's state hash now, showing `shown` after rc_state. */
 uint64_t parke_stream_hash(const ParkeStreamWriter *w);
 

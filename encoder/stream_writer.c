@@ -378,6 +378,7 @@ int parke_stream_writer_new_keyframe(ParkeStreamWriter *w, const ParkeStreamInpu
         return ret;
     }
     w->sh = sh;
+    parke_stream_drop_patch(w);     /* it belonged to the old keyframe */
     return send_keyframe(w, in, header, err, errlen);
 }
 
@@ -392,6 +393,7 @@ void parke_stream_writer_close(ParkeStreamWriter **pw)
     parke_picture_free(&w->recon);
     for (int i = 0; i < 3; i++)
         free(w->setup_msg[i]);
+    parke_stream_drop_patch(w);
     free(w);
     *pw = NULL;
 }
@@ -414,6 +416,8 @@ int parke_stream_writer_repeat_setup(ParkeStreamWriter *w)
     for (int i = 0; i < 3 && ret >= 0; i++)
         ret = parke_stream_send(w, (uint8_t)(PARKE_PKT_SEQUENCE_HEADER + i), w->next_frame,
                                 w->setup_msg[i], w->setup_size[i], &w->stats.other_bytes);
+    if (ret >= 0)
+        ret = parke_stream_repeat_patch(w);   /* the repeated keyframe dropped it */
     /* a new model or keyframe desynchronises the receiver's frame coder */
     w->need_absolute = 1;
     return ret;

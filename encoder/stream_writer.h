@@ -104,6 +104,8 @@ typedef struct ParkeStreamStats {
     uint64_t setup_bytes;       /* sequence header + specific model + keyframe packets, of
                                  * every keyframe (repetitions are other_bytes) */
     uint64_t texture_bytes;     /* the coded keyframe pictures alone */
+    uint64_t patch_bytes;       /* the coded texture patch pictures alone (their packets are
+                                 * counted in setup_bytes) */
     uint64_t keyframes;         /* keyframes sent: 1 at open, +1 per new_keyframe */
     uint64_t other_bytes;       /* face_lost, face_found, end_of_stream packets */
     uint64_t packets;
@@ -136,6 +138,19 @@ int parke_stream_writer_new_keyframe(ParkeStreamWriter *w, const ParkeStreamInpu
  * model and keyframe texture — now, for receivers that join late; the next
  * group is absolute. */
 int parke_stream_writer_repeat_setup(ParkeStreamWriter *w);
+/*
+ * A second texture (docs/bitstream.md 5.10): code rectangle rect (x, y even,
+ * w, h >= 16, inside the frame) of pic (a whole frame) with ts, taken at pose
+ * and au (Q12 by model unit), and send it before the next frame (the group is
+ * flushed first); the writer's renderer uses it from there as a decoder
+ * does.  It replaces an earlier patch, is repeated by repeat_setup and
+ * dropped by new_keyframe.  Its packets count as setup_bytes.  err receives
+ * a one-line reason.
+ */
+int parke_stream_writer_send_patch(ParkeStreamWriter *w, const ParkePicture *pic,
+                                   const int rect[4], const ParkePose *pose,
+                                   const int32_t *au_model, const ParkeTextureSettings *ts,
+                                   char *err, size_t errlen);
 /* Send a message of any type as it is (tests and conformance streams:
  * reserved types that a decoder must skip); flushes the group first. */
 int parke_stream_writer_send_raw(ParkeStreamWriter *w, uint8_t type, const uint8_t *msg,
