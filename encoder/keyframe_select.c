@@ -18,6 +18,8 @@ void parke_keyframe_default_settings(ParkeKeyframeSettings *s)
     s->window = 50;
     s->max_su_rms = 0.4;
     s->min_ncc = 0.92;
+    s->check_yaw = 12;        /* GRID speakers: within 9.3 of another's keyframe */
+    s->check_margin = 0.25;   /* GRID speakers: 0.33 and more */
 }
 
 static double dist(const float lm[][2], int a, int b)

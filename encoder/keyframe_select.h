@@ -59,6 +59,10 @@ typedef struct ParkeKeyframeSettings {
                            * default 0.4 */
     double min_ncc;       /* identity: texture correlation below this is another
                            * person; default 0.92 */
+    double check_yaw;     /* identity: frames turned more than this (degrees) from
+                           * the keyframe do not vote; default 12 */
+    double check_margin;  /* identity: nor frames whose landmarks come closer to the
+                           * picture's edge than this many eye distances; default 0.25 */
 } ParkeKeyframeSettings;
 
 #define PARKE_KEYFRAME_MAX_WINDOW 250

@@ -278,11 +278,7 @@ static int needs_keyframe(ParkeLive *lv, const LiveSlot *s)
         return -1;
     if (!lv->have_key)
         return PARKE_LIVE_KEY_START;
-    if (!lv->face_prev && lv->ever_face && lv->s.identity_check && !parke_live_same_person(lv, s))
-        return PARKE_LIVE_KEY_IDENTITY;
-    if (parke_live_scene_changed(lv, s))
-        return PARKE_LIVE_KEY_SCENE;
-    return -1;
+    return parke_live_keyframe_reason(lv, s);
 }
 
 int parke_live_next(ParkeLive *lv, ParkeLiveFrame *f, char *err, size_t errlen)

@@ -10,7 +10,8 @@
 
 #define LIVE_THUMB_W 32
 #define LIVE_THUMB_H 24
-#define LIVE_CUT_SETTLE 2        /* face frames in a row after a cut before its identity check */
+#define LIVE_ID_VOTES 3          /* verdicts of one kind that decide the identity check */
+#define LIVE_ID_WAIT 250         /* face frames it waits for them (10 s at 25 fps) */
 
 /* A frame read and tracked, waiting to be analysed. */
 typedef struct LiveSlot {
@@ -47,7 +48,9 @@ struct ParkeLive {
     int face_prev, ever_face, scene_count;
     uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the last face frame (cut detection) */
     int64_t prev_thumb_next;     /* its input frame + 1, 0 none */
-    int cut_wait;                /* face frames left until a cut's identity check, 0 none */
+    int id_reason, id_left;      /* the identity vote: why it started (a return or a cut),
+                                  * face frames it may still take, 0 none */
+    int id_same, id_other;       /* its verdicts so far */
     int have_corr;               /* corr: refined - landmark pose of the last refined frame */
     ParkePose corr;
     int ever_found, haar_on;     /* the tracker found a face once; Haar cascade loaded */
@@ -60,10 +63,11 @@ int parke_live_read_slot(ParkeLive *lv, char *err, size_t errlen);
  * keyframe from the best (lv->key_pending is set).  No face at all: no
  * keyframe, returns 0. */
 int parke_live_select_keyframe(ParkeLive *lv, int reason, char *err, size_t errlen);
-/* 1 when the face in slot is the keyframe's person (or the check cannot tell). */
-int parke_live_same_person(ParkeLive *lv, const LiveSlot *slot);
-/* 1 when the background has differed from the keyframe's for scene_frames frames. */
-int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot);
+/* Does the face frame in slot (a keyframe in place) start a new keyframe?
+ * PARKE_LIVE_KEY_IDENTITY (another person after a face loss),
+ * PARKE_LIVE_KEY_SCENE (a cut to another person, or the background differs
+ * from the keyframe's for scene_frames frames), -1 no. */
+int parke_live_keyframe_reason(ParkeLive *lv, const LiveSlot *slot);
 void parke_live_keyframe_free(ParkeLive *lv);
 
 #endif

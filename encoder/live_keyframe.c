@@ -69,51 +69,31 @@ static int background_differs(ParkeLive *lv, const LiveSlot *slot, const uint8_t
     return n >= 32 && sum / n > lv->s.scene_diff;
 }
 
-/* A cut (the whole picture jumps from one face frame to the next) may bring
- * another person without a frame without a face between them.  The identity
- * check runs LIVE_CUT_SETTLE face frames after the jump, and only when every
- * frame since had a face: a cut to a picture without one (a blank frame, on
- * which the tracker still holds the old face for a frame) is a face loss, and
- * the identity check of the returning face decides.  On the two-speaker GRID
- * clip the check's SU distance is 0.76 on the frame after the cut and one and
- * three frames later alike. */
-static int cut_to_another_person(ParkeLive *lv, const LiveSlot *slot, const uint8_t *th)
+/* Do the landmarks keep check_margin eye distances from the picture's edges?
+ * A face cut by the edge gets landmarks and a face region that belong to no
+ * one, and makes a poor keyframe. */
+static int face_inside(const ParkeLive *lv, const LiveSlot *slot)
 {
-    int next = lv->prev_thumb_next > 0 && slot->index == lv->prev_thumb_next;
-    double d = next ? thumb_diff(th, lv->prev_thumb) : 0;
-    memcpy(lv->prev_thumb, th, sizeof(lv->prev_thumb));
-    lv->prev_thumb_next = slot->index + 1;
-    if (!next)
-        lv->cut_wait = 0;
-    if (lv->s.cut_diff > 0 && d > lv->s.cut_diff)
-        lv->cut_wait = LIVE_CUT_SETTLE + 1;
-    if (lv->cut_wait == 0 || --lv->cut_wait > 0)
-        return 0;
-    return !parke_live_same_person(lv, slot);
+    const float (*lm)[2] = slot->res.pts;
+    float edge = (float)(slot->pic.w + slot->pic.h);
+    for (int k = 0; k < PARKE_NUM_LANDMARKS; k++)
+        edge = fminf(edge, fminf(fminf(lm[k][0], lm[k][1]),
+                                 fminf(slot->pic.w - 1 - lm[k][0], slot->pic.h - 1 - lm[k][1])));
+    return edge >= lv->s.key.check_margin * hypot(lm[36][0] - lm[45][0], lm[36][1] - lm[45][1]);
 }
 
-int parke_live_scene_changed(ParkeLive *lv, const LiveSlot *slot)
+/* One frame's verdict: 1 the keyframe's person, 0 another, -1 the frame
+ * cannot tell: the face is not inside the picture, or its generic fit is
+ * turned more than check_yaw from the keyframe's (the free-SU fit of a
+ * turned face is far from a frontal one's, and the keyframe rendered at a
+ * large turn is stretched), or a fit failed. */
+static int identity_verdict(ParkeLive *lv, const LiveSlot *slot)
 {
-    if (!lv->have_key)
-        return 0;
-    uint8_t th[LIVE_THUMB_W * LIVE_THUMB_H];
-    thumbnail(&slot->pic, th);
-    if (cut_to_another_person(lv, slot, th))
-        return 1;
-    if (lv->s.scene_frames <= 0)
-        return 0;
-    lv->scene_count = background_differs(lv, slot, th) ? lv->scene_count + 1 : 0;
-    return lv->scene_count >= lv->s.scene_frames;
-}
-
-int parke_live_same_person(ParkeLive *lv, const LiveSlot *slot)
-{
-    if (!lv->have_key)
-        return 0;
     ParkeFitResult g, sfit;
     const float (*lm)[2] = slot->res.pts;
-    if (generic_fit(lv, lm, NULL, &g) < 0)
-        return 1;
+    if (!face_inside(lv, slot) || generic_fit(lv, lm, NULL, &g) < 0 ||
+        fabs(g.pose.yaw - lv->key.fit.pose.yaw) * 180 / M_PI > lv->s.key.check_yaw)
+        return -1;
     double su = parke_su_distance(lv->generic, g.unit, lv->key.fit.unit);
     /* the keyframe's texture at the face's pose against the face */
     ParkeFitSettings fs;
@@ -124,10 +104,79 @@ int parke_live_same_person(ParkeLive *lv, const LiveSlot *slot)
     if (parke_fit_landmarks(lv->pf.specific, lm, &fs, &sfit) < 0 ||
         parke_fit_to_fixed(lv->pf.specific, &sfit, &pose, au, lv->pf.nau) < 0 ||
         parke_renderer_draw(lv->renderer, &pose, au, lv->pf.nau, &lv->render_pic) < 0)
-        return su <= lv->s.key.max_su_rms;
+        return -1;
     parke_face_region_mask(lm, 0.9, slot->pic.w, slot->pic.h, lv->mask, NULL);
     double ncc = parke_luma_ncc(&slot->pic, &lv->render_pic, lv->mask);
     return su <= lv->s.key.max_su_rms && ncc >= lv->s.key.min_ncc;
+}
+
+/* A vote starts on a return (the first face frame after frames without one)
+ * and on a cut, and counts the verdicts of the comparable frames that
+ * follow: the first kind to reach LIVE_ID_VOTES decides.  A single frame
+ * does not: a returning same person votes "another" on single frames (a
+ * GRID speaker back after 20 blank frames: SU 0.41 or NCC 0.90 on some),
+ * and the tracker may hold the old face on the first frame or two of a cut
+ * to a blank picture.  foreman's face comes back from its profile turn
+ * touching the picture's left edge and 8-18 degrees up and aside; no frame
+ * of it is comparable before the camera pans away, so the keyframe stays. */
+static void start_vote(ParkeLive *lv, int reason)
+{
+    lv->id_reason = reason;
+    lv->id_left = LIVE_ID_WAIT;
+    lv->id_same = lv->id_other = 0;
+}
+
+/* 1 when the vote ends on "another person". */
+static int vote(ParkeLive *lv, const LiveSlot *slot)
+{
+    if (lv->id_left <= 0)
+        return 0;
+    lv->id_left--;
+    int v = identity_verdict(lv, slot);
+    lv->id_same += v == 1;
+    lv->id_other += v == 0;
+    if (lv->id_same < LIVE_ID_VOTES && lv->id_other < LIVE_ID_VOTES)
+        return 0;
+    lv->id_left = 0;
+    return lv->id_other >= LIVE_ID_VOTES;
+}
+
+/* A cut: the whole picture jumps from one face frame to the next (another
+ * person may come without a frame without a face between them).  The vote
+ * lasts while every frame has a face: a cut to a picture without one is a
+ * face loss, and the vote of the returning face decides.  The largest jump
+ * on ordinary clips is 10 (foreman's pan), the cut between two GRID
+ * speakers 25.0. */
+static int is_cut(ParkeLive *lv, const LiveSlot *slot, const uint8_t *th)
+{
+    int next = lv->prev_thumb_next > 0 && slot->index == lv->prev_thumb_next;
+    double d = next ? thumb_diff(th, lv->prev_thumb) : 0;
+    memcpy(lv->prev_thumb, th, sizeof(lv->prev_thumb));
+    lv->prev_thumb_next = slot->index + 1;
+    if (!next && lv->id_reason == PARKE_LIVE_KEY_SCENE)
+        lv->id_left = 0;
+    return lv->s.cut_diff > 0 && d > lv->s.cut_diff;
+}
+
+int parke_live_keyframe_reason(ParkeLive *lv, const LiveSlot *slot)
+{
+    uint8_t th[LIVE_THUMB_W * LIVE_THUMB_H];
+    thumbnail(&slot->pic, th);
+    if (is_cut(lv, slot, th))
+        start_vote(lv, PARKE_LIVE_KEY_SCENE);     /* a cut reports as a scene change */
+    else if (!lv->face_prev && lv->ever_face && lv->s.identity_check)
+        start_vote(lv, PARKE_LIVE_KEY_IDENTITY);
+    if (vote(lv, slot))
+        return lv->id_reason;
+    if (lv->s.scene_frames <= 0)
+        return -1;
+    /* in a row of frames with the face inside the picture: a new keyframe
+     * is only worth taking of a whole face (foreman's background has
+     * changed by 28-33 when his face comes back from its turn against the
+     * picture's left edge, and its next 12 frames before the pan have none) */
+    lv->scene_count = face_inside(lv, slot) && background_differs(lv, slot, th) ?
+                      lv->scene_count + 1 : 0;
+    return lv->scene_count >= lv->s.scene_frames ? PARKE_LIVE_KEY_SCENE : -1;
 }
 
 void parke_live_keyframe_free(ParkeLive *lv)
@@ -172,7 +221,7 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
                                    .fit = lv->pf.fit };
     lv->have_key = lv->key_pending = 1;
     lv->scene_count = 0;
-    lv->cut_wait = 0;
+    lv->id_left = 0;
     return 0;
 }
 

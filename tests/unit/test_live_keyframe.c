@@ -2,8 +2,9 @@
  * Keyframe selection (encoder/keyframe_select.h): the score's factors react
  * to what they measure (closed eyes, open mouth, a turned head, blur), the
  * window logic stops early on a good frame and prefers a neutral mouth to a
- * smile, and on a GRID clip the live
- * pipeline picks a frontal frame with open eyes and a closed mouth.
+ * smile, on a GRID clip the live pipeline picks a frontal frame with open
+ * eyes and a closed mouth, and foreman's return from its profile turn keeps
+ * the keyframe.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -137,12 +138,44 @@ static void test_grid_keyframe(void **state)
     parke_live_close(&lv);
 }
 
+/* foreman's face comes back from its profile turn (frame 173) against the
+ * picture's left edge, turned up and aside, while the background has moved:
+ * neither the identity vote nor the scene check may take a second keyframe
+ * of it (it used to, at frame 187, as "another person"). */
+static void test_foreman_return_keeps_keyframe(void **state)
+{
+    (void)state;
+    char path[1200], err[512];
+    need_clip(path, sizeof(path), "video/foreman_cif.264");
+    need_face_models();
+    ParkeLiveSettings ls;
+    parke_live_default_settings(&ls);
+    ls.refine_every = 0;
+    ParkeLive *lv;
+    assert_int_equal(parke_live_open(&lv, path, "30000/1001", &ls, err, sizeof(err)), 0);
+    ParkeLiveFrame f;
+    int keyframes = 0, lost = 0, found = 0, n;
+    for (n = 0; n < 230 && parke_live_next(lv, &f, err, sizeof(err)) == 0; n++) {
+        keyframes += !!(f.flags & PARKE_LIVE_KEYFRAME);
+        lost += !!(f.flags & PARKE_LIVE_LOST);
+        found += !!(f.flags & PARKE_LIVE_FOUND);
+    }
+    print_message("%d frames, %d keyframes, face lost %d, found %d times\n", n, keyframes, lost,
+                  found);
+    assert_int_equal(n, 230);
+    assert_int_equal(keyframes, 1);
+    assert_true(found >= 1);    /* the face did come back: the check had to decide */
+    assert_int_equal(parke_live_keyframe(lv)->reason, PARKE_LIVE_KEY_START);
+    parke_live_close(&lv);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_score_factors),
         cmocka_unit_test(test_choice_window),
         cmocka_unit_test(test_grid_keyframe),
+        cmocka_unit_test(test_foreman_return_keeps_keyframe),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
