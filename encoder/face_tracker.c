@@ -22,6 +22,8 @@ struct ParkeFaceTracker {
     int faces;
     unsigned frame;
     float follow;           /* running mean of ParkeFaceResult.follow */
+    float last_follow;      /* the last measured one */
+    unsigned shifts;        /* box-following measurements (their shift direction) */
     int idle;               /* frames since the last search while no face is tracked */
 };
 
@@ -32,6 +34,7 @@ void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
     s->rebox_drift = 0.04f;
     s->loss_drift = 0.25f;
     s->loss_follow = 0.6f;
+    s->follow_skip = 0.3f;
     s->min_face = 20;
     s->verify_interval = 25;
     s->verify_misses = 4;
@@ -49,7 +52,8 @@ int parke_face_tracker_new(ParkeFaceTracker **out, const ParkeCascade *c,
     if (!s)
         parke_face_tracker_default_settings(&def), s = &def;
     if (!c || !sp || s->rebox < 0 || s->rebox > 8 || !(s->rebox_drift > 0) ||
-        !(s->loss_drift >= s->rebox_drift) || !(s->loss_follow >= 0) || !(s->min_face >= 1) ||
+        !(s->loss_drift >= s->rebox_drift) || !(s->loss_follow >= 0) ||
+        !(s->follow_skip >= 0) || !(s->min_face >= 1) ||
         s->verify_interval < 0 || s->verify_misses < 1 || s->search_interval < 1)
         return PARKE_ERR(EINVAL);
     ParkeFaceTracker *t = calloc(1, sizeof(*t));
@@ -117,7 +121,7 @@ static int start(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff
         return ret;
     t->tracking = 1;
     t->since_verify = t->misses = 0;
-    t->follow = 0;
+    t->follow = t->last_follow = 0;
     res->found = 1;
     return 0;
 }
@@ -158,7 +162,8 @@ static int follows_box(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, p
         *ratio = 1;
         return 0;
     }
-    float dx = (t->frame & 1) ? d : -d, dy = (t->frame & 2) ? d : -d;
+    float dx = (t->shifts & 1) ? d : -d, dy = (t->shifts & 2) ? d : -d;
+    t->shifts++;
     b[0] = box[0] + dx, b[2] = box[2] + dx, b[1] = box[1] + dy, b[3] = box[3] + dy;
     int ret = parke_shape_predictor_fit(t->sp, grey, w, h, stride, b, q);
     if (ret)
@@ -188,10 +193,17 @@ static int follow(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdif
         parke_shape_implied_box(t->sp, res->raw, box);
         res->drift = drift(res->fit_box, box);
     }
-    if (t->s.loss_follow > 0) {
+    /* a face that follows the box little is measured on every 2nd frame
+     * only: one measurement of a non-face lifts the mean over follow_skip,
+     * so a loss is seen at most one frame later */
+    int skip = t->s.follow_skip > 0 && t->follow < t->s.follow_skip && (t->frame & 1);
+    if (t->s.loss_follow > 0 && !skip) {
         if ((ret = follows_box(t, grey, w, h, stride, res->fit_box, res->raw, &res->follow)))
             return ret;
         t->follow = 0.5f * t->follow + 0.5f * res->follow;
+        t->last_follow = res->follow;
+    } else if (t->s.loss_follow > 0) {
+        res->follow = t->last_follow;
     }
     float size = box[2] - box[0], cx = (box[0] + box[2]) / 2, cy = (box[1] + box[3]) / 2;
     int lost = res->drift > t->s.loss_drift ||

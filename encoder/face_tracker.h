@@ -16,7 +16,7 @@
  *    by 10 % of its size.  On a face the trees pull the points back onto the
  *    features, so they move by a small part of the shift (follow ~0.0-0.3);
  *    on a non-face they move with the box (follow ~1).  The running mean
- *    (weight 1/2 per frame) above loss_follow is a loss.  This catches a fit
+ *    (weight 1/2 per measurement) above loss_follow is a loss.  This catches a fit
  *    that slid off the face onto background, which drift alone does not;
  *  - a box that shrinks below min_face pixels, grows past 4 frame sides, or
  *    whose centre leaves the frame;
@@ -46,6 +46,9 @@ typedef struct ParkeFaceTrackerSettings {
     float loss_drift;           /* lost when drift still exceeds this; default 0.25 */
     float loss_follow;          /* lost when the running mean of `follow` exceeds this;
                                    default 0.6; 0 = no check (saves one fit per frame) */
+    float follow_skip;          /* while that mean is below this, measure `follow` on
+                                   every 2nd frame only (the others report the last
+                                   value); default 0.3, 0 = every frame */
     float min_face;             /* lost when the box gets smaller (pixels); default 20 */
     int verify_interval;        /* frames between verifications, 0 = never; default 25 */
     int verify_misses;          /* misses in a row that drop the track; default 4 */

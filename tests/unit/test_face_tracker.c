@@ -135,6 +135,65 @@ static void test_loss_when_face_goes(void **state)
     parke_face_tracker_free(&t);
 }
 
+/* Frames of the reference face, then flat frames; the flat frame on which
+ * the track was lost (-1 none).  follows[] gets the face frames' follow. */
+static int lost_after_face(uint8_t *face, uint8_t *flat, int w, int h,
+                           const ParkeFaceTrackerSettings *s, float follows[6])
+{
+    ParkeFaceTracker *t;
+    ParkeFaceResult r;
+    assert_int_equal(parke_face_tracker_new(&t, cascade, model, s), 0);
+    for (int k = 0; k < 6; k++) {
+        assert_int_equal(parke_face_tracker_process(t, face, w, h, w, &r), 0);
+        assert_true(r.found);
+        follows[k] = r.follow;
+    }
+    int lost_at = -1;
+    for (int k = 0; k < 10 && lost_at < 0; k++) {
+        assert_int_equal(parke_face_tracker_process(t, flat, w, h, w, &r), 0);
+        lost_at = r.lost ? k : -1;
+    }
+    parke_face_tracker_free(&t);
+    return lost_at;
+}
+
+/* follow_skip: a confident track measures `follow` on every 2nd frame only
+ * (the frames between repeat the last value) and still sees the face go at
+ * most one frame later than measuring on every frame. */
+static void test_follow_every_second_frame(void **state)
+{
+    char dir[1024], path[1200];
+    need_models();
+    if (!reference_dir(dir, sizeof(dir))) {
+        print_message("skipped: ../shared/formats/reference not found\n");
+        skip();
+    }
+    int w, h;
+    snprintf(path, sizeof(path), "%s/franck_t30.pgm", dir);
+    uint8_t *face = read_pgm(path, &w, &h), *flat = malloc((size_t)w * h);
+    assert_non_null(face);
+    assert_non_null(flat);
+    for (int i = 0; i < w * h; i++)
+        flat[i] = (uint8_t)(100 + (i % w) / 8);
+    ParkeFaceTrackerSettings s;
+    parke_face_tracker_default_settings(&s);
+    float f_skip[6], f_every[6];
+    int lost_skip = lost_after_face(face, flat, w, h, &s, f_skip);
+    s.follow_skip = 0;
+    int lost_every = lost_after_face(face, flat, w, h, &s, f_every);
+    print_message("lost on flat frame %d (every frame: %d)\n", lost_skip, lost_every);
+    assert_true(lost_every >= 0 && lost_skip >= 0 && lost_skip <= lost_every + 1);
+    int repeats_skip = 0, repeats_every = 0;
+    for (int k = 2; k < 6; k++) {   /* frame 0 detects; tracking from frame 1 on */
+        repeats_skip += f_skip[k] == f_skip[k - 1];
+        repeats_every += f_every[k] == f_every[k - 1];
+    }
+    assert_int_equal(repeats_skip, 2);
+    assert_int_equal(repeats_every, 0);
+    free(face);
+    free(flat);
+}
+
 static void test_tiny_frames_and_arguments(void **state)
 {
     need_models();
@@ -171,6 +230,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_tracks_grid_clip),
         cmocka_unit_test(test_loss_when_face_goes),
+        cmocka_unit_test(test_follow_every_second_frame),
         cmocka_unit_test(test_tiny_frames_and_arguments),
         cmocka_unit_test(test_grey_from_luma),
     };
