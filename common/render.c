@@ -58,6 +58,7 @@ static void drop_keyframe(ParkeRenderer *r)
     free(r->key);
     free(r->key_front);
     free(r->corner_fill);
+    free(r->seen_slack);
     free(r->dmax);
     free(r->def);
     free(r->cur);
@@ -128,11 +129,12 @@ static int alloc_keyframe(ParkeRenderer *r, const ParkeModel *m)
     r->def = malloc(nv * sizeof(*r->def));
     r->key_front = malloc(nt);
     r->corner_fill = malloc(nt * 9);
+    r->seen_slack = malloc(nt * 2 * sizeof(*r->seen_slack));
     r->dmax = malloc((size_t)(r->w + 2) * (r->h + 2) * sizeof(int32_t));
     r->zbuf = malloc((size_t)r->w * r->h * sizeof(int32_t));
     r->zbuf_c = malloc((size_t)r->cw * r->ch * sizeof(int32_t));
-    if (!r->key || !r->cur || !r->def || !r->key_front || !r->corner_fill || !r->dmax ||
-        !r->zbuf || !r->zbuf_c)
+    if (!r->key || !r->cur || !r->def || !r->key_front || !r->corner_fill || !r->seen_slack ||
+        !r->dmax || !r->zbuf || !r->zbuf_c)
         return PARKE_ERR(ENOMEM);
     return 0;
 }
@@ -170,6 +172,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
     if ((err = parke_render_depth_map(r)) < 0 || (err = parke_render_fill_colours(r)) < 0 ||
         (err = parke_render_warp_setup(r)) < 0)
         goto fail;
+    parke_render_seen_slack(r);
     r->have_key = 1;
     return 0;
 fail:

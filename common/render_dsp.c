@@ -89,6 +89,8 @@ int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1)
     return 1;
 }
 
+enum { SEEN_NONE, SEEN_ALL, SEEN_TEST };   /* the depth-map test of a triangle */
+
 /*
  * The head kernel without clamps (span_plain): z-buffer test, then the
  * texture where the keyframe saw the surface, else the fill colour.  nplanes
@@ -96,7 +98,7 @@ int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1)
  * texel is two depth-map texels, depth Q16).  Same bytes as the general loop.
  */
 static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u,
-                                   int64_t v, int64_t zk, const int nplanes)
+                                   int64_t v, int64_t zk, const int nplanes, const int mode)
 {
     const int64_t gz = c->z.gx, gu = c->u.gx, gv = c->v.gx, gzk = c->zk.gx;
     const int tshift = nplanes == 1 ? 16 : 15;
@@ -112,8 +114,9 @@ static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int6
         if (zi >= zb[x])
             continue;
         zb[x] = zi;
-        if (c->seen_possible &&
-            (nplanes == 1 ? zk : 2 * zk) - tol <= dm[(v >> tshift) * ds + (u >> tshift)]) {
+        if (mode == SEEN_ALL ||
+            (mode == SEEN_TEST &&
+             (nplanes == 1 ? zk : 2 * zk) - tol <= dm[(v >> tshift) * ds + (u >> tshift)])) {
             d0[x] = parke_sample_inside(p0, st, u - 32768, v - 32768);
             if (nplanes == 2)
                 d1[x] = parke_sample_inside(p1, st, u - 32768, v - 32768);
@@ -127,6 +130,56 @@ static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int6
     }
 }
 
+/*
+ * head_span_plain for a triangle whose depth-map test is settled (mode
+ * SEEN_NONE or SEEN_ALL), in 32-bit arithmetic.  In a span without clamps
+ * the depth is inside [-2^30, 2^30] and s = u - 1/2, r = v - 1/2 inside
+ * [0, (w - 1) 2^16] at both ends (w <= 16384), so, the planes being affine,
+ * at every pixel; stepping modulo 2^32 then gives exactly those values
+ * (the gradients themselves need not fit: only the sums are used).
+ */
+static inline void head_span_fast(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u,
+                                  int64_t v, const int nplanes, const int mode)
+{
+    uint32_t zz = (uint32_t)z, gz = (uint32_t)c->z.gx;
+    uint32_t s = (uint32_t)(u - 32768), gu = (uint32_t)c->u.gx;
+    uint32_t r = (uint32_t)(v - 32768), gv = (uint32_t)c->v.gx;
+    int32_t *zb = c->zbuf + y * c->zstride;
+    uint8_t *d0 = c->dst[0] + y * c->dst_stride;
+    uint8_t *d1 = nplanes == 2 ? c->dst[1] + y * c->dst_stride : NULL;
+    const uint8_t *p0 = c->tex[0]->data, *p1 = c->tex[1]->data;
+    const ptrdiff_t st = c->tex[0]->stride;
+    for (int x = x0; x < x1; x++, zz += gz, s += gu, r += gv) {
+        int32_t zi = (int32_t)zz;
+        if (zi >= zb[x])
+            continue;
+        zb[x] = zi;
+        if (mode == SEEN_ALL) {
+            d0[x] = parke_sample_inside32(p0, st, s, r);
+            if (nplanes == 2)
+                d1[x] = parke_sample_inside32(p1, st, s, r);
+            continue;
+        }
+        if (!c->fill_ready)
+            parke_head_fill_init(c);
+        d0[x] = fill_at(&c->fill[0], x, y);
+        if (nplanes == 2)
+            d1[x] = fill_at(&c->fill[1], x, y);
+    }
+}
+
+/* The clamp-free kernel for the triangle's seen mode (constant in each). */
+static inline void head_span_plain_any(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z,
+                                       int64_t u, int64_t v, int64_t zk, const int nplanes)
+{
+    if (!c->seen_possible)
+        head_span_fast(c, y, x0, x1, z, u, v, nplanes, SEEN_NONE);
+    else if (c->all_seen)
+        head_span_fast(c, y, x0, x1, z, u, v, nplanes, SEEN_ALL);
+    else
+        head_span_plain(c, y, x0, x1, z, u, v, zk, nplanes, SEEN_TEST);
+}
+
 static void head_span_luma(void *vc, int y, int x0, int x1)
 {
     ParkeHeadSpan *c = vc;
@@ -135,7 +188,7 @@ static void head_span_luma(void *vc, int y, int x0, int x1)
     int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
     int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
     if (c->plain || span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 16)) {
-        head_span_plain(c, y, x0, x1, z, u, v, zk, 1);
+        head_span_plain_any(c, y, x0, x1, z, u, v, zk, 1);
         return;
     }
     int32_t *zb = c->zbuf + y * c->zstride;
@@ -145,7 +198,7 @@ static void head_span_luma(void *vc, int y, int x0, int x1)
         if (zi >= zb[x])
             continue;
         zb[x] = zi;
-        if (c->seen_possible && seen(c, u >> 16, v >> 16, zk)) {
+        if (c->seen_possible && (c->all_seen || seen(c, u >> 16, v >> 16, zk))) {
             d[x] = parke_sample_bilinear(c->tex[0], u, v);
             continue;
         }
@@ -163,7 +216,7 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     int64_t v = parke_plane_at(&c->v, x0, y), gv = c->v.gx;
     int64_t zk = parke_plane_at(&c->zk, x0, y), gzk = c->zk.gx;
     if (c->plain || span_plain(c, z, gz, u, gu, v, gv, x1 - x0, 15)) {
-        head_span_plain(c, y, x0, x1, z, u, v, zk, 2);
+        head_span_plain_any(c, y, x0, x1, z, u, v, zk, 2);
         return;
     }
     int32_t *zb = c->zbuf + y * c->zstride;
@@ -174,7 +227,7 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
             continue;
         zb[x] = zi;
         /* chroma texels are two luma texels; chroma depth is Q16 mm */
-        if (c->seen_possible && seen(c, u >> 15, v >> 15, 2 * zk)) {
+        if (c->seen_possible && (c->all_seen || seen(c, u >> 15, v >> 15, 2 * zk))) {
             d0[x] = parke_sample_bilinear(c->tex[0], u, v);
             d1[x] = parke_sample_bilinear(c->tex[1], u, v);
             continue;

@@ -82,6 +82,38 @@ static int tri_plain(const ParkeHeadSpan *c, const ParkeRasterTri *t)
     return x0 <= x1 && parke_head_box_plain(c, x0, t->row0, x1, t->row1 - 1);
 }
 
+/* Settle the depth-map test for every pixel of a triangle that takes
+ * texture, when the keyframe's slack (parke_render_seen_slack) exceeds the
+ * planes' error.  The exact plane is, at a pixel centre inside the
+ * triangle, between its vertex values; A(x, y) differs from it by less than
+ * ((W + H) >> (sub + 1)) + 2 units of 2^-f (W, H: the triangle's extent in
+ * sub-pixel units; each gradient is within 1/2 of the exact one, the base
+ * within 1/2; docs/renderer.md §4).  So K (luma A_zk, sub 4; chroma 2 A_zk,
+ * sub 5) is off by less than M = ((W + H) >> 5) + 4 in Q17, and u, v by
+ * less than M units of 2^-16 (luma) or 2^-15 (chroma) texels: with
+ * M < 2^15, less than one texel, which the slack box's margin covers.  A
+ * clamped gradient breaks the bound: then every pixel is tested. */
+static void seen_mode(ParkeHeadSpan *c, const int64_t slack[2], const int32_t x[3],
+                      const int32_t y[3], int64_t g[4][2])
+{
+    for (int i = 1; i < 4; i++)
+        for (int k = 0; k < 2; k++)
+            if (g[i][k] <= -PARKE_PLANE_MAX_GRAD || g[i][k] >= PARKE_PLANE_MAX_GRAD)
+                return;
+    int32_t x0 = x[0], x1 = x[0], y0 = y[0], y1 = y[0];
+    for (int k = 1; k < 3; k++) {
+        x0 = x[k] < x0 ? x[k] : x0, x1 = x[k] > x1 ? x[k] : x1;
+        y0 = y[k] < y0 ? y[k] : y0, y1 = y[k] > y1 ? y[k] : y1;
+    }
+    int64_t m = ((((int64_t)x1 - x0) + ((int64_t)y1 - y0)) >> 5) + 4;
+    if (m >= 32768)
+        return;
+    if (slack[0] >= m)
+        c->all_seen = 1;
+    else if (slack[1] > m)
+        c->seen_possible = 0;
+}
+
 void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, const int clip[4],
                            int chroma)
 {
@@ -117,6 +149,9 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
     } else {
         memset(g[1], 0, sizeof(g) - sizeof(g[0]));
     }
+    c.all_seen = 0;
+    if (c.seen_possible && !r->no_seen_slack)
+        seen_mode(&c, r->seen_slack + 2 * t, x, y, g);
     c.corner_fill = &r->corner_fill[9 * t];
     c.dmax = r->dmax;
     c.dstride = r->w + 2;

@@ -53,6 +53,17 @@ static inline uint8_t parke_sample_inside(const uint8_t *tex, ptrdiff_t stride, 
     return (uint8_t)(((a << 4) + (b - a) * fy + 128) >> 8);
 }
 
+/* parke_sample_inside for s, r < 2^31 (the texture at most 16384 wide). */
+static inline uint8_t parke_sample_inside32(const uint8_t *tex, ptrdiff_t stride, uint32_t s,
+                                            uint32_t r)
+{
+    const uint8_t *p = tex + (ptrdiff_t)(r >> 16) * stride + (s >> 16);
+    int fx = (int)(s >> 12) & 15, fy = (int)(r >> 12) & 15;
+    int a = (p[0] << 4) + (p[1] - p[0]) * fx;
+    int b = (p[stride] << 4) + (p[stride + 1] - p[stride]) * fx;
+    return (uint8_t)(((a << 4) + (b - a) * fy + 128) >> 8);
+}
+
 /* Both ends of the span sample inside the texture (the coordinates are
  * affine along the span, so every pixel between does too). */
 static inline int parke_span_inside(const ParkeTexPlane *t, int64_t u0, int64_t v0, int64_t gu, int64_t gv,
@@ -72,6 +83,8 @@ typedef struct ParkeHeadSpan {
     const ParkeRasterTri *tri;
     const uint8_t *corner_fill;  /* [corner][component], 9 bytes */
     int seen_possible;           /* the keyframe saw the triangle's front */
+    int all_seen;                /* with seen_possible: every pixel passes the
+                                  * depth-map test (render_head.c, seen_mode) */
     int plain;                   /* no span of this pass needs a clamp */
     int chroma;
     uint8_t *dst[2];
@@ -131,6 +144,9 @@ struct ParkeRenderer {
     int32_t key_scale, cur_scale; /* pose scale of the keyframe, of the frame drawn */
     uint8_t *key_front;          /* per triangle */
     uint8_t *corner_fill;        /* per triangle: 3 corners x (Y, Cb, Cr) */
+    int64_t *seen_slack;         /* per triangle: [seen, unseen], Q17 mm
+                                  * (parke_render_seen_slack) */
+    int no_seen_slack;           /* tests: test the depth map at every pixel (set_keyframe clears it) */
     int32_t *dmax;               /* (w + 2) x (h + 2), Q17 mm */
     /* per-frame scratch */
     ParkeVec3i *def;
@@ -155,6 +171,16 @@ struct ParkeRenderer {
 
 /* render_keyframe.c */
 int parke_render_depth_map(ParkeRenderer *r);
+/* After the depth map: per keyframe-front triangle t, with K the Q17 depth
+ * the seen test compares (docs/renderer.md §6.2) and B the texels its
+ * texture positions can reach (their box and one texel around it),
+ *   seen_slack[2t]     = min over B of Dmax - (max K - 2 tol)
+ *   seen_slack[2t + 1] = (min K - 2 tol) - max over B of Dmax
+ * (INT64_MIN when B is too large to scan).  A pixel's K and texel come from
+ * planes that are within a few units of the exact interpolation
+ * (render_head.c, seen_mode), so a slack above that bound settles the test
+ * for the whole triangle. */
+void parke_render_seen_slack(ParkeRenderer *r);
 /* render_fill.c */
 int parke_render_fill_colours(ParkeRenderer *r);
 /* render_warp.c */

@@ -75,3 +75,48 @@ int parke_render_depth_map(ParkeRenderer *r)
     free(map);
     return 0;
 }
+
+/* Boxes larger than this are not scanned (a hostile keyframe could make
+ * every triangle cover the picture); their triangles test every pixel. */
+#define SLACK_MAX_TEXELS 1024
+
+void parke_render_seen_slack(ParkeRenderer *r)
+{
+    const ParkeModel *m = r->model;
+    ptrdiff_t ds = r->w + 2;
+    int64_t tol2 = 2 * (int64_t)r->s.depth_tolerance;
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        int64_t *slack = &r->seen_slack[2 * t];
+        slack[0] = slack[1] = INT64_MIN;
+        if (!r->key_front[t])
+            continue;
+        const ParkeScreenVertex *k[3];
+        for (int i = 0; i < 3; i++)
+            k[i] = &r->key[m->tris[t].v[i]];
+        int32_t u0 = k[0]->x, u1 = k[0]->x, v0 = k[0]->y, v1 = k[0]->y, z0 = k[0]->z, z1 = k[0]->z;
+        for (int i = 1; i < 3; i++) {
+            u0 = k[i]->x < u0 ? k[i]->x : u0, u1 = k[i]->x > u1 ? k[i]->x : u1;
+            v0 = k[i]->y < v0 ? k[i]->y : v0, v1 = k[i]->y > v1 ? k[i]->y : v1;
+            z0 = k[i]->z < z0 ? k[i]->z : z0, z1 = k[i]->z > z1 ? k[i]->z : z1;
+        }
+        /* the texels a pixel can test, after the clamp to [-1, w] x [-1, h] */
+        int64_t tx0 = ((int64_t)u0 >> 4) - 1, tx1 = ((int64_t)u1 >> 4) + 1;
+        int64_t ty0 = ((int64_t)v0 >> 4) - 1, ty1 = ((int64_t)v1 >> 4) + 1;
+        tx0 = tx0 < -1 ? -1 : tx0 > r->w ? r->w : tx0;
+        tx1 = tx1 < -1 ? -1 : tx1 > r->w ? r->w : tx1;
+        ty0 = ty0 < -1 ? -1 : ty0 > r->h ? r->h : ty0;
+        ty1 = ty1 < -1 ? -1 : ty1 > r->h ? r->h : ty1;
+        if ((tx1 - tx0 + 1) * (ty1 - ty0 + 1) > SLACK_MAX_TEXELS)
+            continue;
+        int32_t dlo = INT32_MAX, dhi = INT32_MIN;
+        for (int64_t y = ty0; y <= ty1; y++)
+            for (int64_t x = tx0; x <= tx1; x++) {
+                int32_t d = r->dmax[(y + 1) * ds + x + 1];
+                dlo = d < dlo ? d : dlo;
+                dhi = d > dhi ? d : dhi;
+            }
+        /* K is the Q17 keyframe depth: 2 z_k interpolated */
+        slack[0] = dlo - (2 * (int64_t)z1 - tol2);
+        slack[1] = (2 * (int64_t)z0 - tol2) - dhi;
+    }
+}

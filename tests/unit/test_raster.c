@@ -1,7 +1,9 @@
 /*
  * Scan conversion: the fill rule (every pixel of a tiled square exactly
- * once), the white-square experiment of thesis fig. 2.10, and plane
- * stepping against direct evaluation.
+ * once), the white-square experiment of thesis fig. 2.10, plane stepping
+ * against direct evaluation and the planes' error bound inside a triangle;
+ * the kernels against direct evaluation, and the head's per-triangle
+ * settling of the depth-map test against testing every pixel.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -17,6 +19,7 @@
 #include "delaunay.h"
 #include "raster.h"
 #include "render_internal.h"
+#include "synth_head.h"
 
 static unsigned seed_from_env(void)
 {
@@ -269,6 +272,129 @@ static void test_plane_stepping_and_accuracy(void **state)
     assert_true(drawn > 100);
 }
 
+/* render_head.c's bound: at every pixel centre drawn, the plane is within
+ * ((W + H) >> (sub + 1)) + 2 units of the exact interpolation of the vertex
+ * values (W, H the triangle's extent, sub-pixel units), for unclamped
+ * gradients.  Checked exactly: A2 (A - a0 2^f) against 2^f (Nx dX + Ny dY). */
+typedef struct BoundCheck {
+    ParkePlane p;
+    const ParkeRasterTri *t;
+    int64_t nx, ny, a0, bound;
+    int frac, pixels;
+} BoundCheck;
+
+__extension__ typedef __int128 i128;
+
+static void bound_span(void *ctx, int y, int x0, int x1)
+{
+    BoundCheck *c = ctx;
+    const ParkeRasterTri *t = c->t;
+    int64_t hf = (int64_t)1 << (t->sub - 1);
+    for (int x = x0; x < x1; x++) {
+        int64_t dx = ((int64_t)x << t->sub) + hf - t->x[0], dy = ((int64_t)y << t->sub) + hf - t->y[0];
+        i128 exact = ((i128)c->nx * dx + (i128)c->ny * dy) * ((int64_t)1 << c->frac);
+        i128 got = (i128)(parke_plane_at(&c->p, x, y) - c->a0 * ((int64_t)1 << c->frac)) * t->area2;
+        i128 err = got - exact;
+        if (err < 0)
+            err = -err;
+        if (err >= (i128)c->bound * t->area2)
+            fail_msg("pixel (%d, %d): error above the bound %lld", x, y, (long long)c->bound);
+        c->pixels++;
+    }
+}
+
+static void test_plane_error_bound(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    long pixels = 0;
+    for (int i = 0; i < 4000; i++) {
+        int32_t x[3], y[3], a[3];
+        int big = i & 2;      /* large values and triangles, or head-like small ones */
+        for (int k = 0; k < 3; k++) {
+            x[k] = big ? irand(&st, -200, 1400) : 400 + irand(&st, -60, 60);
+            y[k] = big ? irand(&st, -200, 1200) : 500 + irand(&st, -60, 60);
+            a[k] = big ? irand(&st, -(1 << 28), 1 << 28) : irand(&st, -(1 << 20), 1 << 20);
+        }
+        int sub = 4 + (i & 1), frac = irand(&st, 0, 12);
+        ParkeRasterTri rt;
+        if (!parke_raster_setup(&rt, x, y, sub, GW, GH) &&
+            !parke_raster_setup(&rt, x, y, sub, 1 << 10, 1 << 10))
+            continue;
+        BoundCheck c = { .t = &rt, .a0 = a[0], .frac = frac };
+        parke_plane_init(&c.p, &rt, a, frac);
+        if (c.p.gx <= -PARKE_PLANE_MAX_GRAD || c.p.gx >= PARKE_PLANE_MAX_GRAD ||
+            c.p.gy <= -PARKE_PLANE_MAX_GRAD || c.p.gy >= PARKE_PLANE_MAX_GRAD)
+            continue;
+        c.nx = ((int64_t)a[1] - a[0]) * (y[2] - y[0]) - ((int64_t)a[2] - a[0]) * (y[1] - y[0]);
+        c.ny = ((int64_t)a[2] - a[0]) * (x[1] - x[0]) - ((int64_t)a[1] - a[0]) * (x[2] - x[0]);
+        int32_t x0 = x[0], x1 = x[0], y0 = y[0], y1 = y[0];
+        for (int k = 1; k < 3; k++) {
+            x0 = x[k] < x0 ? x[k] : x0, x1 = x[k] > x1 ? x[k] : x1;
+            y0 = y[k] < y0 ? y[k] : y0, y1 = y[k] > y1 ? y[k] : y1;
+        }
+        c.bound = (((int64_t)x1 - x0 + y1 - y0) >> (sub + 1)) + 2;
+        parke_raster_scan(&rt, bound_span, &c);
+        pixels += c.pixels;
+    }
+    printf("%ld pixels checked\n", pixels);
+    assert_true(pixels > 100000);
+}
+
+/* The head drawn with the per-triangle settling of the depth-map test
+ * (parke_render_seen_slack) and with the test at every pixel: the same
+ * bytes, at poses that turn surface the keyframe saw and did not see into
+ * view, with keyframes facing and turned, orthographic and perspective. */
+static void test_seen_slack_same_pixels(void **state)
+{
+    (void)state;
+    const int w = 360, h = 288;
+    ParkeModel *m = synth_head();
+    ParkePicture key, a, b;
+    assert_int_equal(parke_picture_alloc(&key, w, h), 0);
+    assert_int_equal(parke_picture_alloc(&a, w, h), 0);
+    assert_int_equal(parke_picture_alloc(&b, w, h), 0);
+    synth_texture(&key);
+    ParkeRenderer *r;
+    assert_int_equal(parke_renderer_create(NULL, &r), 0);
+    int settled = 0, unseen = 0;
+    for (int k = 0; k < 4; k++) {
+        ParkePose kp = { 0, 0, 0, (w / 2) << 16, (h / 2) << 16, 39322 };
+        kp.yaw = k & 1 ? 7282 : 0;                   /* 40 degrees */
+        int32_t focal = k & 2 ? 500 << 16 : 0;
+        assert_int_equal(parke_renderer_set_keyframe(r, m, &key, &kp, NULL, 0, focal), 0);
+        for (uint32_t t = 0; t < m->ntris; t++) {
+            settled += r->seen_slack[2 * t] >= 4;
+            unseen += r->seen_slack[2 * t + 1] > 4;
+        }
+        for (int i = 0; i < 12; i++) {
+            ParkePose p = kp;
+            p.yaw = (int32_t)(-9000 + 1600 * i);
+            p.pitch = (int32_t)(700 * (i % 5) - 1400);
+            p.roll = (int32_t)(300 * (i % 3) - 300);
+            p.tx += (i % 4 - 1) * (30 << 16);        /* partly out of the picture too */
+            p.scale += (i % 3) * 9000;
+            int32_t au = 400 * i;
+            r->no_seen_slack = 0;
+            assert_int_equal(parke_renderer_draw(r, &p, &au, 1, &a), 0);
+            r->no_seen_slack = 1;
+            assert_int_equal(parke_renderer_draw(r, &p, &au, 1, &b), 0);
+            for (int c = 0; c < 3; c++) {
+                int pw = c ? (w + 1) / 2 : w, ph = c ? (h + 1) / 2 : h;
+                for (int y = 0; y < ph; y++)
+                    assert_memory_equal(a.data[c] + y * a.stride[c], b.data[c] + y * b.stride[c], pw);
+            }
+        }
+    }
+    printf("triangles settled seen %d, unseen %d (over 4 keyframes)\n", settled, unseen);
+    assert_true(settled > 0);
+    parke_renderer_free(&r);
+    parke_picture_free(&key);
+    parke_picture_free(&a);
+    parke_picture_free(&b);
+    synth_head_free(m);
+}
+
 /* The DSP warp kernels (C and the one for this CPU) equal direct per-pixel
  * evaluation (checkasm-style). */
 /* Direct evaluation of both planes of a two-plane warp span. */
@@ -357,7 +483,9 @@ int main(void)
         cmocka_unit_test(test_fill_rule_culls_negative_area),
         cmocka_unit_test(test_white_square),
         cmocka_unit_test(test_plane_stepping_and_accuracy),
+        cmocka_unit_test(test_plane_error_bound),
         cmocka_unit_test(test_warp_kernel_matches_direct),
+        cmocka_unit_test(test_seen_slack_same_pixels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
