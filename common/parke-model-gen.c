@@ -1383,7 +1383,7 @@ static void print_model(void)
     printf("# parke generic head model, written by common/parke-model-gen.c: do not edit.\n"
            "# Millimetres; x to the subject's left, y down, z away from the camera; origin\n"
            "# mid-sagittal on the line through the ear canals (docs/model-format.md).\n");
-    printf("parke-model 1\nname parke-head\nversion 1\n");
+    printf("parke-model 1\nname parke-head\nversion 2\n");
     printf("vertices %d\n", nv);
     const int chart = getenv("PARKE_GEN_CHART") != NULL;   /* debugging: the layout */
     for (int i = 0; i < nv; i++)

@@ -1,7 +1,8 @@
 /*
  * Rubber-sheet warp of the background (thesis ch. 2, docs/renderer.md §8):
  * control points on the frame border (fixed), a ring that follows the head
- * and an outer ring that moves by half, triangulated once at the keyframe.
+ * (its neck part keeps the keyframe's rotation) and an outer ring that moves
+ * by half, triangulated once at the keyframe.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -33,26 +34,90 @@ static int border_points(const ParkeRenderer *r, int32_t *p)
     return n;
 }
 
+/* Ring vertices below this model y (Q16 mm, y down from the ear canals; the
+ * built-in model's chin is near 100 mm) are the neck: the body they sit on
+ * does not turn with the head, so they keep the keyframe's rotation, fully at
+ * the ring's lowest vertex (docs/renderer.md §8.1). */
+#define NECK_TOP (100 * 65536)
+
+typedef struct RingBase {
+    const ParkeModel *m;
+    const ParkeScreenVertex *sv, *key;
+    int64_t cx, cy, kx, ky;       /* centroids of sv's and key's ring points */
+    int64_t sc, sk;               /* pose scale of the frame and the keyframe */
+    int64_t ymax;                 /* lowest ring vertex, model y */
+    int neck;                     /* 0 at the keyframe: the ring points as they are */
+} RingBase;
+
+static void centroid(const ParkeModel *m, const ParkeScreenVertex *sv, int64_t *cx, int64_t *cy)
+{
+    int64_t sx = 0, sy = 0;
+    for (uint32_t k = 0; k < m->nring; k++) {
+        sx += sv[m->ring[k]].x;
+        sy += sv[m->ring[k]].y;
+    }
+    *cx = parke_round_div(sx, m->nring);
+    *cy = parke_round_div(sy, m->nring);
+}
+
+/* Ring point k: the head's, or for the neck a blend of it with the keyframe's
+ * ring point moved with the ring's centroid and scaled with the pose. */
+static void ring_point(const RingBase *b, int k, int64_t *x, int64_t *y)
+{
+    const ParkeScreenVertex *p = &b->sv[b->m->ring[k]];
+    int64_t vy = b->m->verts[b->m->ring[k]].y;
+    *x = p->x;
+    *y = p->y;
+    if (!b->neck || vy <= NECK_TOP)
+        return;
+    const ParkeScreenVertex *q = &b->key[b->m->ring[k]];
+    int64_t w = parke_round_div((b->ymax - vy) * 65536, b->ymax - NECK_TOP);
+    int64_t bx = b->cx + parke_round_div((q->x - b->kx) * b->sc, b->sk);
+    int64_t by = b->cy + parke_round_div((q->y - b->ky) * b->sc, b->sk);
+    *x = bx + parke_rshift_round((*x - bx) * w, 16);
+    *y = by + parke_rshift_round((*y - by) * w, 16);
+}
+
+static void ring_base(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key, RingBase *b)
+{
+    const ParkeModel *m = r->model;
+    b->m = m;
+    b->sv = sv;
+    b->key = r->key;
+    b->neck = !key;
+    b->sc = r->cur_scale;
+    b->sk = r->key_scale;
+    b->ymax = m->verts[m->ring[0]].y;
+    for (uint32_t k = 1; k < m->nring; k++)
+        if (m->verts[m->ring[k]].y > b->ymax)
+            b->ymax = m->verts[m->ring[k]].y;
+    centroid(m, sv, &b->cx, &b->cy);
+    centroid(m, r->key, &b->kx, &b->ky);
+}
+
 /* Ring points from projected vertices sv: inner ring scaled about the ring
  * centroid by ring_scale, outer ring by outer_scale and clamped to the frame.
  * key = 1: keyframe positions; 0: current (the outer ring moves by half). */
 void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key,
                               int32_t *pts)
 {
-    const ParkeModel *m = r->model;
-    int n = (int)m->nring;
+    int n = (int)r->model->nring;
     int32_t *in = pts + 2 * r->nborder, *out = in + 2 * n;
     if (!n)
         return;
-    int64_t sx = 0, sy = 0;
+    RingBase b;
+    ring_base(r, sv, key, &b);
+    int64_t sx = 0, sy = 0, x, y;
     for (int k = 0; k < n; k++) {
-        sx += sv[m->ring[k]].x;
-        sy += sv[m->ring[k]].y;
+        ring_point(&b, k, &x, &y);
+        sx += x;
+        sy += y;
     }
     int64_t cx = parke_round_div(sx, n), cy = parke_round_div(sy, n);
     int64_t lim = PARKE_SCREEN_LIMIT, W = 16 * (int64_t)r->w, H = 16 * (int64_t)r->h;
     for (int k = 0; k < n; k++) {
-        int64_t dx = sv[m->ring[k]].x - cx, dy = sv[m->ring[k]].y - cy;
+        ring_point(&b, k, &x, &y);
+        int64_t dx = x - cx, dy = y - cy;
         in[2 * k] = clampi(cx + parke_rshift_round(dx * r->s.ring_scale, 16), -lim, lim);
         in[2 * k + 1] = clampi(cy + parke_rshift_round(dy * r->s.ring_scale, 16), -lim, lim);
         int64_t ox = clampi(cx + parke_rshift_round(dx * r->s.outer_scale, 16), 0, W);

@@ -224,8 +224,21 @@ def main(fn):
     border = [(i * WW // nx, 0) for i in range(nx + 1)] + [(i * WW // nx, HH) for i in range(nx + 1)] + \
              [(0, j * HH // ny) for j in range(1, ny)] + [(WW, j * HH // ny) for j in range(1, ny)]
     ring = d['ring']; nr = len(ring)
+    def centroid(P): return rdiv(sum(P[k][0] for k in ring), nr), rdiv(sum(P[k][1] for k in ring), nr)
+    NT = 100 * 65536; ymax = max(d['verts'][k][1] for k in ring)
+    def neck(P):
+        # the ring's neck (model y > 100 mm) keeps the keyframe's rotation (§8.1)
+        (Cx, Cy), (Kx, Ky) = centroid(P), centroid(key)
+        sc, sk = d['p'][5], d['kp'][5]; out = {}
+        for k in ring:
+            vy = d['verts'][k][1]
+            if vy <= NT: out[k] = P[k]; continue
+            w = rdiv((ymax - vy) * 65536, ymax - NT)
+            bx, by = Cx + rdiv((key[k][0] - Kx) * sc, sk), Cy + rdiv((key[k][1] - Ky) * sc, sk)
+            out[k] = (bx + rsr((P[k][0] - bx) * w, 16), by + rsr((P[k][1] - by) * w, 16))
+        return out
     def rings(P):
-        Cx = rdiv(sum(P[k][0] for k in ring), nr); Cy = rdiv(sum(P[k][1] for k in ring), nr)
+        Cx, Cy = centroid(P)
         inner, full = [], []
         for k in ring:
             dx, dy = P[k][0] - Cx, P[k][1] - Cy
@@ -236,7 +249,7 @@ def main(fn):
     wkey = border + ki + kf
     # frame
     cur = project(deform(d, d['au']), d['p'], focal)
-    ci, cf = rings(cur)
+    ci, cf = rings(neck(cur))
     wcur = border + ci + [(kf[k][0] + rsr(cf[k][0] - kf[k][0], 1), kf[k][1] + rsr(cf[k][1] - kf[k][1], 1)) for k in range(nr)]
     wtri = delaunay(wkey)
     if wtri != [tuple(t) for t in d['wtri']]:

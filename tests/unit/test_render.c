@@ -246,6 +246,57 @@ static void test_border_pinned(void **state)
     }
 }
 
+/* The synthetic head moved 40 mm down in the model frame: the lowest 30 mm
+ * of its ring are below NECK_TOP (100 mm), the neck of docs/renderer.md §8.1. */
+static ParkeModel *neck_model(const ParkeModel *m)
+{
+    ParkeModel *n;
+    if (parke_model_clone(m, &n) < 0)
+        return NULL;
+    for (uint32_t i = 0; i < n->nverts; i++)
+        n->verts[i].y += 40 << 16;
+    return n;
+}
+
+/* Ring point k's inner warp point, Q4. */
+static void inner_point(const ParkeRenderer *r, int k, int32_t *x, int32_t *y)
+{
+    *x = r->wcur[2 * (r->nborder + k)];
+    *y = r->wcur[2 * (r->nborder + k) + 1];
+}
+
+/* A roll of 20 degrees: the ring's lowest vertex (the neck cut) keeps its
+ * keyframe place up to the centroid's move, the top of the head turns. */
+static void test_neck_keeps_rotation(void **state)
+{
+    Fixture *f = *state;
+    ParkeModel *m = neck_model(f->m);
+    assert_non_null(m);
+    int low = 0, top = 0;
+    for (uint32_t k = 1; k < m->nring; k++) {
+        if (m->verts[m->ring[k]].y > m->verts[m->ring[low]].y)
+            low = (int)k;
+        if (m->verts[m->ring[k]].y < m->verts[m->ring[top]].y)
+            top = (int)k;
+    }
+    assert_int_equal(parke_renderer_set_keyframe(f->r, m, &f->key, &f->kp, NULL, 0, 0), 0);
+    int32_t kx[2], ky[2], cx[2], cy[2];
+    inner_point(f->r, low, &kx[0], &ky[0]);
+    inner_point(f->r, top, &kx[1], &ky[1]);
+    ParkePose p = f->kp;
+    p.roll = 3641;
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &f->out), 0);
+    inner_point(f->r, low, &cx[0], &cy[0]);
+    inner_point(f->r, top, &cx[1], &cy[1]);
+    /* rigidly the lowest point, 105 px below the pivot, would move about
+     * twice as far as the top one, 57 px above it; as the neck it moves
+     * with the ring's centroid only (measured: 10 px against the top's 18) */
+    int dlow = abs(cx[0] - kx[0]), dtop = abs(cx[1] - kx[1]);
+    assert_true(dtop > 10 * 16);
+    assert_true(dlow < dtop);
+    parke_model_free(&m);
+}
+
 /* The MOUTH patch sits behind the right ear (back-facing in the frontal
  * keyframe): turned into view it shows the cavity colour, not texture. */
 static void test_unseen_gets_fill(void **state)
@@ -428,21 +479,26 @@ static void test_matches_doc_reference(void **state)
     assert_int_equal(parke_picture_alloc(&out, w, h), 0);
     synth_texture(&key);
     ParkePose kp = { 0, 300, -200, (w / 2) << 16, (h / 2) << 16, 16384 };
-    static const int32_t focal[3] = { 0, 300 << 16, 300 << 16 }, yaw[3] = { 9000, 9000, -12000 };
+    /* the 4th frame: a model with a neck (§8.1), rolled */
+    static const int32_t focal[4] = { 0, 300 << 16, 300 << 16, 0 },
+                         yaw[4] = { 9000, 9000, -12000, 3000 }, roll[4] = { 900, 900, 900, 3000 };
+    ParkeModel *neck = neck_model(f->m);
+    assert_non_null(neck);
     char path[] = "/tmp/parke-render-ref-XXXXXX";
     int fd = mkstemp(path);
     assert_true(fd >= 0);
     close(fd);
-    for (int i = 0; i < 3; i++) {
+    for (int i = 0; i < 4; i++) {
         int32_t kau = 700, au = 3000;
-        assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &key, &kp, &kau, 1, focal[i]), 0);
+        const ParkeModel *m = i == 3 ? neck : f->m;
+        assert_int_equal(parke_renderer_set_keyframe(f->r, m, &key, &kp, &kau, 1, focal[i]), 0);
         ParkePose p = kp;
-        p.yaw = yaw[i], p.pitch = -1200, p.roll = 900;
+        p.yaw = yaw[i], p.pitch = -1200, p.roll = roll[i];
         p.tx += 7 << 16, p.ty -= 3 << 16, p.scale += 2000;
         assert_int_equal(parke_renderer_draw(f->r, &p, &au, 1, &out), 0);
         FILE *df = fopen(path, "w");
         assert_non_null(df);
-        dump_frame(df, f->m, f->r, &key, &out, &kp, &p, kau, au, focal[i]);
+        dump_frame(df, m, f->r, &key, &out, &kp, &p, kau, au, focal[i]);
         fclose(df);
         char cmd[512];
         snprintf(cmd, sizeof(cmd), "python3 %s/tests/conformance/renderer_ref.py %s",
@@ -450,6 +506,7 @@ static void test_matches_doc_reference(void **state)
         assert_int_equal(system(cmd), 0);
     }
     remove(path);
+    parke_model_free(&neck);
     parke_picture_free(&key);
     parke_picture_free(&out);
 }
@@ -525,6 +582,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_identity_pose_gives_keyframe, setup, teardown),
         cmocka_unit_test_setup_teardown(test_yaw_moves_nose, setup, teardown),
         cmocka_unit_test_setup_teardown(test_border_pinned, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_neck_keeps_rotation, setup, teardown),
         cmocka_unit_test_setup_teardown(test_unseen_gets_fill, setup, teardown),
         cmocka_unit_test_setup_teardown(test_extreme_poses, setup, teardown),
         cmocka_unit_test_setup_teardown(test_builtin_model, setup, teardown),
