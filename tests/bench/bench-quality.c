@@ -23,8 +23,12 @@
  * 0.05 dB on fgnet_franck, docs/live-encoder.md).
  *
  * Usage: bench-quality [DATA_DIR] [--clip FILE --frames N] [--sheet OUT.png] [--ear-open E]
- * The sheet has one row per sampled frame: source | decoded keyframe texture
- * rendered | error heat map (|dY| x 4: black 0, red 32, yellow 64 and more).
+ *                      [--sheet-at F1,F2,...] [--csv OUT.csv]
+ * The sheet has one row per sampled frame (evenly spread, or the frames of
+ * --sheet-at): source | decoded keyframe texture rendered | error heat map
+ * (|dY| x 4: black 0, red 32, yellow 64 and more).  --csv writes one line per
+ * face frame: its face-box, eyes and frame dB (default texture), the pose and
+ * the eye and mouth AUs as analysed and as the landmark fit alone gave them.
  */
 #include <math.h>
 #include <stdio.h>
@@ -95,6 +99,7 @@ typedef struct Run {
     double fps;
     uint8_t *sheet;
     int sheet_every, rows;
+    FILE *csv;
 } Run;
 
 static void add(Sse *s, double sse, uint64_t px)
@@ -295,6 +300,60 @@ static void sheet_row(Run *r, const ParkePicture *src)
     r->rows++;
 }
 
+static int64_t opt_sheet_at[SHEET_ROWS];
+static int opt_sheet_n;
+
+static int sheet_wants(const Run *r, int64_t index)
+{
+    if (!opt_sheet_n)
+        return index >= (int64_t)r->rows * r->sheet_every;
+    return r->rows < opt_sheet_n && index >= opt_sheet_at[r->rows];
+}
+
+static double au_of(const ParkeLiveKeyframe *k, const int32_t *au, const char *name)
+{
+    int u = parke_model_find_unit(k->specific, name);
+    return u >= 0 && u < k->nau ? au[u] / 4096.0 : 0;
+}
+
+static double dist(const float a[2], const float b[2])
+{
+    return hypot(a[0] - b[0], a[1] - b[1]);
+}
+
+/* The smaller eye's aspect ratio, as the keyframe selector measures it. */
+static double ear(const float lm[68][2])
+{
+    double l = (dist(lm[37], lm[41]) + dist(lm[38], lm[40])) / (2 * dist(lm[36], lm[39]));
+    double r = (dist(lm[43], lm[47]) + dist(lm[44], lm[46])) / (2 * dist(lm[42], lm[45]));
+    return l < r ? l : r;
+}
+
+static void csv_pose(FILE *o, const ParkePose *p, const ParkePose *k)
+{
+    fprintf(o, ",%.2f,%.2f,%.2f,%.2f,%.2f,%.4f", turns_deg(p->yaw - k->yaw),
+            turns_deg(p->pitch - k->pitch), turns_deg(p->roll - k->roll), p->tx / 65536.0,
+            p->ty / 65536.0, (double)p->scale / k->scale);
+}
+
+static void csv_row(Run *r, const ParkeLiveFrame *f, double box_mse)
+{
+    static const char *const aus[] = { "AU45L", "AU45R", "AU5", "AU26", "AU27", "AU25" };
+    FILE *o = r->csv;
+    uint64_t px;
+    double eyes = masked_sse(f->pic, &r->out, r->mask[R_EYES], &px) / (px ? px : 1);
+    double fr = masked_sse(f->pic, &r->out, r->mask[R_FRAME], &px) / (px ? px : 1);
+    fprintf(o, "%lld,%.2f,%.2f,%.2f,%.2f,%.3f,%.1f,%.1f", (long long)f->index,
+            10 * log10(65025 / box_mse), 10 * log10(65025 / eyes), 10 * log10(65025 / fr),
+            f->fit_rms_px, ear(f->lm), f->refined ? f->refine.mse_before : 0,
+            f->refined ? f->refine.mse_after : 0);
+    csv_pose(o, &f->pose, &r->key->pose);
+    csv_pose(o, &f->pose_lm, &r->key->pose);
+    for (size_t i = 0; i < sizeof(aus) / sizeof(aus[0]); i++)
+        fprintf(o, ",%.3f,%.3f", au_of(r->key, f->au, aus[i]), au_of(r->key, f->au_lm, aus[i]));
+    fprintf(o, ",%.1f\n", f->lm[16][0] - f->lm[0][0]);
+}
+
 static void measure(Run *r, const ParkeLiveFrame *f)
 {
     Acc *a = &r->a;
@@ -325,6 +384,7 @@ static void measure(Run *r, const ParkeLiveFrame *f)
     double s = lit_sse(src, &r->out, r->mask[R_BOX], &px);
     add(&a->lit, s, px);
     double box = masked_sse(src, &r->out, r->mask[R_BOX], &px);
+    double box_mse = box / (px ? px : 1);
     uint64_t opx;
     double out_sse = masked_sse(src, &r->out, r->mask[R_OUT], &opx);
     add(&a->lit_frame, s + out_sse, px + opx);
@@ -343,11 +403,14 @@ static void measure(Run *r, const ParkeLiveFrame *f)
         a->sec_scale[sec] += f->pose.scale / 65536.0;
         a->sec_width[sec] += f->lm[16][0] - f->lm[0][0];
     }
-    if (r->sheet && r->rows < SHEET_ROWS && f->index >= (int64_t)r->rows * r->sheet_every)
+    if (r->sheet && r->rows < SHEET_ROWS && sheet_wants(r, f->index))
         sheet_row(r, src);
+    if (r->csv)
+        csv_row(r, f, box_mse);
 }
 
 static double opt_ear_open;   /* --ear-open: the keyframe's eyes-open EAR, 0 = default */
+static const char *opt_csv;   /* --csv: per-frame numbers */
 
 static int run_clip(const char *path, int max_frames, const char *sheet, Acc *acc)
 {
@@ -378,6 +441,15 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
     r->sheet_every = (int)(total / SHEET_ROWS) > 0 ? (int)(total / SHEET_ROWS) : 1;
     if (ret >= 0 && sheet && !(r->sheet = calloc((size_t)mi->w * 9 * mi->h * SHEET_ROWS, 1)))
         ret = PARKE_ERR(ENOMEM);
+    if (ret >= 0 && opt_csv) {
+        if (!(r->csv = fopen(opt_csv, "w")))
+            ret = PARKE_ERR(EIO);
+        else
+            fprintf(r->csv, "frame,box_db,eyes_db,frame_db,fit_rms_px,ear,refine_mse0,refine_mse1,"
+                            "yaw,pitch,roll,tx,ty,scale,yaw_lm,pitch_lm,roll_lm,tx_lm,ty_lm,scale_lm,"
+                            "au45l,au45l_lm,au45r,au45r_lm,au5,au5_lm,au26,au26_lm,au27,au27_lm,"
+                            "au25,au25_lm,jaw_w\n");
+    }
     r->fps = (double)mi->rate_num / mi->rate_den;
     r->a.key_index = -1;
     ParkeLiveFrame f;
@@ -399,6 +471,8 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
         fprintf(stderr, "bench-quality: %s\n", err);
     if (r) {
         *acc = r->a;
+        if (r->csv)
+            fclose(r->csv);
         free(r->sheet);
         for (int k = 0; k < NREG; k++)
             free(r->mask[k]);
@@ -491,6 +565,16 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--frames") && i + 1 < argc) frames = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--sheet") && i + 1 < argc) sheet = argv[++i];
         else if (!strcmp(argv[i], "--ear-open") && i + 1 < argc) opt_ear_open = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--csv") && i + 1 < argc) opt_csv = argv[++i];
+        else if (!strcmp(argv[i], "--sheet-at") && i + 1 < argc) {
+            char *p = argv[++i], *end;
+            while (*p && opt_sheet_n < SHEET_ROWS) {
+                opt_sheet_at[opt_sheet_n++] = strtoll(p, &end, 10);
+                if (end == p || (*end && *end != ','))
+                    break;
+                p = end + (*end == ',');
+            }
+        }
         else data = argv[i];
     }
     parke_av_quiet();
