@@ -1,3 +1,4 @@
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -100,33 +101,48 @@ end:
     return ret;
 }
 
-/* Binary search for the lowest crf (best quality) whose payload fits. */
+/*
+ * The lowest crf (best quality) whose payload fits.  Every AV1 encode costs
+ * about a tenth of a second (most of it libaom's set-up), so the probes go
+ * where the log of the size, about linear in crf, says the answer is: a
+ * bracket no (crf that does not fit) < answer <= fit is narrowed from a
+ * first guess at crf 40 until fit = no + 1.  With a size that never grows
+ * with crf this is the answer a bisection of 0..63 gives, in 2-4 encodes
+ * instead of 6.
+ */
 static int encode_to_target(const AVFrame *frame, const ParkeTextureSettings *s,
                             uint8_t **data, size_t *size, char *err, size_t errlen)
 {
-    int lo = 0, hi = 63, ret;
+    const double slope = -0.06;    /* d ln(size) / d crf about 30..40 on franck's face */
+    int no = -1, fit = 64, c = 40, ret;
+    double ln_t = log((double)s->target_bytes), ln_no = 0, ln_fit = 0;
     uint8_t *best = NULL;
     size_t best_size = 0;
-    while (lo <= hi) {
-        int mid = (lo + hi) / 2;
+    while (fit > no + 1) {
         uint8_t *d;
         size_t n;
-        if ((ret = encode_once(frame, PARKE_TEXTURE_AV1, mid, s->cpu_used, &d, &n, err, errlen)) < 0) {
+        if ((ret = encode_once(frame, PARKE_TEXTURE_AV1, c, s->cpu_used, &d, &n, err, errlen)) < 0) {
             free(best);
             return ret;
         }
-        if (n <= (size_t)s->target_bytes || (mid == 63 && !best)) {
+        double ln_n = log((double)(n ? n : 1));
+        if (n <= (size_t)s->target_bytes || c == 63) {
             free(best);
-            best = d;
-            best_size = n;
-            hi = mid - 1;
+            best = d, best_size = n, fit = c, ln_fit = ln_n;
+            if (n > (size_t)s->target_bytes)
+                break;                       /* even crf 63 is too big: take it */
         } else {
             free(d);
-            lo = mid + 1;
+            no = c, ln_no = ln_n;
         }
+        /* the next probe: along the measured line between the bracket's
+         * ends, or the slope from the one end known; strictly inside */
+        double guess = no >= 0 && fit < 64 ? no + (fit - no) * (ln_no - ln_t) / (ln_no - ln_fit)
+                       : no >= 0 ? no + (ln_t - ln_no) / slope : fit + (ln_t - ln_fit) / slope;
+        c = (int)lrint(guess);
+        c = c <= no ? no + 1 : c >= fit ? fit - 1 : c;
+        c = c > 63 ? 63 : c;
     }
-    if (!best)  /* even crf 63 is too big: take it anyway */
-        return encode_once(frame, PARKE_TEXTURE_AV1, 63, s->cpu_used, data, size, err, errlen);
     *data = best;
     *size = best_size;
     return 0;

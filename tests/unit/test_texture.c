@@ -84,6 +84,54 @@ static void av1_meets_target(void **state)
     parke_picture_free(&dec);
 }
 
+static size_t av1_size_at(const ParkePicture *src, int crf)
+{
+    ParkeTextureSettings s;
+    parke_texture_default_settings(&s);
+    s.target_bytes = 0;
+    s.crf = crf;
+    uint8_t *data;
+    size_t size;
+    char err[256];
+    assert_int_equal(parke_texture_encode(src, &s, &data, &size, err, sizeof(err)), 0);
+    free(data);
+    return size;
+}
+
+/* The crf search returns the lowest crf that fits, as a bisection of 0..63
+ * finds it: its size, and one crf lower is over the target; a target below
+ * crf 63's size gives crf 63. */
+static void av1_target_is_lowest_crf(void **state)
+{
+    (void)state;
+    ParkePicture src;
+    make_picture(&src, 176, 144);
+    ParkeTextureSettings s;
+    parke_texture_default_settings(&s);
+    uint8_t *data;
+    size_t size;
+    char err[256];
+    const int targets[] = { 700, 1500, 3000, 1 };
+    for (int t = 0; t < 4; t++) {
+        int lo = 0, hi = 63, best = 63;
+        while (lo <= hi) {
+            int mid = (lo + hi) / 2;
+            if (av1_size_at(&src, mid) <= (size_t)targets[t])
+                best = mid, hi = mid - 1;
+            else
+                lo = mid + 1;
+        }
+        s.target_bytes = targets[t];
+        assert_int_equal(parke_texture_encode(&src, &s, &data, &size, err, sizeof(err)), 0);
+        print_message("target %d: %zu bytes, bisection crf %d\n", targets[t], size, best);
+        assert_int_equal(size, av1_size_at(&src, best));
+        assert_true(size <= (size_t)targets[t] || best == 63);
+        assert_true(best == 0 || av1_size_at(&src, best - 1) > (size_t)targets[t]);
+        free(data);
+    }
+    parke_picture_free(&src);
+}
+
 static void garbage_is_refused(void **state)
 {
     (void)state;
@@ -106,6 +154,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(png_is_lossless),
         cmocka_unit_test(av1_meets_target),
+        cmocka_unit_test(av1_target_is_lowest_crf),
         cmocka_unit_test(garbage_is_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
