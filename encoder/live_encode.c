@@ -4,6 +4,7 @@
 
 #include "container.h"
 #include "live_encode.h"
+#include "live_patch.h"
 #include "syntax.h"
 
 struct ParkeLiveEncoder {
@@ -13,6 +14,7 @@ struct ParkeLiveEncoder {
     uint64_t au_mask;           /* units sent */
     ParkeRateControl *rc;       /* NULL: none */
     int64_t coded_n;            /* frames given to the writer */
+    ParkeLivePatch patch;       /* the mouth's texture patch (live_patch.h) */
     const volatile sig_atomic_t *stop;
 };
 
@@ -37,6 +39,9 @@ int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const cha
     }
     e->st.key_index = -1;
     e->au_mask = ~(uint64_t)0;
+    const ParkeMediaInfo *mi = parke_live_info(e->lv);
+    parke_live_patch_init(&e->patch, PARKE_LIVE_PATCH_BYTES,
+                          mi->rate_den ? (double)mi->rate_num / mi->rate_den : 25);
     *out = e;
     return 0;
 }
@@ -84,6 +89,7 @@ static int new_keyframe(ParkeLiveEncoder *e, char *err, size_t errlen)
     ParkeStreamInput in;
     keyframe_input(e, &in);
     count_keyframe(e);
+    parke_live_patch_restart(&e->patch);
     return parke_stream_writer_new_keyframe(e->w, &in, NULL, err, errlen);
 }
 
@@ -120,6 +126,34 @@ static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t
     return ret;
 }
 
+/* The mouth patch: candidates while the window after a keyframe lasts,
+ * then the best one goes out, its bytes counted as setup by the rate
+ * control. */
+static int offer_patch(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
+{
+    const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
+    int32_t au[PARKE_MAX_UNITS] = { 0 }, kau[PARKE_MAX_UNITS] = { 0 };
+    for (int u = 0; u < f->nau && u < PARKE_MAX_UNITS; u++)
+        au[u] = (e->au_mask >> u) & 1 ? f->au[u] : 0;
+    for (int u = 0; u < k->nau && u < PARKE_MAX_UNITS; u++)
+        kau[u] = k->au[u];
+    int ret = parke_live_patch_offer(&e->patch, k->specific, f->index, f->pic, &f->pose, au, &k->pose, kau);
+    if (ret <= 0)
+        return ret;
+    uint64_t before = parke_stream_writer_stats(e->w)->setup_bytes;
+    char err[160];
+    if ((ret = parke_live_patch_send(&e->patch, e->w, k->specific, err, sizeof(err))) < 0)
+        return ret;
+    uint64_t added = parke_stream_writer_stats(e->w)->setup_bytes - before;
+    if (added) {
+        e->st.patches++;
+        e->st.patch_index = e->patch.index;
+    }
+    if (e->rc && added)
+        parke_rate_control_add_setup(e->rc, added);
+    return 0;
+}
+
 /* One analysed frame to the writer. */
 static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
@@ -130,7 +164,8 @@ static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
     e->st.faces++;
     e->st.refined += f->refined;
     e->st.renders += f->refined ? f->refine.renders : 0;
-    return write_frame(e, &f->pose, f->au, f->nau);
+    int ret = write_frame(e, &f->pose, f->au, f->nau);
+    return ret < 0 ? ret : offer_patch(e, f);
 }
 
 /*
@@ -234,6 +269,16 @@ void parke_live_encoder_set_rate(ParkeLiveEncoder *e, ParkeRateControl *rc)
     e->rc = rc;
 }
 
+void parke_live_encoder_set_patch(ParkeLiveEncoder *e, int bytes)
+{
+    int32_t min_open = e->patch.min_open;
+    int window = e->patch.window;
+    parke_live_patch_free(&e->patch);
+    parke_live_patch_init(&e->patch, bytes, 25);
+    e->patch.min_open = min_open;
+    e->patch.window = window;
+}
+
 void parke_live_encoder_set_aus(ParkeLiveEncoder *e, uint64_t mask)
 {
     e->au_mask = mask;
@@ -255,6 +300,7 @@ void parke_live_encoder_close(ParkeLiveEncoder **pe)
     if (!e)
         return;
     parke_stream_writer_close(&e->w);
+    parke_live_patch_free(&e->patch);
     parke_live_close(&e->lv);
     free(e);
     *pe = NULL;

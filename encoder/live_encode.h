@@ -35,7 +35,11 @@ typedef struct ParkeLiveEncodeStats {
     int64_t key_list[PARKE_LIVE_MAX_KEYS_LISTED];   /* input frame of each (the first ones) */
     int key_reason[PARKE_LIVE_MAX_KEYS_LISTED];     /* PARKE_LIVE_KEY_* */
     double analysis_s;          /* tracking + fit + refinement */
+    int64_t patches;            /* texture patches sent */
+    int64_t patch_index;        /* input frame of the last one */
 } ParkeLiveEncodeStats;
+
+#define PARKE_LIVE_PATCH_BYTES 500   /* default size of the mouth's texture patch */
 
 /* Open the input and the analysis (ls may be NULL for the defaults). */
 int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const char *rate,
@@ -56,6 +60,9 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
  */
 int parke_live_au_groups(const ParkeModel *m, const char *groups, uint64_t *mask, char *err,
                          size_t errlen);
+/* Before run: the mouth's texture patch (live_patch.h) of about `bytes`
+ * bytes, 0 = none; default PARKE_LIVE_PATCH_BYTES. */
+void parke_live_encoder_set_patch(ParkeLiveEncoder *e, int bytes);
 /* Before run: send only the units in mask (default: all). */
 void parke_live_encoder_set_aus(ParkeLiveEncoder *e, uint64_t mask);
 /*

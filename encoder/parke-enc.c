@@ -42,6 +42,7 @@ typedef struct Options {
     int rate_num, rate_den;
     int stats, interp, extras;
     int patch;                      /* --patch: the test face's open mouth as a texture patch */
+    int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
     ParkeStreamSettings ss;
 } Options;
 
@@ -114,11 +115,13 @@ static void usage(FILE *f)
         "                        or --absolute-interval turn it off\n"
         "  --setup-horizon S     seconds the setup is repaid over when the duration is\n"
         "                        unknown (default 60)\n"
+        "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
+        "  --patch-bytes N       size of that patch (default %d)\n"
         "  --aus GROUPS          AU groups sent: mouth,brows,eyes,all,none (default all);\n"
         "                        the others are sent as 0\n"
         "  --stats               bits per frame and bitrate on stderr\n"
         "  -o OUT.parke          the stream (- = stdout)\n", PARKE_RATE_MIN_BPS,
-        PARKE_RATE_MAX_BPS);
+        PARKE_RATE_MAX_BPS, PARKE_LIVE_PATCH_BYTES);
 }
 
 static int parse_int(const char *opt, const char *s, int lo, int hi, int *out)
@@ -148,6 +151,8 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'L': o->ss.skip_last = 1; return 0;
     case 'X': o->extras = 1; return 0;
     case 'Q': o->patch = 1; return 0;
+    case 'G': o->patch_bytes = 0; return 0;
+    case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
     case 'E': return parse_int("--refine-every", arg, 1, 1 << 20, &o->ls.refine_every);
@@ -216,6 +221,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
+        { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -228,6 +234,7 @@ static int parse_args(int argc, char **argv, Options *o)
     o->rate_den = 1;
     o->tf_w = 360;
     o->tf_h = 288;
+    o->patch_bytes = PARKE_LIVE_PATCH_BYTES;
     parke_stream_writer_default_settings(&o->ss);
     parke_live_default_settings(&o->ls);
     int c;
@@ -649,6 +656,7 @@ static int encode_video(Options *o, Output *out)
         return ret;
     }
     parke_live_encoder_set_aus(e, mask);
+    parke_live_encoder_set_patch(e, o->patch_bytes);
     const ParkeMediaInfo *mi = parke_live_encoder_info(e);
     o->rate_num = mi->rate_num;
     o->rate_den = mi->rate_den;
@@ -679,6 +687,10 @@ static int encode_video(Options *o, Output *out)
                 st->analysis_s > 0 ? st->frames / st->analysis_s : 0, (long long)st->refined,
                 (long long)st->faces, st->faces ? (double)st->renders / st->faces : 0);
         print_keyframes(st);
+        if (st->patches)
+            fprintf(stderr, "parke-enc: texture patch of the open mouth from input frame %lld, "
+                    "%llu bytes\n", (long long)st->patch_index,
+                    (unsigned long long)parke_stream_writer_stats(parke_live_encoder_writer(e))->patch_bytes);
         print_stats(parke_live_encoder_writer(e), o);
         print_rate(rc, parke_live_encoder_writer(e), o);
     }

@@ -141,6 +141,14 @@ void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes)
     note_level(rc);
 }
 
+void parke_rate_control_add_setup(ParkeRateControl *rc, uint64_t bytes)
+{
+    rc->allowed += 8.0 * (double)bytes;
+    rc->st.setup_bytes += (double)bytes;
+    rc->bytes0 += bytes;
+    rc->st.param_bps = param_bps(rc, (double)rc->frames0 / rc->s.fps);
+}
+
 void parke_rate_control_free(ParkeRateControl **rc)
 {
     free(*rc);

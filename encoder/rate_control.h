@@ -87,6 +87,9 @@ int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au);
  * one of the group that fits.
  */
 void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes);
+/* Setup sent later (a texture patch): repaid like the setup, and not counted
+ * as the parameters' rate. */
+void parke_rate_control_add_setup(ParkeRateControl *rc, uint64_t bytes);
 /*
  * The writer's counters so far: every byte of the stream (setup, repeated
  * setups, frames packets, face_lost/found) and frames flushed (coded +
