@@ -70,6 +70,9 @@ static int encode_once(const AVFrame *frame, int codec, int crf, int cpu_used,
         snprintf(v, sizeof(v), "%d", cpu_used);
         av_opt_set(ctx->priv_data, "cpu-used", v, 0);
         av_opt_set(ctx->priv_data, "still-picture", "1", 0);
+        /* libaom takes some faces (franck's) for screen content and searches
+         * intra block copies: 3/4 of the encode's time for 1.5 % of the bytes */
+        av_opt_set(ctx->priv_data, "enable-intrabc", "0", 0);
         ctx->bit_rate = 0;
     }
     if (avcodec_open2(ctx, c, NULL) < 0) {
