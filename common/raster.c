@@ -91,32 +91,9 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
     return 1;
 }
 
-/* The bound of the current row, then one row down (without a branch on
- * the remainder's carry). */
-static inline int64_t edge_step(ParkeRasterEdge *e)
-{
-    int64_t q = e->q, r = e->r + e->rs, carry = r >= e->d;
-    e->q = q + e->qs + carry;
-    e->r = r - (e->d & -carry);
-    return q;
-}
-
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
 {
-    int nl = t->nleft, ne = t->nedges;
-    for (int row = t->row0; row < t->row1; row++) {
-        int64_t xs = t->cx0, xe = t->cx1;
-        for (int i = 0; i < nl; i++) {
-            int64_t q = edge_step(&t->e[i]);
-            xs = q > xs ? q : xs;
-        }
-        for (int i = nl; i < ne; i++) {
-            int64_t q = edge_step(&t->e[i]);
-            xe = q < xe ? q : xe;
-        }
-        if (xs < xe)
-            fn(ctx, row, (int)xs, (int)xe);
-    }
+    parke_raster_scan_inline(t, fn, ctx);
 }
 
 void parke_plane_grad(const ParkeRasterTri *t, const int32_t a[3], int frac,

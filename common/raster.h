@@ -55,6 +55,54 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
 /* Call fn for every span of a triangle set up by parke_raster_setup. */
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx);
 
+/* The bound of the current row, then one row down (without a branch on
+ * the remainder's carry). */
+static inline int64_t parke_edge_step(ParkeRasterEdge *e)
+{
+    int64_t q = e->q, r = e->r + e->rs, carry = r >= e->d;
+    e->q = q + e->qs + carry;
+    e->r = r - (e->d & -carry);
+    return q;
+}
+
+/* The rows of t with nl lower and nr upper bounds in the locals e (which the
+ * span function's stores cannot alias, so they stay in registers). */
+static inline void parke_raster_rows(const ParkeRasterTri *t, ParkeRasterEdge *e, const int nl,
+                                     const int nr, ParkeSpanFn fn, void *ctx)
+{
+    for (int row = t->row0; row < t->row1; row++) {
+        int64_t xs = t->cx0, xe = t->cx1;
+        for (int i = 0; i < nl; i++) {
+            int64_t q = parke_edge_step(&e[i]);
+            xs = q > xs ? q : xs;
+        }
+        for (int i = nl; i < nl + nr; i++) {
+            int64_t q = parke_edge_step(&e[i]);
+            xe = q < xe ? q : xe;
+        }
+        if (xs < xe)
+            fn(ctx, row, (int)xs, (int)xe);
+    }
+}
+
+/* parke_raster_scan for a hot caller: with fn a constant the compiler
+ * inlines the span function into the row loop (t itself is not advanced). */
+static inline void parke_raster_scan_inline(const ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
+{
+    ParkeRasterEdge e[3];
+    int nl = t->nleft, nr = t->nedges - t->nleft;
+    for (int i = 0; i < 3; i++)
+        e[i] = t->e[i < t->nedges ? i : 0];
+    /* a triangle drawn (area > 0) has at most one horizontal edge and at
+     * least one edge going up and one going down: (1, 1), (1, 2), (2, 1) */
+    if (nl == 1 && nr == 1)
+        parke_raster_rows(t, e, 1, 1, fn, ctx);
+    else if (nl == 1)
+        parke_raster_rows(t, e, 1, 2, fn, ctx);
+    else
+        parke_raster_rows(t, e, 2, 1, fn, ctx);
+}
+
 /* Gradients of attribute values a[3] (at the vertices) per pixel, in units of
  * 2^-frac: g = round_div(N << (sub + frac), area2), clamped to
  * +-PARKE_PLANE_MAX_GRAD.  |a| <= 2^28, sub + frac <= 20. */

@@ -239,11 +239,64 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     }
 }
 
+/* Spans of a pass without clamps (c->plain) whose depth-map test is
+ * settled: only the planes used are evaluated. */
+static inline void head_span_settled(void *vc, int y, int x0, int x1, const int nplanes,
+                                     const int mode)
+{
+    ParkeHeadSpan *c = vc;
+    int64_t z = parke_plane_at(&c->z, x0, y);
+    int64_t u = mode == SEEN_ALL ? parke_plane_at(&c->u, x0, y) : 0;
+    int64_t v = mode == SEEN_ALL ? parke_plane_at(&c->v, x0, y) : 0;
+    head_span_fast(c, y, x0, x1, z, u, v, nplanes, mode);
+}
+
+static void span_luma_all(void *c, int y, int x0, int x1)
+{
+    head_span_settled(c, y, x0, x1, 1, SEEN_ALL);
+}
+
+static void span_luma_none(void *c, int y, int x0, int x1)
+{
+    head_span_settled(c, y, x0, x1, 1, SEEN_NONE);
+}
+
+static void span_chroma_all(void *c, int y, int x0, int x1)
+{
+    head_span_settled(c, y, x0, x1, 2, SEEN_ALL);
+}
+
+static void span_chroma_none(void *c, int y, int x0, int x1)
+{
+    head_span_settled(c, y, x0, x1, 2, SEEN_NONE);
+}
+
+/* One scan loop per kind of pass, each with its span kernel inlined. */
+static void head_luma(ParkeHeadSpan *c, ParkeRasterTri *t)
+{
+    if (c->plain && c->seen_possible && c->all_seen)
+        parke_raster_scan_inline(t, span_luma_all, c);
+    else if (c->plain && !c->seen_possible)
+        parke_raster_scan_inline(t, span_luma_none, c);
+    else
+        parke_raster_scan_inline(t, head_span_luma, c);
+}
+
+static void head_chroma(ParkeHeadSpan *c, ParkeRasterTri *t)
+{
+    if (c->plain && c->seen_possible && c->all_seen)
+        parke_raster_scan_inline(t, span_chroma_all, c);
+    else if (c->plain && !c->seen_possible)
+        parke_raster_scan_inline(t, span_chroma_none, c);
+    else
+        parke_raster_scan_inline(t, head_span_chroma, c);
+}
+
 void parke_render_dsp_init_c(ParkeRenderDSP *dsp)
 {
     dsp->warp_span = parke_render_warp_span_c;
-    dsp->head_span_luma = head_span_luma;
-    dsp->head_span_chroma = head_span_chroma;
+    dsp->head_luma = head_luma;
+    dsp->head_chroma = head_chroma;
 }
 
 void parke_render_dsp_init(ParkeRenderDSP *dsp)

@@ -179,7 +179,7 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         c.tex[0] = &r->tex[pass];
         c.tex[1] = &r->tex[2];
         c.plain = tri_plain(&c, pt);
-        parke_raster_scan(pt, pass ? r->dsp.head_span_chroma : r->dsp.head_span_luma, &c);
+        (pass ? r->dsp.head_chroma : r->dsp.head_luma)(&c, pt);
     }
 }
 

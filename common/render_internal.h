@@ -117,8 +117,9 @@ typedef struct ParkeWarpSpan {
  * ones that must give the same bytes (test_raster compares them). */
 typedef struct ParkeRenderDSP {
     ParkeSpanFn warp_span;       /* ctx: ParkeWarpSpan */
-    ParkeSpanFn head_span_luma;  /* ctx: ParkeHeadSpan */
-    ParkeSpanFn head_span_chroma;
+    /* every span of one head triangle pass: ctx ParkeHeadSpan, t its tri */
+    void (*head_luma)(ParkeHeadSpan *c, ParkeRasterTri *t);
+    void (*head_chroma)(ParkeHeadSpan *c, ParkeRasterTri *t);
 } ParkeRenderDSP;
 
 void parke_render_dsp_init(ParkeRenderDSP *dsp);      /* the best for this CPU */
