@@ -4,7 +4,7 @@
  * (microseconds on one clock, virtual or real).
  *
  * Sender: the stream writer (stream_writer.h) behind setup repetition
- * (protect.h); it answers refresh requests from the back channel
+ * (protect.h), optionally under a rate control of the frames (rate_bps); it answers refresh requests from the back channel
  * (docs/bitstream.md 5.9): SYNC starts an absolute group at the next frame,
  * SETUP resends sequence header, model and keyframe (each kind answered at
  * most once per `min_answer_us`, so a flood of requests costs nothing).
@@ -41,6 +41,14 @@ typedef struct ParkeCallSenderSettings {
     ParkeProtectSettings protect;   /* protect.h defaults */
     int64_t min_answer_us;          /* between answers of one kind, default 500000 */
     int64_t min_setup_answer_us;    /* between SETUP answers, default 1000000 */
+    /* 0 (default): the stream settings as they are.  Else the frames' target
+     * in bit/s, PARKE_RATE_MIN_BPS.. (frames packets only: the setup, its
+     * copies and answers are not counted): the rate control (rate_control.h)
+     * chooses the group (at most max_group frames), code_every, the sync
+     * points and the AU step in place of stream.group_frames, code_every and
+     * absolute_interval. */
+    double rate_bps;
+    int max_group;                  /* with rate_bps, default 10 (0.4 s at 25 fps) */
 } ParkeCallSenderSettings;
 
 typedef struct ParkeCallSenderStats {

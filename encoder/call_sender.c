@@ -5,6 +5,7 @@
 
 #include "call.h"
 #include "parke/common.h"
+#include "rate_control.h"
 #include "stream_internal.h"
 
 struct ParkeCallSender {
@@ -12,6 +13,8 @@ struct ParkeCallSender {
     ParkeCallSenderStats st;
     ParkeStreamWriter *w;
     ParkeProtect *prot;
+    ParkeRateControl *rc;       /* NULL without rate_bps */
+    int64_t rc_frames;          /* frames given to the rate control */
     ParkeCallPacketFn fn;
     void *opaque;
     int64_t now;
@@ -28,6 +31,8 @@ void parke_call_sender_default_settings(ParkeCallSenderSettings *s)
     parke_protect_default_settings(&s->protect);
     s->min_answer_us = 500000;
     s->min_setup_answer_us = 1000000;
+    s->rate_bps = 0;
+    s->max_group = 10;
 }
 
 static int writer_packet(void *opaque, const uint8_t *packet, size_t size)
@@ -38,11 +43,32 @@ static int writer_packet(void *opaque, const uint8_t *packet, size_t size)
     return parke_protect_packet(cs->prot, cs->now, packet, size);
 }
 
+/* The rate control of the frames alone: the setup was sized to the link
+ * by the caller and is not repaid from the frames (setup_bytes 0); the
+ * writer's group, code_every and sync points become the controller's. */
+static int open_rate(ParkeCallSender *cs, const ParkeStreamInput *in, ParkeStreamSettings *st)
+{
+    ParkeRateSettings rs;
+    parke_rate_default_settings(&rs);
+    rs.bits_per_second = cs->s.rate_bps;
+    rs.fps = in->rate_den > 0 ? (double)in->rate_num / in->rate_den : 0;
+    rs.setup_bytes = 0;
+    rs.max_group = cs->s.max_group;
+    int ret = parke_rate_control_new(&cs->rc, &rs);
+    if (ret < 0)
+        return ret;
+    st->group_frames = parke_rate_control_group(cs->rc);
+    st->code_every = 1;
+    st->absolute_interval = 0;
+    return 0;
+}
+
 int parke_call_sender_open(ParkeCallSender **out, const ParkeCallSenderSettings *s,
                            const ParkeStreamInput *in, int64_t now_us, ParkeCallPacketFn fn,
                            void *opaque, char *err, size_t errlen)
 {
-    if (!out || !s || !in || !fn || s->min_answer_us < 0 || s->min_setup_answer_us < 0)
+    if (!out || !s || !in || !fn || s->min_answer_us < 0 || s->min_setup_answer_us < 0 ||
+        !(s->rate_bps >= 0))
         return PARKE_ERR(EINVAL);
     *out = NULL;
     ParkeCallSender *cs = calloc(1, sizeof(*cs));
@@ -53,11 +79,15 @@ int parke_call_sender_open(ParkeCallSender **out, const ParkeCallSenderSettings 
     cs->opaque = opaque;
     cs->now = now_us;
     cs->last_sync = cs->last_setup = INT64_MIN / 2;
+    ParkeStreamSettings st = s->stream;
     int ret = parke_protect_open(&cs->prot, &s->protect, fn, opaque);
     if (ret < 0)
         snprintf(err, errlen, "call: bad protection settings");
+    else if (s->rate_bps > 0 && (ret = open_rate(cs, in, &st)) < 0)
+        snprintf(err, errlen, "call: rate %.0f bit/s at %d/%d frames/s: %s", s->rate_bps,
+                 in->rate_num, in->rate_den, parke_strerror(ret));
     else
-        ret = parke_stream_writer_open(&cs->w, &s->stream, in, writer_packet, cs, err, errlen);
+        ret = parke_stream_writer_open(&cs->w, &st, in, writer_packet, cs, err, errlen);
     if (ret < 0) {
         parke_call_sender_close(&cs);
         return ret;
@@ -72,8 +102,27 @@ void parke_call_sender_close(ParkeCallSender **cs)
         return;
     parke_stream_writer_close(&(*cs)->w);
     parke_protect_close(&(*cs)->prot);
+    parke_rate_control_free(&(*cs)->rc);
     free(*cs);
     *cs = NULL;
+}
+
+/* The controller's flags and AU step on a frame (au: its quantised AUs).
+ * A sync answer flushes a group early, so the writer's groups need not be
+ * aligned with the controller's: a frame that will open or close a group
+ * is never skipped (the decoder would hold instead of interpolate). */
+static void rate_frame(ParkeCallSender *cs, ParkeStreamFrame *g, int32_t *au)
+{
+    for (int u = 0; u < cs->w->nau_model && u < PARKE_MAX_UNITS; u++)
+        au[u] = g->au ? parke_rate_control_au(cs->rc, g->au[u]) : 0;
+    g->au = au;
+    unsigned flags = parke_rate_control_frame(cs->rc, cs->rc_frames++);
+    int k = cs->w->group.count;
+    if (k == 0 || k == cs->w->s.group_frames - 1)
+        flags &= ~(unsigned)PARKE_STREAM_SKIP;
+    if (g->flags & PARKE_STREAM_FACE_ABSENT)
+        flags &= PARKE_STREAM_RESYNC;
+    g->flags |= flags;
 }
 
 int parke_call_sender_frame(ParkeCallSender *cs, int64_t now_us, const ParkeStreamFrame *f)
@@ -90,8 +139,21 @@ int parke_call_sender_frame(ParkeCallSender *cs, int64_t now_us, const ParkeStre
         g.flags |= PARKE_STREAM_RESYNC;
         cs->pending_sync = 0;
     }
+    int32_t au[PARKE_MAX_UNITS];
+    if (cs->rc)
+        rate_frame(cs, &g, au);
     cs->st.frames++;
     ret = parke_stream_writer_frame(cs->w, &g);
+    if (ret >= 0 && cs->rc) {
+        const ParkeStreamStats *ws = parke_stream_writer_stats(cs->w);
+        /* the receiver shows nothing before the first group: that one is as
+         * short as without the rate control (a thin link's long groups would
+         * make the first picture later) */
+        if (ws->groups == 0 && cs->w->group.count >= cs->s.stream.group_frames)
+            ret = parke_stream_flush(cs->w);
+        parke_rate_control_update(cs->rc, ws->frames_packet_bytes,
+                                  ws->coded + ws->skipped + ws->absent);
+    }
     /* the receiver is waiting: send the sync point now, as a group of one
      * frame, rather than when its group is full (up to group_frames later) */
     if (ret >= 0 && answer)

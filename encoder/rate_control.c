@@ -63,6 +63,7 @@ void parke_rate_default_settings(ParkeRateSettings *s)
     s->setup_bytes = 3700;
     s->min_share = 0.5;
     s->no_skip = 0;
+    s->max_group = 0;
 }
 
 static double level_bps(const ParkeRateControl *rc, int i)
@@ -80,11 +81,14 @@ static double param_bps(const ParkeRateControl *rc, double t)
     return p > rc->s.min_share * b ? p : rc->s.min_share * b;
 }
 
-/* Whether level i may be used: of the group (any when group is 0), and
- * coding every frame when the settings ask for no skipped frames. */
+/* Whether level i may be used: of the group (any when group is 0, but no
+ * larger than max_group), and coding every frame when the settings ask for
+ * no skipped frames. */
 static int allowed(const ParkeRateControl *rc, int i, int group)
 {
-    return (!group || levels[i].group == group) && (!rc->s.no_skip || levels[i].code_every == 1);
+    return (!group || levels[i].group == group) &&
+           (!rc->s.max_group || levels[i].group <= rc->s.max_group) &&
+           (!rc->s.no_skip || levels[i].code_every == 1);
 }
 
 /* The dearest allowed level under bps (the cheapest allowed when none is). */
@@ -97,13 +101,22 @@ static int fit_level(const ParkeRateControl *rc, int group, double bps)
     return best;
 }
 
+static int smallest_group(void)
+{
+    int g = levels[0].group;
+    for (int i = 1; i < NLEVELS; i++)
+        g = levels[i].group < g ? levels[i].group : g;
+    return g;
+}
+
 int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s)
 {
     *out = NULL;
     if (!(s->bits_per_second >= PARKE_RATE_MIN_BPS && s->bits_per_second <= PARKE_RATE_MAX_BPS) ||
         !(s->fps > 0 && s->fps <= 1000) || !(s->tolerance > 0 && s->tolerance < 1) ||
         !(s->duration >= 0 && s->duration < 1e9) || !(s->horizon >= 1 && s->horizon < 1e9) ||
-        !(s->setup_bytes >= 0 && s->setup_bytes < 1e9) || !(s->min_share >= 0 && s->min_share <= 1))
+        !(s->setup_bytes >= 0 && s->setup_bytes < 1e9) || !(s->min_share >= 0 && s->min_share <= 1) ||
+        s->max_group < 0 || (s->max_group > 0 && s->max_group < smallest_group()))
         return PARKE_ERR(EINVAL);
     ParkeRateControl *rc = calloc(1, sizeof(*rc));
     if (!rc)

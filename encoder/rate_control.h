@@ -64,12 +64,16 @@ typedef struct ParkeRateSettings {
     int no_skip;                /* 1: only levels that code every frame (code_every 1), so
                                  * that an ablation without the decoder's interpolation
                                  * runs at the same target; default 0 */
+    int max_group;              /* 0 (default): any group size; else only levels of at most
+                                 * this many frames per frames packet (a call: the frames
+                                 * wait for their packet, 10 = 0.4 s at 25 fps) */
 } ParkeRateSettings;
 
 typedef struct ParkeRateControl ParkeRateControl;
 
 void parke_rate_default_settings(ParkeRateSettings *s);
-/* PARKE_ERR(EINVAL) for a target outside the range or a bad rate. */
+/* PARKE_ERR(EINVAL) for a target outside the range, a bad rate, or a
+ * max_group that no level has (under 5). */
 int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s);
 void parke_rate_control_free(ParkeRateControl **rc);
 /* The level in force (the first one is the open-loop choice). */

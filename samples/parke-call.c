@@ -38,6 +38,7 @@
 #include "photo_fit.h"
 #include "picture_io.h"
 #include "pts.h"
+#include "rate_control.h"
 #include "render.h"
 #include "script.h"
 #include "testface.h"
@@ -47,6 +48,7 @@
 #define CALL_KEY_WINDOW 8
 #define CLOCK_TYPE 250          /* parke-call's clock packet (a reserved type, docs/call.md) */
 #define UPGRADE_AFTER_US 2000000 /* the second keyframe at least this long after the first */
+#define FRAMES_SHARE 0.4        /* the frames' rate control target: this share of the link */
 #define UPGRADE_QUEUE_US 100000  /* and only when the link has drained to this */       /* frames the live encoder looks at for the first keyframe */
 
 typedef struct Options {
@@ -58,6 +60,7 @@ typedef struct Options {
                                  * -1: from the link */
     int compare, summary, quiet, verbose, window;
     int64_t copy_rate;          /* --copy-rate, -1: a quarter of the channel rate */
+    double frames_rate;         /* --frames-rate, -1: FRAMES_SHARE of the channel rate */
     double wait_s, idle_s, max_s;
     int64_t frames_hint;        /* --frames: the receiver pads to this many */
 } Options;
@@ -659,6 +662,7 @@ static int open_sender(Call *c, Source *src, char *err, size_t errlen)
     c->link_bps = chs.rate_bps;
     if (o->copy_rate >= 0)
         ss.protect.copy_rate_bps = o->copy_rate;
+    ss.rate_bps = o->frames_rate;
     c->script_source = src->live == NULL;
     c->rate_num = src->in.rate_num;
     c->rate_den = src->in.rate_den;
@@ -1040,8 +1044,13 @@ static void usage(FILE *f)
         "  --upgrade-bytes N     a second, better keyframe texture once the first setup is\n"
         "                        through (default: 1 s of the link, when more than the first;\n"
         "                        0: none)\n"
-        "  --group N             frames per packet (default 5)\n"
-        "  --absolute-interval N a sync point every N frames (default 50; 0: only on request)\n"
+        "  --frames-rate BPS     the frames' target: the rate control chooses frames per packet\n"
+        "                        (up to 10), frames the receiver interpolates, sync points and\n"
+        "                        the AU step (default: 0.4 of the --channel rate; without a\n"
+        "                        rate, --group or --absolute-interval: 0 = none)\n"
+        "  --group N             frames per packet, no rate control (default 5)\n"
+        "  --absolute-interval N a sync point every N frames, no rate control (default 50;\n"
+        "                        0: only on request)\n"
         "  --copies N            setup packets sent N times (default 2)\n"
         "  --copy-rate BPS       pace the setup copies (default: a quarter of the --channel\n"
         "                        rate when it has one, else unpaced)\n"
@@ -1105,6 +1114,14 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'a': ret = parse_num("--absolute-interval", arg, 0, 1 << 30, &v); o->absolute_interval = (int)v; break;
     case 'k': ret = parse_num("--copies", arg, 1, 8, &v); o->copies = (int)v; break;
     case 'R': ret = parse_num("--copy-rate", arg, 0, 1e9, &v); o->copy_rate = (int64_t)v; break;
+    case 'F':
+        ret = parse_num("--frames-rate", arg, 0, PARKE_RATE_MAX_BPS, &o->frames_rate);
+        if (ret == 0 && o->frames_rate > 0 && o->frames_rate < PARKE_RATE_MIN_BPS) {
+            fprintf(stderr, "parke-call: --frames-rate: 0 or %d..%d bit/s\n", PARKE_RATE_MIN_BPS,
+                    PARKE_RATE_MAX_BPS);
+            ret = -1;
+        }
+        break;
     case 'N': ret = parse_num("--frames", arg, 0, 1e9, &v); o->frames_hint = (int64_t)v; break;
     case 'w': ret = parse_num("--wait", arg, 0, 86400, &o->wait_s); break;
     case 'I': ret = parse_num("--idle", arg, 0.1, 86400, &o->idle_s); break;
@@ -1178,6 +1195,11 @@ static void default_setup(Options *o)
         int64_t b = rate / 8;
         o->upgrade_bytes = b > 2048 ? 2048 : b > o->texture_bytes ? (int)b : 0;
     }
+    if (o->frames_rate < 0) {
+        double f = FRAMES_SHARE * (double)rate;
+        o->frames_rate = o->group || o->absolute_interval >= 0 || f <= 0 ? 0
+                         : f < PARKE_RATE_MIN_BPS ? PARKE_RATE_MIN_BPS : f;
+    }
 }
 
 static int parse_args(int argc, char **argv, Options *o)
@@ -1188,6 +1210,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "channel", 1, 0, 'c' }, { "back", 1, 0, 'b' }, { "testface", 0, 0, 'T' },
         { "size", 1, 0, 'z' }, { "texture-bytes", 1, 0, 'x' }, { "vertex-step", 1, 0, 'V' }, { "upgrade-bytes", 1, 0, 'U' }, { "group", 1, 0, 'g' },
         { "absolute-interval", 1, 0, 'a' }, { "copies", 1, 0, 'k' }, { "copy-rate", 1, 0, 'R' },
+        { "frames-rate", 1, 0, 'F' },
         { "no-back-channel", 0, 0, 'n' }, { "compare", 0, 0, 'm' }, { "frames", 1, 0, 'N' },
         { "wait", 1, 0, 'w' }, { "idle", 1, 0, 'I' }, { "max-time", 1, 0, 'M' },
         { "summary", 0, 0, 'S' }, { "quiet", 0, 0, 'q' }, { "verbose", 0, 0, 'v' }, { "window", 0, 0, 'W' }, { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
@@ -1197,6 +1220,7 @@ static int parse_args(int argc, char **argv, Options *o)
     o->tf_h = 288;
     o->absolute_interval = -1;
     o->copy_rate = -1;
+    o->frames_rate = -1;
     o->upgrade_bytes = -1;
     o->wait_s = 30;
     o->idle_s = 5;

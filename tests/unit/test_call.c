@@ -183,6 +183,8 @@ typedef struct Setup {
     int absolute_interval;
     int garbage;                /* strangers' packets and garbage at every step */
     int upgrade_frame;          /* > 0: a better keyframe texture (unprotected) here */
+    double rate_bps;            /* > 0: the sender's rate control of the frames */
+    double vertex_step_mm;      /* > 0: the model's residual step (a thin link's setup) */
 } Setup;
 
 static void log_cb(void *opaque, int level, const char *msg)
@@ -223,6 +225,9 @@ static void run_call(Call *c, const Setup *su)
     ss.stream.absolute_interval = su->absolute_interval;
     ss.stream.recon = recon_cb;
     ss.stream.recon_opaque = c;
+    ss.rate_bps = su->rate_bps;
+    if (su->vertex_step_mm > 0)
+        ss.stream.vertex_step = (int32_t)lround(su->vertex_step_mm * 65536);
     ParkeStreamInput in = { .generic = generic, .specific = pf.specific, .keyframe = &photo,
                             .key_pose = pf.pose, .key_au = pf.au, .rate_num = 25, .rate_den = 1 };
     ParkeCallReceiverSettings rs;
@@ -314,7 +319,7 @@ static void test_clean_call(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50 , 0 , 0 };
+    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50 , 0, 0, 0, 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     assert_complete(&c);
@@ -336,12 +341,12 @@ static void test_upgrade(void **state)
 {
     (void)state;
     Call c;
-    Setup plain = { "rate=9600,delay=150ms", NULL, 1, 50, 0, 0 };
+    Setup plain = { "rate=9600,delay=150ms", NULL, 1, 50, 0, 0, 0, 0 };
     run_call(&c, &plain);
     uint64_t dups = parke_call_receiver_jitter(c.cr)->duplicates;
     uint64_t syncs = parke_call_sender_stats(c.cs)->sync_answers;
     close_call(&c);
-    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50, 0, 60 };
+    Setup su = { "rate=9600,delay=150ms", NULL, 1, 50, 0, 60, 0, 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     assert_complete(&c);
@@ -362,11 +367,50 @@ static void test_upgrade(void **state)
     close_call(&c);
 }
 
+/* The frames packets' rate over the call, bit/s. */
+static double frames_bps(const Call *c)
+{
+    const ParkeStreamStats *ws = parke_stream_writer_stats(parke_call_sender_writer(c->cs));
+    return 8.0 * (double)ws->frames_packet_bytes / (NFRAMES * (FRAME_US / 1e6));
+}
+
+/* A thin link, 1.6 kbit/s: without the rate control the frames alone (5 to a
+ * packet, every one coded at the 1/32 AU step) take all of it, so the queue
+ * the setup leaves never drains; with a target of 0.4 of the link
+ * (parke-call's default) they stay well under it, every decoded frame still
+ * the sender's picture. */
+static void test_rate_control_thin_link(void **state)
+{
+    (void)state;
+    Call c;
+    Setup plain = { "rate=1600,delay=150ms", NULL, 1, 50, 0, 0, 0, 4 };
+    run_call(&c, &plain);
+    double free_bps = frames_bps(&c);
+    int64_t free_backlog = parke_channel_stats(c.fwd)->max_backlog_bytes;
+    close_call(&c);
+    Setup su = { "rate=1600,delay=150ms", NULL, 1, 50, 0, 0, 640, 4 };
+    run_call(&c, &su);
+    double rc_bps = frames_bps(&c);
+    const ParkeStreamStats *ws = parke_stream_writer_stats(parke_call_sender_writer(c.cs));
+    printf("frames %.0f bit/s without the rate control, %.0f with (target 640; %llu groups, "
+           "%llu interpolated); largest backlog %lld -> %lld bytes\n", free_bps, rc_bps,
+           (unsigned long long)ws->groups, (unsigned long long)ws->skipped,
+           (long long)free_backlog, (long long)parke_channel_stats(c.fwd)->max_backlog_bytes);
+    assert_complete(&c);
+    assert_true(parke_channel_stats(c.fwd)->max_backlog_bytes < free_backlog);
+    assert_true(free_bps > 0.9 * 1600);     /* the premise: uncontrolled they fill the link */
+    /* the cheapest level of at most 10 frames to a packet (48 bits a frame)
+     * is above the target here, but well under the link */
+    assert_true(rc_bps < 0.8 * 1600);
+    assert_true(c.compared > NFRAMES / 2);
+    close_call(&c);
+}
+
 static void test_loss_resync_agreement(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=3", NULL, 1, 0 , 0 , 0 };
+    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=3", NULL, 1, 0 , 0, 0, 0, 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     const ParkeCallSenderStats *ss = parke_call_sender_stats(c.cs);
@@ -391,7 +435,7 @@ static void test_no_back_channel(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=5", NULL, 0, 25 , 0 , 0 };
+    Setup su = { "rate=9600,delay=100ms,loss=10%,outage=3s+300ms,seed=5", NULL, 0, 25 , 0, 0, 0, 0 };
     run_call(&c, &su);
     const ParkeCallReceiverStats *st = parke_call_receiver_stats(c.cr);
     assert_complete(&c);
@@ -407,7 +451,7 @@ static void test_udp_loopback(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,jitter=80ms,reorder,loss=5%,dup=5%,seed=11", "udp", 1, 50 , 0 , 0 };
+    Setup su = { "rate=9600,delay=100ms,jitter=80ms,reorder,loss=5%,dup=5%,seed=11", "udp", 1, 50 , 0, 0, 0, 0 };
     run_call(&c, &su);
     const ParkeJitterStats *js = parke_call_receiver_jitter(c.cr);
     printf("udp: reordered %llu, duplicates %llu, lost %llu\n", (unsigned long long)js->reordered,
@@ -424,7 +468,7 @@ static void test_tcp_loopback(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=4800,delay=150ms,jitter=30ms,reorder,loss=5%,dup=3%,seed=12", "tcp", 1, 50 , 0 , 0 };
+    Setup su = { "rate=4800,delay=150ms,jitter=30ms,reorder,loss=5%,dup=3%,seed=12", "tcp", 1, 50 , 0, 0, 0, 0 };
     run_call(&c, &su);
     assert_complete(&c);
     assert_true(parke_call_receiver_jitter(c.cr)->duplicates > 0);
@@ -441,7 +485,7 @@ static void test_lossy_start(void **state)
         Call c;
         char spec[128];
         snprintf(spec, sizeof(spec), "rate=9600,delay=100ms,loss=20%%,seed=%d", seed);
-        Setup su = { spec, NULL, 1, 50 , 0 , 0 };
+        Setup su = { spec, NULL, 1, 50 , 0, 0, 0, 0 };
         run_call(&c, &su);
         assert_complete(&c);
         assert_true(parke_call_receiver_stats(c.cr)->first_frame_number < 50);
@@ -453,7 +497,7 @@ static void test_strangers_and_garbage(void **state)
 {
     (void)state;
     Call c;
-    Setup su = { "rate=9600,delay=100ms,loss=5%,seed=2", NULL, 1, 50, 1 , 0 };
+    Setup su = { "rate=9600,delay=100ms,loss=5%,seed=2", NULL, 1, 50, 1, 0, 0, 0 };
     run_call(&c, &su);
     assert_complete(&c);
     assert_true(parke_call_receiver_jitter(c.cr)->invalid > 100);
@@ -467,6 +511,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_clean_call),
         cmocka_unit_test(test_upgrade),
+        cmocka_unit_test(test_rate_control_thin_link),
         cmocka_unit_test(test_loss_resync_agreement),
         cmocka_unit_test(test_no_back_channel),
         cmocka_unit_test(test_udp_loopback),

@@ -206,6 +206,41 @@ static void test_setup_over_budget(void **state)
 }
 
 /* no_skip: every level used codes every frame, whatever the target and the loop do. */
+/* max_group (a call): no level of more frames to a packet, in the open loop
+ * or when the closed loop moves; none under the table's smallest group. */
+static void test_max_group(void **state)
+{
+    (void)state;
+    const double targets[] = { 500, 1200, 2000, 5000 };
+    for (size_t i = 0; i < sizeof(targets) / sizeof(targets[0]); i++) {
+        ParkeRateSettings s;
+        parke_rate_default_settings(&s);
+        s.bits_per_second = targets[i];
+        s.setup_bytes = 0;
+        s.max_group = 10;
+        ParkeRateControl *rc;
+        assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+        assert_true(parke_rate_control_group(rc) <= 10);
+        /* 500 bit/s is under every such level (the cheapest is 48.1 bits/frame) */
+        assert_int_equal(parke_rate_control_stats(rc)->below_table, targets[i] < 48.1 * 25);
+        uint64_t bytes = 0, frames = 0;
+        for (int k = 0; k < 10; k++) {
+            second(rc, k % 2 ? 3 * targets[i] : targets[i] / 3, &bytes, &frames);
+            assert_true(parke_rate_control_level(rc)->group <= 10);
+        }
+        parke_rate_control_free(&rc);
+    }
+    ParkeRateControl *rc = open_at(1000);
+    assert_true(parke_rate_control_group(rc) > 10);     /* without it, 1 kbit/s takes 25 */
+    parke_rate_control_free(&rc);
+    ParkeRateSettings s;
+    parke_rate_default_settings(&s);
+    s.max_group = 4;
+    assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
+    s.max_group = -1;
+    assert_int_equal(parke_rate_control_new(&rc, &s), PARKE_ERR(EINVAL));
+}
+
 static void test_no_skip(void **state)
 {
     (void)state;
@@ -267,6 +302,7 @@ int main(void)
         cmocka_unit_test(test_closed_loop),
         cmocka_unit_test(test_frame_flags),
         cmocka_unit_test(test_no_skip),
+        cmocka_unit_test(test_max_group),
         cmocka_unit_test(test_setup_repaid_file),
         cmocka_unit_test(test_setup_repaid_live),
         cmocka_unit_test(test_setup_over_budget),
