@@ -251,22 +251,23 @@ static inline void head_span_settled(void *vc, int y, int x0, int x1, const int 
     head_span_fast(c, y, x0, x1, z, u, v, nplanes, mode);
 }
 
-static void span_luma_all(void *c, int y, int x0, int x1)
+/* always_inline: the scan loops call these by a constant pointer */
+static inline __attribute__((always_inline)) void span_luma_all(void *c, int y, int x0, int x1)
 {
     head_span_settled(c, y, x0, x1, 1, SEEN_ALL);
 }
 
-static void span_luma_none(void *c, int y, int x0, int x1)
+static inline __attribute__((always_inline)) void span_luma_none(void *c, int y, int x0, int x1)
 {
     head_span_settled(c, y, x0, x1, 1, SEEN_NONE);
 }
 
-static void span_chroma_all(void *c, int y, int x0, int x1)
+static inline __attribute__((always_inline)) void span_chroma_all(void *c, int y, int x0, int x1)
 {
     head_span_settled(c, y, x0, x1, 2, SEEN_ALL);
 }
 
-static void span_chroma_none(void *c, int y, int x0, int x1)
+static inline __attribute__((always_inline)) void span_chroma_none(void *c, int y, int x0, int x1)
 {
     head_span_settled(c, y, x0, x1, 2, SEEN_NONE);
 }
