@@ -10,9 +10,9 @@ void parke_live_patch_init(ParkeLivePatch *p, int bytes, double fps)
 {
     memset(p, 0, sizeof(*p));
     p->bytes = bytes;
-    p->window = (int)(1.5 * (fps > 0 ? fps : 25) + 0.5);
-    p->min_open = 1229;
-    p->good_open = 2048;
+    p->window = (int)(fps > 0 ? fps : 25);
+    p->min_open = 614;
+    p->good_open = 1638;
     p->good_turn = 910;
     p->done = bytes <= 0;
 }
@@ -88,8 +88,13 @@ int parke_live_patch_offer(ParkeLivePatch *p, const ParkeModel *m, int64_t index
     }
     if (++p->seen < p->window && !(open >= p->good_open && turn <= p->good_turn))
         return 0;
+    /* no opening yet: the first one of the next 10 windows goes out at once */
+    if (!p->have) {
+        p->done = p->seen >= 10 * (int64_t)p->window;
+        return 0;
+    }
     p->done = 1;
-    return p->have;
+    return 1;
 }
 
 /* The lip, teeth and mouth triangles at the candidate's parameters: their

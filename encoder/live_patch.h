@@ -3,7 +3,8 @@
  * keyframe, the frame of the next `window` face frames whose mouth is open
  * widest beyond the keyframe's (AU25 + AU26 + AU27) and whose head is turned
  * least from the keyframe's pose is kept; at the end of the window (or at
- * once, for a frame open and frontal enough) its mouth
+ * once, for a frame open and frontal enough; or, when none opened in the
+ * window, the first that does in the next 9 windows) its mouth
  * rectangle (the model's lip, teeth and mouth triangles projected at its
  * parameters) goes out as a patch of about `bytes` bytes, once per keyframe.
  * A frame with the mouth opened by less than `min_open` is not worth one.
@@ -20,11 +21,14 @@
 
 typedef struct ParkeLivePatch {
     int bytes;                  /* AV1 target of the patch picture, 0 = no patch; default 500 */
-    int window;                 /* face frames looked at after a keyframe; default 38 (1.5 s) */
-    int32_t min_open;           /* Q12 opening beyond the keyframe's; default 1229 (0.3) */
+    int window;                 /* face frames looked at after a keyframe; default 1 s (every
+                                 * frame before the patch that opens the mouth shows the
+                                 * fill colour's dark hole; 1.5 s gave GRID's 3 s clips less) */
+    int32_t min_open;           /* Q12 opening beyond the keyframe's; default 614 (0.15:
+                                 * GRID's speech opens AU25+26+27 by 0.2-0.5 as analysed) */
     int32_t good_open;          /* a frame open this much and turned at most `good_turn`
                                  * goes out at once (every frame before the patch shows the
-                                 * fill colour's dark hole); default 2048 (0.5) */
+                                 * fill colour's dark hole); default 1638 (0.4) */
     int32_t good_turn;          /* Q16 turns of yaw + pitch; default 910 (5 degrees) */
     /* state */
     int64_t seen;               /* face frames looked at since the keyframe */

@@ -85,7 +85,7 @@ static void usage(FILE *f)
         "  --no-refine       no analysis-by-synthesis refinement\n"
         "  --no-filter       no temporal filtering of the landmarks/parameters\n"
         "  --no-interp       code every frame (no interpolation of skipped frames)\n"
-        "  --no-texture      no texture patches\n"
+        "  --no-patch        no texture patch of the open mouth\n"
         "  --aus GROUPS      only these groups of action units\n"
         "  --parke-arg ARG   give ARG to parke-enc as it is (repeatable), e.g.\n"
         "                    --parke-arg=--code-every --parke-arg=2\n"
@@ -178,11 +178,11 @@ static int parse_args(Options *o, int argc, char **argv)
         { "rate", 1, 0, 'F' }, { "strip-rate", 1, 0, 'S' }, { "strip-frame", 1, 0, 'f' },
         { "sheet-rows", 1, 0, 'R' },
         { "quiet", 0, 0, 'q' }, { "no-refine", 0, 0, 1 }, { "no-filter", 0, 0, 2 },
-        { "no-interp", 0, 0, 3 }, { "no-texture", 0, 0, 4 }, { "aus", 1, 0, 'a' },
+        { "no-interp", 0, 0, 3 }, { "no-patch", 0, 0, 4 }, { "aus", 1, 0, 'a' },
         { "parke-arg", 1, 0, 'P' }, { "ablate", 1, 0, 'X' },
         { "help", 0, 0, 'h' }, { 0, 0, 0, 0 }
     };
-    static const char *ablation[] = { NULL, "--no-refine", "--no-filter", "--no-interp", "--no-texture" };
+    static const char *ablation[] = { NULL, "--no-refine", "--no-filter", "--no-interp", "--no-patch" };
     static char all[] = "parke,av1,vp9,x264";
     parse_codecs(o, all);
     o->sheet_rows = 6;
@@ -537,9 +537,8 @@ static int codec_usable(Experiment *ex, const char *codec)
     if (v && ex->parke.available) {
         for (int i = 0; i < v->nargs; i++)
             if (!strncmp(v->args[i], "--", 2) && !rd_parke_accepts(&ex->parke, v->args[i] + 2)) {
-                fprintf(stderr, "parke-rd: %s: parke-enc has no %s%s: skipped\n", codec,
-                        v->args[i], strcmp(v->args[i], "--no-texture") ? ""
-                        : " (parke has no texture patches yet)");
+                fprintf(stderr, "parke-rd: %s: parke-enc has no %s: skipped\n", codec,
+                        v->args[i]);
                 return 0;
             }
     }

@@ -13,9 +13,9 @@
 
 #include "rd.h"
 
-/* The single-part variants of "--ablate all" (no-texture is not there: parke
- * has no texture patches yet, so there is nothing to turn off). */
-static const char all_variants[] = "no-refine,no-filter,no-interp,no-mouth,no-brows,no-eyes,no-aus";
+/* The single-part variants of "--ablate all". */
+static const char all_variants[] =
+    "no-refine,no-filter,no-interp,no-patch,no-mouth,no-brows,no-eyes,no-aus";
 
 enum { AU_MOUTH = 1, AU_BROWS = 2, AU_EYES = 4, AU_ALL = 7 };
 
@@ -27,7 +27,7 @@ static const struct {
     { "no-refine", "--no-refine", 0 },
     { "no-filter", "--no-filter", 0 },
     { "no-interp", "--no-interp", 0 },
-    { "no-texture", "--no-texture", 0 },
+    { "no-patch", "--no-patch", 0 },
     { "no-mouth", NULL, AU_MOUTH },
     { "no-brows", NULL, AU_BROWS },
     { "no-eyes", NULL, AU_EYES },

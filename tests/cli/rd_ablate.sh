@@ -1,8 +1,8 @@
 #!/bin/bash
 # parke-rd --ablate: each parke variant is a row of its own (codec
 # parke-VARIANT) in rd.csv, rd.md and ablation.md, measured like parke; an
-# unknown variant is a one-line usage error; a variant parke-enc cannot run
-# (no-texture) is skipped with a message and the rest still runs.
+# unknown variant is a one-line usage error; no-patch runs parke-enc
+# --no-patch.
 # The clip is parke's own test face talking (parke-render), so no shared data
 # is needed.
 # usage: rd_ablate.sh BINDIR   (env PARKE_SOURCE_DIR: the source tree)
@@ -33,14 +33,12 @@ grep -q "exclude each other" "$tmp/err" || fail "--aus with an AU variant: messa
 "$bin/parke-render" --testface --script "$src/tests/conformance/talk.txt" -o "$tmp/face.y4m" \
     2>/dev/null || { fail "parke-render --testface"; exit 1; }
 "$rd" "$tmp/face.y4m" --frames 20 --rates 1k --codecs parke \
-    --ablate no-aus,no-refine+no-mouth,no-interp,no-texture -o "$tmp/out" --quiet 2>"$tmp/err" ||
+    --ablate no-aus,no-refine+no-mouth,no-interp,no-patch -o "$tmp/out" --quiet 2>"$tmp/err" ||
     fail "ablation run: exit $? ($(cat "$tmp/err"))"
-grep -q "parke-no-texture: parke-enc has no --no-texture (parke has no texture patches yet): skipped" \
-    "$tmp/err" || fail "no message for no-texture: $(cat "$tmp/err")"
 csv=$tmp/out/rd.csv
 rows=$(tail -n +2 "$csv" | wc -l)
-[ "$rows" = 4 ] || fail "rd.csv has $rows rows, want 4 (parke and 3 variants): $(cat "$csv")"
-for c in parke parke-no-aus parke-no-refine+no-mouth; do
+[ "$rows" = 5 ] || fail "rd.csv has $rows rows, want 5 (parke and 4 variants): $(cat "$csv")"
+for c in parke parke-no-aus parke-no-refine+no-mouth parke-no-patch; do
     grep -q "^face,$c,1000,.*,20," "$csv" || fail "no $c row at 1000 bit/s of 20 frames"
     grep -q "| face | $c | 1.00 |" "$tmp/out/rd.md" || fail "rd.md has no $c row"
 done

@@ -1,6 +1,7 @@
 /*
  * The live encoder's choice of a texture patch (encoder/live_patch.h): no
- * patch for a mouth that never opens beyond the keyframe's; the widest open,
+ * patch for a mouth that never opens beyond the keyframe's in ten windows,
+ * the first opening after the window at once; the widest open,
  * least turned frame of the window otherwise, due at the window's end; a
  * frame open and frontal enough is due at once; once per keyframe, again
  * after a restart; none at all with bytes = 0.
@@ -53,21 +54,25 @@ static void test_choice(void **state)
     Clip c;
     make_clip(&c);
     ParkeLivePatch p;
-    parke_live_patch_init(&p, 500, 10);          /* a window of 15 frames */
+    parke_live_patch_init(&p, 500, 15);          /* a window of 15 frames (1 s) */
     assert_int_equal(p.window, 15);
-    for (int i = 0; i < 14; i++)                 /* never open enough */
-        assert_int_equal(offer(&p, &c, i, 1000, 0), 0);
-    assert_int_equal(offer(&p, &c, 14, 0, 0), 0);
-    assert_int_equal(offer(&p, &c, 15, 4096, 0), 0);   /* the window is over */
+    for (int i = 0; i < 20; i++)                 /* not open enough */
+        assert_int_equal(offer(&p, &c, i, 500, 0), 0);
+    assert_int_equal(offer(&p, &c, 20, 1000, 0), 1);   /* after the window: at once */
+    assert_int_equal(p.index, 20);
+    parke_live_patch_restart(&p);
+    for (int i = 0; i < 150; i++)                /* ten windows without an opening */
+        assert_int_equal(offer(&p, &c, i, 500, 0), 0);
+    assert_int_equal(offer(&p, &c, 150, 4096, 0), 0);  /* given up */
     parke_live_patch_restart(&p);                /* a new keyframe */
-    assert_int_equal(offer(&p, &c, 20, 1500, 0), 0);
+    assert_int_equal(offer(&p, &c, 20, 1000, 0), 0);
     assert_int_equal(offer(&p, &c, 21, 2000, 2000), 0);  /* wider, but turned 11 degrees */
-    assert_int_equal(offer(&p, &c, 22, 1800, 100), 0);
+    assert_int_equal(offer(&p, &c, 22, 1500, 100), 0);
     for (int i = 23; i < 34; i++)
         assert_int_equal(offer(&p, &c, i, 0, 0), 0);
     assert_int_equal(offer(&p, &c, 34, 0, 0), 1);      /* due at the window's end */
     assert_int_equal(p.index, 22);
-    assert_int_equal(p.au[c.u26], 1800);
+    assert_int_equal(p.au[c.u26], 1500);
     assert_int_equal(offer(&p, &c, 35, 4096, 0), 0);   /* once per keyframe */
     parke_live_patch_free(&p);
     parke_picture_free(&c.pic);
