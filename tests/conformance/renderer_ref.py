@@ -268,12 +268,38 @@ def main(fn):
         for px, py in pixels(x, y, 5, bc, bc, cw - bc, ch - bc):
             O[1][py * cw + px] = sample(K[1], cw, ch, pu(px, py), pv(px, py))
             O[2][py * cw + px] = sample(K[2], cw, ch, pu(px, py), pv(px, py))
+    # texture patch (§13)
+    P = d.get('patch')
+    use_patch, ptri = False, [False] * len(tris)
+    if P:
+        ppos = [(X - 16 * P['px'], Y - 16 * P['py']) for (X, Y, _) in project(deform(d, P['pau']), P['pp'], focal)]
+        pdims = [(P['pw'], P['ph']), ((P['pw'] + 1) // 2, (P['ph'] + 1) // 2)]
+        mouthm = lambda t: t[3] in (1, 3, 4)
+        for ti, t in enumerate(tris):
+            U = [ppos[t[k]][0] for k in range(3)]; V = [ppos[t[k]][1] for k in range(3)]
+            ptri[ti] = mouthm(t) and area2(U, V) > 0 and all(0 <= U[k] <= 16 * P['pw'] and 0 <= V[k] <= 16 * P['ph'] for k in range(3))
+        corners = set(v for t in tris if mouthm(t) for v in t[:3])
+        mouth_unit = any(vi in corners for (vi, _, _, _) in d['disp'] if vi < nv)
+        c_, k_, p_ = (clamp(a, d['umin'], d['umax']) for a in (d['au'], d['kau'], P['pau']))
+        use_patch = mouth_unit and abs(c_ - p_) < abs(c_ - k_)
     # head
     Z = [2**31 - 1] * (W * H); Zc = [2**31 - 1] * (cw * ch)
     for ti, t in enumerate(tris):
         x = [cur[t[k]][0] for k in range(3)]; y = [cur[t[k]][1] for k in range(3)]
         if area2(x, y) <= 0: continue
         z = [cur[t[k]][2] for k in range(3)]
+        if use_patch and ptri[ti]:
+            U = [ppos[t[k]][0] for k in range(3)]; V = [ppos[t[k]][1] for k in range(3)]
+            for ps in range(2):
+                sub = 4 + ps; tw, th = (W, H) if ps == 0 else (cw, ch); ZB = Z if ps == 0 else Zc
+                Pz, Pu, Pv = plane(x, y, sub, z, 1 - ps), plane(x, y, sub, U, 12 - ps), plane(x, y, sub, V, 12 - ps)
+                for px, py in pixels(x, y, sub, 0, 0, tw, th):
+                    zz = clamp(Pz(px, py), -2**30, 2**30)
+                    if zz >= ZB[py * tw + px]: continue
+                    ZB[py * tw + px] = zz
+                    for c in ([0] if ps == 0 else [1, 2]):
+                        O[c][py * tw + px] = sample(P[['pY', 'pU', 'pV'][c]], *pdims[ps], Pu(px, py), Pv(px, py))
+            continue
         u = [key[t[k]][0] for k in range(3)]; v = [key[t[k]][1] for k in range(3)]; zk = [key[t[k]][2] for k in range(3)]
         sk, sc = d['kp'][5], d['p'][5]
         front = kfront[ti] and not area2(u, v) * 3 * sc * sc < area2(x, y) * sk * sk

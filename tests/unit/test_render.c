@@ -429,9 +429,30 @@ static void dump_plane(FILE *f, const char *name, const uint8_t *d, ptrdiff_t s,
 }
 
 /* Everything tests/conformance/renderer_ref.py needs to redo one frame. */
+/* The texture patch of a frame (docs/renderer.md §13), when one is set. */
+typedef struct DumpPatch {
+    const ParkePicture *pic;
+    int px, py;
+    ParkePose pose;
+    int32_t au;
+} DumpPatch;
+
+static void dump_patch(FILE *f, const DumpPatch *pt)
+{
+    const ParkePose *q = &pt->pose;
+    int w = pt->pic->w, h = pt->pic->h, cw = (w + 1) / 2, ch = (h + 1) / 2;
+    fprintf(f, "\"patch\": {\"px\": %d, \"py\": %d, \"pw\": %d, \"ph\": %d, \"pau\": %d,\n",
+            pt->px, pt->py, w, h, pt->au);
+    fprintf(f, "\"pp\": [%d,%d,%d,%d,%d,%d],\n", q->yaw, q->pitch, q->roll, q->tx, q->ty, q->scale);
+    static const char *pn[3] = { "pY", "pU", "pV" };
+    for (int pl = 0; pl < 3; pl++)
+        dump_plane(f, pn[pl], pt->pic->data[pl], pt->pic->stride[pl], pl ? cw : w, pl ? ch : h);
+    fprintf(f, "\"end\": 0},\n");
+}
+
 static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, const ParkePicture *key,
                        const ParkePicture *out, const ParkePose *kp, const ParkePose *p,
-                       int32_t kau, int32_t au, int32_t focal)
+                       int32_t kau, int32_t au, int32_t focal, const DumpPatch *pt)
 {
     fprintf(f, "{\"W\": %d, \"H\": %d, \"focal\": %d, \"kau\": %d, \"au\": %d,\n",
             key->w, key->h, focal, kau, au);
@@ -461,6 +482,8 @@ static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, con
         dump_plane(f, kn[pl], key->data[pl], key->stride[pl], pl ? cw : key->w, pl ? ch : key->h);
     for (int pl = 0; pl < 3; pl++)
         dump_plane(f, on[pl], out->data[pl], out->stride[pl], pl ? cw : key->w, pl ? ch : key->h);
+    if (pt)
+        dump_patch(f, pt);
     fprintf(f, "\"end\": 0}\n");
 }
 
@@ -479,26 +502,57 @@ static void test_matches_doc_reference(void **state)
     assert_int_equal(parke_picture_alloc(&out, w, h), 0);
     synth_texture(&key);
     ParkePose kp = { 0, 300, -200, (w / 2) << 16, (h / 2) << 16, 16384 };
-    /* the 4th frame: a model with a neck (§8.1), rolled */
-    static const int32_t focal[4] = { 0, 300 << 16, 300 << 16, 0 },
-                         yaw[4] = { 9000, 9000, -12000, 3000 }, roll[4] = { 900, 900, 900, 3000 };
+    /* the 4th frame: a model with a neck (§8.1), rolled; the 5th: a texture
+     * patch (§13) of another picture, taken turned with the jaw further open */
+    static const int32_t focal[5] = { 0, 300 << 16, 300 << 16, 0, 300 << 16 },
+                         yaw[5] = { 9000, 9000, -12000, 3000, 2000 },
+                         roll[5] = { 900, 900, 900, 3000, 0 };
+    ParkePicture ppic;
+    assert_int_equal(parke_picture_alloc(&ppic, w - 6, h - 4), 0);
+    for (int pl = 0; pl < 3; pl++)
+        for (int y = 0; y < (pl ? (ppic.h + 1) / 2 : ppic.h); y++)
+            for (int x = 0; x < (pl ? (ppic.w + 1) / 2 : ppic.w); x++)
+                ppic.data[pl][y * ppic.stride[pl] + x] = (uint8_t)(255 - key.data[pl][(y + 1) * key.stride[pl] + x + 2]);
+    DumpPatch pt = { .pic = &ppic, .px = 4, .py = 2, .pose = kp, .au = 4000 };
+    pt.pose.yaw = 1500;
+    /* lips where the jaw moves the front of the head, so that its AU is a
+     * mouth unit and the patch saw them */
+    ParkeModel *lips;
+    assert_int_equal(parke_model_clone(f->m, &lips), 0);
+    uint8_t *moved = calloc(lips->nverts, 1);
+    assert_non_null(moved);
+    for (uint32_t k = 0; k < lips->units[0].count; k++)
+        moved[lips->units[0].d[k].vertex] = lips->units[0].d[k].dy != 0;
+    int nlips = 0;
+    for (uint32_t t = 0; t < lips->ntris; t++) {
+        const uint16_t *v = lips->tris[t].v;
+        if (moved[v[0]] && moved[v[1]] && moved[v[2]] && lips->verts[v[0]].z < -40 * 65536) {
+            lips->tris[t].material = PARKE_MAT_LIP;
+            nlips++;
+        }
+    }
+    free(moved);
+    assert_true(nlips > 4);
     ParkeModel *neck = neck_model(f->m);
     assert_non_null(neck);
     char path[] = "/tmp/parke-render-ref-XXXXXX";
     int fd = mkstemp(path);
     assert_true(fd >= 0);
     close(fd);
-    for (int i = 0; i < 4; i++) {
+    for (int i = 0; i < 5; i++) {
         int32_t kau = 700, au = 3000;
-        const ParkeModel *m = i == 3 ? neck : f->m;
+        const ParkeModel *m = i == 3 ? neck : i == 4 ? lips : f->m;
         assert_int_equal(parke_renderer_set_keyframe(f->r, m, &key, &kp, &kau, 1, focal[i]), 0);
         ParkePose p = kp;
         p.yaw = yaw[i], p.pitch = -1200, p.roll = roll[i];
         p.tx += 7 << 16, p.ty -= 3 << 16, p.scale += 2000;
+        if (i == 4)
+            assert_int_equal(parke_renderer_set_patch(f->r, &ppic, pt.px, pt.py, &pt.pose, &pt.au, 1),
+                             0);
         assert_int_equal(parke_renderer_draw(f->r, &p, &au, 1, &out), 0);
         FILE *df = fopen(path, "w");
         assert_non_null(df);
-        dump_frame(df, m, f->r, &key, &out, &kp, &p, kau, au, focal[i]);
+        dump_frame(df, m, f->r, &key, &out, &kp, &p, kau, au, focal[i], i == 4 ? &pt : NULL);
         fclose(df);
         char cmd[512];
         snprintf(cmd, sizeof(cmd), "python3 %s/tests/conformance/renderer_ref.py %s",
@@ -506,6 +560,8 @@ static void test_matches_doc_reference(void **state)
         assert_int_equal(system(cmd), 0);
     }
     remove(path);
+    parke_picture_free(&ppic);
+    parke_model_free(&lips);
     parke_model_free(&neck);
     parke_picture_free(&key);
     parke_picture_free(&out);
