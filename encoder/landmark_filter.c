@@ -24,7 +24,7 @@ struct ParkeLandmarkFilter {
 void parke_landmark_filter_default_settings(ParkeLandmarkFilterSettings *s)
 {
     s->rate = 25;
-    s->min_cutoff = 0.5;
+    s->min_cutoff = 1.0;
     s->beta = 60;
     s->d_cutoff = 2.0;
     s->own_floor = 0.3;

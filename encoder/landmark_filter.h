@@ -22,7 +22,10 @@ typedef struct ParkeLandmarkFilter ParkeLandmarkFilter;
 
 typedef struct ParkeLandmarkFilterSettings {
     double rate;        /* frames per second, > 0; default 25 */
-    double min_cutoff;  /* Hz, cutoff when still; default 0.5 (tuned on the clips) */
+    double min_cutoff;  /* Hz, cutoff when still; default 1.0 (0.5, tuned for jitter,
+                         * lagged the analysis: bench-live, 1.0 with track_params'
+                         * sigma_au 1.0, face box +0.05 dB on franck, +0.07 to
+                         * +1.07 on GRID; still-face jitter about the same) */
     double beta;        /* Hz per (face size per second); default 60 (tuned) */
     double d_cutoff;    /* Hz, cutoff of the speed estimate; default 2.0 */
     double own_floor;   /* face sizes per second: a point's own speed counts only

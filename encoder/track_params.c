@@ -24,6 +24,10 @@ void parke_track_default_settings(ParkeTrackSettings *s)
     parke_fit_default_settings(&s->fit);
     s->fit.fit_su = 0;
     s->fit.max_iter = 20;
+    /* a quarter of the photo fit's pull of the AUs to 0 (sigma 0.5): the
+     * keyframe is neutral, the frames of a talk are not (with the landmark
+     * filter's 1 Hz: bench-live face box +0.05 dB on franck, GRID better) */
+    s->fit.sigma_au = 1.0;
     s->smooth = 1;
     s->rate = 25;
     s->min_cutoff = 3;

@@ -21,8 +21,8 @@
 typedef struct ParkeTrackParams ParkeTrackParams;
 
 typedef struct ParkeTrackSettings {
-    ParkeFitSettings fit;   /* parke_fit_default_settings with fit_su = 0 and
-                             * max_iter 20 */
+    ParkeFitSettings fit;   /* parke_fit_default_settings with fit_su = 0,
+                             * max_iter 20 and sigma_au 1.0 */
     int smooth;             /* 1 (default): filter the parameters */
     double rate;            /* frames per second; default 25 */
     double min_cutoff;      /* Hz at rest; default 3 */

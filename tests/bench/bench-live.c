@@ -9,6 +9,11 @@
  *
  * Usage: bench-live [DATA_DIR] [--clip FILE --frames N --rate R] [--sheet OUT.png]
  *        [--no-refine] [--every N]
+ *        [--iterations N] [--prior P] [--sigma-au S] [--no-filter] [--lm-cutoff HZ]
+ * The last five set the analysis for experiments: the refinement's
+ * iterations and prior weight (refine_abs.h), the landmark fit's AU prior
+ * (fit.h sigma_au), the parameters' one-euro filter off, and the landmark
+ * filter's cutoff at rest (landmark_filter.h min_cutoff).
  * The contact sheet has one row per sampled frame: source, landmark fit,
  * refined.
  */
@@ -225,6 +230,14 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--sheet") && i + 1 < argc) sheet = argv[++i];
         else if (!strcmp(argv[i], "--every") && i + 1 < argc) ls.refine_every = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--no-refine")) ls.refine_every = 0;
+        else if (!strcmp(argv[i], "--iterations") && i + 1 < argc)
+            ls.refine.iterations = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--sigma-au") && i + 1 < argc)
+            ls.track.fit.sigma_au = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--no-filter")) ls.track.smooth = 0;
+        else if (!strcmp(argv[i], "--lm-cutoff") && i + 1 < argc)
+            ls.tracker.filter_settings.min_cutoff = atof(argv[++i]);
         else if (!strcmp(argv[i], "--mouth")) ls.refine_mouth = 1;
         else if (!strcmp(argv[i], "--aus") && i + 1 < argc) ls.refine.aus = argv[++i];
         else if (!strcmp(argv[i], "--region") && i + 1 < argc) ls.refine_region = atof(argv[++i]);
