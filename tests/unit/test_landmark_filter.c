@@ -1,6 +1,7 @@
 /*
  * Landmark filter: still input passes unchanged, noise on a still face is
- * reduced, steady motion is followed with little lag, reset, settings.
+ * reduced, steady motion and a slow drift are followed with little lag,
+ * reset, settings.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -100,6 +101,24 @@ static void test_motion_followed(void **state)
     parke_landmark_filter_free(&f);
 }
 
+/* A slow drift under the speed floors (0.1 px per frame on a 100 px face, a
+ * head leaning in) is followed by the cutoff at rest alone: after 100 frames
+ * it trails by under 0.6 px (0.4 at 1 Hz; 0.5 Hz trailed by 0.8 px, and the
+ * analysis drawn at those landmarks lost face-box PSNR). */
+static void test_slow_drift_followed(void **state)
+{
+    ParkeLandmarkFilter *f;
+    float in[N][2], out[N][2];
+    assert_int_equal(parke_landmark_filter_new(&f, NULL), 0);
+    for (int t = 0; t < 100; t++) {
+        face(in, 0.1f * (float)t, 0);
+        parke_landmark_filter_apply(f, (const float(*)[2])in, 100, out);
+    }
+    for (int i = 0; i < N; i++)
+        assert_true(fabsf(out[i][0] - in[i][0]) < 0.6f && fabsf(out[i][1] - in[i][1]) < 1e-3f);
+    parke_landmark_filter_free(&f);
+}
+
 static void test_reset_and_settings(void **state)
 {
     ParkeLandmarkFilter *f;
@@ -134,6 +153,7 @@ int main(void)
         cmocka_unit_test(test_still_passes),
         cmocka_unit_test(test_noise_reduced),
         cmocka_unit_test(test_motion_followed),
+        cmocka_unit_test(test_slow_drift_followed),
         cmocka_unit_test(test_reset_and_settings),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
