@@ -81,10 +81,12 @@ static int load(const char *path, Stream *s)
 }
 
 /* The cached stream at path, made by `cmd` (sh -c) when it is missing. */
-static int cached(const char *path, const char *cmd, Stream *s)
+/* The stream at path, made by cmd when it is missing or older than the
+ * encoder enc (a stream of an older model version would not decode). */
+static int cached(const char *path, const char *enc, const char *cmd, Stream *s)
 {
-    struct stat st;
-    if (stat(path, &st) != 0) {
+    struct stat st, est;
+    if (stat(path, &st) != 0 || (stat(enc, &est) == 0 && est.st_mtime >= st.st_mtime)) {
         fprintf(stderr, "bench-dec: making %s\n", path);
         if (system(cmd) != 0) {
             remove(path);
@@ -355,7 +357,7 @@ int main(int argc, char **argv)
     Stream s[2] = { { 0 } };
     snprintf(cmd, sizeof(cmd), "'%s' --testface --script '%s/tests/conformance/bitrate-talk-30s.txt' "
              "-o '%s' 2>/dev/null", enc, PARKE_SOURCE_DIR, path[0]);
-    if (cached(path[0], cmd, &s[0]) < 0 || measure("test face, talk 30 s", path[0], dec, &s[0], runs,
+    if (cached(path[0], enc, cmd, &s[0]) < 0 || measure("test face, talk 30 s", path[0], dec, &s[0], runs,
                                                    &rows[n++]) < 0) {
         fprintf(stderr, "bench-dec: the test-face stream failed\n");
         return 1;
@@ -366,7 +368,7 @@ int main(int argc, char **argv)
              "2>/dev/null", clip, enc, path[1]);
     if (access(clip, R_OK) != 0)
         fprintf(stderr, "bench-dec: %s missing: franck skipped\n", clip);
-    else if (cached(path[1], cmd, &s[1]) < 0 ||
+    else if (cached(path[1], enc, cmd, &s[1]) < 0 ||
              measure("fgnet_franck 60 s", path[1], dec, &s[1], runs, &rows[n++]) < 0) {
         fprintf(stderr, "bench-dec: the franck stream failed\n");
         return 1;
