@@ -13,6 +13,8 @@
 
 #include <stdint.h>
 
+#include "fixed.h"
+
 #define PARKE_RASTER_MAX_COORD (1 << 20)   /* |x|, |y| in sub-pixel units */
 #define PARKE_PLANE_MAX_GRAD ((int64_t)1 << 40)
 
@@ -106,11 +108,32 @@ static inline void parke_raster_scan_inline(const ParkeRasterTri *t, ParkeSpanFn
 /* Gradients of attribute values a[3] (at the vertices) per pixel, in units of
  * 2^-frac: g = round_div(N << (sub + frac), area2), clamped to
  * +-PARKE_PLANE_MAX_GRAD.  |a| <= 2^28, sub + frac <= 20. */
-void parke_plane_grad(const ParkeRasterTri *t, const int32_t a[3], int frac,
-                      int64_t *gx, int64_t *gy);
+static inline void parke_plane_grad(const ParkeRasterTri *t, const int32_t a[3], int frac,
+                                    int64_t *gx, int64_t *gy)
+{
+    int64_t da1 = (int64_t)a[1] - a[0], da2 = (int64_t)a[2] - a[0];
+    int64_t dx1 = (int64_t)t->x[1] - t->x[0], dx2 = (int64_t)t->x[2] - t->x[0];
+    int64_t dy1 = (int64_t)t->y[1] - t->y[0], dy2 = (int64_t)t->y[2] - t->y[0];
+    int s = t->sub + frac;
+    int64_t nx = da1 * dy2 - da2 * dy1, ny = da2 * dx1 - da1 * dx2;
+    int64_t lim = PARKE_PLANE_MAX_GRAD;
+    int64_t g = parke_round_div(nx * ((int64_t)1 << s), t->area2);
+    *gx = g < -lim ? -lim : g > lim ? lim : g;
+    g = parke_round_div(ny * ((int64_t)1 << s), t->area2);
+    *gy = g < -lim ? -lim : g > lim ? lim : g;
+}
+
 /* The plane through a[0] at vertex 0 with the given gradients. */
-void parke_plane_base(ParkePlane *p, const ParkeRasterTri *t, int32_t a0, int frac,
-                      int64_t gx, int64_t gy);
+static inline void parke_plane_base(ParkePlane *p, const ParkeRasterTri *t, int32_t a0, int frac,
+                                    int64_t gx, int64_t gy)
+{
+    int64_t h = (int64_t)1 << (t->sub - 1);
+    p->gx = gx;
+    p->gy = gy;
+    p->base = (int64_t)a0 * ((int64_t)1 << frac) -
+              parke_rshift_round(gx * (t->x[0] - h) + gy * (t->y[0] - h), t->sub);
+}
+
 /* Both of the above. */
 void parke_plane_init(ParkePlane *p, const ParkeRasterTri *t, const int32_t a[3], int frac);
 

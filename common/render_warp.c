@@ -6,6 +6,9 @@
  */
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "delaunay.h"
 #include "render_internal.h"
@@ -155,6 +158,27 @@ int parke_render_warp_setup(ParkeRenderer *r)
     return 0;
 }
 
+/* The first x in [x, e) whose z-buffer entry is (covered = 1) or is not
+ * (covered = 0) drawn by the head; e when there is none.  The head's box
+ * is mostly long runs of either, so four entries are compared at a time. */
+static inline int zbuf_run_end(const int32_t *zb, int x, int e, int covered)
+{
+#if defined(__SSE2__)
+    const __m128i empty = _mm_set1_epi32(INT32_MAX);
+    for (; x + 4 <= e; x += 4) {
+        __m128i q = _mm_cmpeq_epi32(_mm_loadu_si128((const __m128i *)(zb + x)), empty);
+        int m = _mm_movemask_ps(_mm_castsi128_ps(q));   /* bit set: not drawn */
+        int hit = covered ? ~m & 15 : m;
+        if (hit)
+            return x + __builtin_ctz((unsigned)hit);
+    }
+#endif
+    for (; x < e; x++)
+        if ((zb[x] != INT32_MAX) == covered)
+            return x;
+    return e;
+}
+
 /* The warp kernel on the pixels of [x0, x1) the head did not draw.  Inside
  * the head's box the covered pixels are skipped run by run. */
 static void warp_span_around_head(void *vc, int y, int x0, int x1)
@@ -166,13 +190,15 @@ static void warp_span_around_head(void *vc, int y, int x0, int x1)
         return;
     }
     const int32_t *zb = c->zbuf + y * c->zstride;
-    int a = x0 > b[0] ? x0 : b[0], e = x1 < b[2] + 1 ? x1 : b[2] + 1, start = x0;
-    for (int x = a; x < e; x++)
-        if (zb[x] != INT32_MAX) {
-            if (start < x)
-                c->kernel(vc, y, start, x);
-            start = x + 1;
-        }
+    int x = x0 > b[0] ? x0 : b[0], e = x1 < b[2] + 1 ? x1 : b[2] + 1, start = x0;
+    while (x < e) {
+        x = zbuf_run_end(zb, x, e, 1);
+        if (x == e)
+            break;
+        if (start < x)
+            c->kernel(vc, y, start, x);
+        x = start = zbuf_run_end(zb, x, e, 0);
+    }
     if (start < x1)
         c->kernel(vc, y, start, x1);
 }
