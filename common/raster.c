@@ -24,9 +24,13 @@ static int edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int
     /* ceil(n / d) = floor((n + d - 1) / d) */
     e->q = parke_floor_div(n + e->d - 1, e->d);
     e->r = n + e->d - 1 - e->q * e->d;
-    int64_t step = sdx * ((int64_t)1 << sub);
-    e->qs = parke_floor_div(step, e->d);
-    e->rs = step - e->qs * e->d;
+    /* the step sdx 2^sub over d = ady 2^sub: the quotient of sdx / ady (32
+     * bits: |dx|, |dy| < 2^21) and its remainder times 2^sub */
+    int32_t qs = (int32_t)sdx / (int32_t)ady, rs = (int32_t)sdx - qs * (int32_t)ady;
+    if (rs < 0)
+        qs -= 1, rs += (int32_t)ady;
+    e->qs = qs;
+    e->rs = (int64_t)rs << sub;
     return dy < 0;
 }
 
