@@ -79,14 +79,34 @@ static int span_plain(const ParkeHeadSpan *c, int64_t z, int64_t gz, int64_t u, 
     return parke_span_inside(c->tex[0], u, v, gu, gv, n);
 }
 
+/* The least and the greatest value of an affine plane over the box: at
+ * its corners, chosen by the gradients' signs. */
+static void plane_range(const ParkePlane *p, int x0, int y0, int x1, int y1, int64_t r[2])
+{
+    int64_t a = parke_plane_at(p, x0, y0), dx = p->gx * (x1 - x0), dy = p->gy * (y1 - y0);
+    r[0] = a + (dx < 0 ? dx : 0) + (dy < 0 ? dy : 0);
+    r[1] = a + (dx > 0 ? dx : 0) + (dy > 0 ? dy : 0);
+}
+
+/* span_plain for every row of the box at once (the same test on the
+ * extremes of the planes). */
 int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1)
 {
-    int tshift = c->chroma ? 15 : 16, n = x1 - x0 + 1;
-    for (int y = y0; y <= y1; y += y1 > y0 ? y1 - y0 : 1)
-        if (!span_plain(c, parke_plane_at(&c->z, x0, y), c->z.gx, parke_plane_at(&c->u, x0, y),
-                        c->u.gx, parke_plane_at(&c->v, x0, y), c->v.gx, n, tshift))
-            return 0;
-    return 1;
+    int tshift = c->chroma ? 15 : 16;
+    int64_t z[2], u[2], v[2];
+    plane_range(&c->z, x0, y0, x1, y1, z);
+    if (z[0] < -PARKE_DEPTH_LIMIT || z[1] > PARKE_DEPTH_LIMIT)
+        return 0;
+    if (!c->seen_possible)
+        return 1;
+    plane_range(&c->u, x0, y0, x1, y1, u);
+    plane_range(&c->v, x0, y0, x1, y1, v);
+    if ((u[0] >> tshift) < -1 || (u[1] >> tshift) > c->dw || (v[0] >> tshift) < -1 ||
+        (v[1] >> tshift) > c->dh)
+        return 0;
+    const ParkeTexPlane *t = c->tex[0];
+    int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
+    return u[0] >= 32768 && u[1] <= hu && v[0] >= 32768 && v[1] <= hv;
 }
 
 enum { SEEN_NONE, SEEN_ALL, SEEN_TEST };   /* the depth-map test of a triangle */
