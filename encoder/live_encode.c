@@ -140,9 +140,15 @@ static int offer_patch(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
     int ret = parke_live_patch_offer(&e->patch, k->specific, f->index, f->pic, &f->pose, au, &k->pose, kau);
     if (ret <= 0)
         return ret;
+    /* sized to what the setup's room has left (rate_control.h) */
+    int want = e->patch.bytes;
+    e->patch.bytes = e->rc ? parke_rate_control_patch_bytes(e->rc, want) : want;
     uint64_t before = parke_stream_writer_stats(e->w)->setup_bytes;
     char err[160];
-    if ((ret = parke_live_patch_send(&e->patch, e->w, k->specific, err, sizeof(err))) < 0)
+    ret = e->patch.bytes > 0 ? parke_live_patch_send(&e->patch, e->w, k->specific, err, sizeof(err))
+                             : 0;
+    e->patch.bytes = want;
+    if (ret < 0)
         return ret;
     uint64_t added = parke_stream_writer_stats(e->w)->setup_bytes - before;
     if (added) {

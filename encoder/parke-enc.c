@@ -78,7 +78,9 @@ static void usage(FILE *f)
         "                        absolute group\n"
         "  --rate N[/D]          frame rate (default 25)\n"
         "  --texture av1|png     keyframe codec (default av1)\n"
-        "  --texture-bytes N     AV1: largest keyframe size in bytes (default 2048)\n"
+        "  --texture-bytes N     AV1: largest keyframe size in bytes (default 2048; --bitrate\n"
+        "                        takes less, not under 1024, when the setup would not be\n"
+        "                        repaid within half the target)\n"
         "  --crf N               AV1: fixed quality 0..63 instead of a byte target\n"
         "  --group N             frames per frames packet, 1..64 (default 10)\n"
         "  --absolute-interval N an absolute (resync) group at least every N frames\n"
@@ -116,7 +118,8 @@ static void usage(FILE *f)
         "  --setup-horizon S     seconds the setup is repaid over when the duration is\n"
         "                        unknown (default 60)\n"
         "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
-        "  --patch-bytes N       size of that patch (default %d)\n"
+        "  --patch-bytes N       largest size of that patch (default %d; --bitrate takes\n"
+        "                        what the setup's room has left, under 250 bytes none)\n"
         "  --aus GROUPS          AU groups sent: mouth,brows,eyes,all,none (default all);\n"
         "                        the others are sent as 0\n"
         "  --stats               bits per frame and bitrate on stderr\n"
@@ -588,6 +591,11 @@ static int rate_open(const Options *o, const ParkeMediaInfo *mi, ParkeStreamSett
         rs.setup_bytes += ss->texture.target_bytes - 2048;
     if (o->horizon)
         rs.horizon = o->horizon;
+    /* a setup the budget cannot repay: a smaller keyframe texture (the
+     * patch is sized by the live encoder from the setup as coded) */
+    if (ss->texture.codec == PARKE_TEXTURE_AV1 && ss->texture.target_bytes > 0)
+        ss->texture.target_bytes = parke_rate_texture_bytes(&rs, ss->texture.target_bytes,
+                                                            o->patch_bytes);
     int ret = parke_rate_control_new(rc, &rs);
     if (ret < 0) {
         fprintf(stderr, "parke-enc: --bitrate %d at %.3f fps: %s\n", o->bitrate, rs.fps,
@@ -656,12 +664,12 @@ static int encode_video(Options *o, Output *out)
         return ret;
     }
     parke_live_encoder_set_aus(e, mask);
-    parke_live_encoder_set_patch(e, o->patch_bytes);
     const ParkeMediaInfo *mi = parke_live_encoder_info(e);
     o->rate_num = mi->rate_num;
     o->rate_den = mi->rate_den;
     ParkeStreamSettings ss = o->ss;
     ParkeRateControl *rc;
+    parke_live_encoder_set_patch(e, o->patch_bytes);
     if ((ret = rate_open(o, mi, &ss, &rc)) < 0) {
         parke_live_encoder_close(&e);
         return ret;

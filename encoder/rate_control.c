@@ -66,6 +66,25 @@ void parke_rate_default_settings(ParkeRateSettings *s)
     s->max_group = 0;
 }
 
+/* Bytes of setup the budget repays with min_share of the target left to
+ * the parameters. */
+static double setup_room(const ParkeRateSettings *s)
+{
+    double over = s->duration > 0 ? s->duration : s->horizon;
+    return (1 - s->min_share) * s->bits_per_second * over / 8;
+}
+
+int parke_rate_texture_bytes(ParkeRateSettings *s, int texture_bytes, int patch_bytes)
+{
+    double room = setup_room(s) - (s->setup_bytes - texture_bytes) - patch_bytes;
+    int least = texture_bytes < PARKE_RATE_MIN_TEXTURE ? texture_bytes : PARKE_RATE_MIN_TEXTURE;
+    if (texture_bytes <= room || room + patch_bytes < least)
+        return texture_bytes;   /* fits, or out of reach whatever the setup costs */
+    int tex = room > least ? (int)floor(room) : least;
+    s->setup_bytes += tex - texture_bytes;
+    return tex;
+}
+
 static double level_bps(const ParkeRateControl *rc, int i)
 {
     return levels[i].bits_per_frame * rc->s.fps;
@@ -152,6 +171,14 @@ void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes)
     rc->level = fit_level(rc, rc->group, rc->st.param_bps);
     rc->st.below_table = rc->st.param_bps < level_bps(rc, rc->level);
     note_level(rc);
+}
+
+int parke_rate_control_patch_bytes(const ParkeRateControl *rc, int bytes)
+{
+    double left = setup_room(&rc->s) - rc->st.setup_bytes;
+    if (left >= bytes || left < -PARKE_RATE_MIN_TEXTURE)
+        return bytes;
+    return left < PARKE_RATE_MIN_PATCH ? 0 : (int)floor(left);
 }
 
 void parke_rate_control_add_setup(ParkeRateControl *rc, uint64_t bytes)

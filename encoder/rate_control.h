@@ -72,8 +72,22 @@ typedef struct ParkeRateSettings {
 typedef struct ParkeRateControl ParkeRateControl;
 
 void parke_rate_default_settings(ParkeRateSettings *s);
-/* PARKE_ERR(EINVAL) for a target outside the range, a bad rate, or a
- * max_group that no level has (under 5). */
+
+/*
+ * The setup sized to the budget.  The parameters keep min_share of the
+ * target, so the setup may take (1 - min_share) * B over the duration
+ * (live: the horizon): its room.
+ *
+ * parke_rate_texture_bytes: the keyframe texture target for a setup
+ * estimated at s->setup_bytes with a texture of texture_bytes, leaving
+ * patch_bytes for the mouth patch.  Over the room the texture shrinks, not
+ * under PARKE_RATE_MIN_TEXTURE (on franck 1 KB is as good as 2 KB); when
+ * even that texture does not fit (a 3 s clip) it stays: the target is out
+ * of reach whatever the setup costs, and a smaller texture would only cost
+ * quality.  s->setup_bytes follows the texture's change.
+ */
+#define PARKE_RATE_MIN_TEXTURE 1024
+int parke_rate_texture_bytes(ParkeRateSettings *s, int texture_bytes, int patch_bytes);
 int parke_rate_control_new(ParkeRateControl **out, const ParkeRateSettings *s);
 void parke_rate_control_free(ParkeRateControl **rc);
 /* The level in force (the first one is the open-loop choice). */
@@ -91,6 +105,14 @@ int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au);
  * one of the group that fits.
  */
 void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes);
+/*
+ * The mouth patch's size (at most bytes) that the room still has after the
+ * setup coded so far; 0 (no patch) when under PARKE_RATE_MIN_PATCH.  The
+ * whole size when the setup is over its room by more than the smallest
+ * texture (a clip too short to repay it: out of reach anyway).
+ */
+#define PARKE_RATE_MIN_PATCH 250
+int parke_rate_control_patch_bytes(const ParkeRateControl *rc, int bytes);
 /* Setup sent later (a texture patch): repaid like the setup, and not counted
  * as the parameters' rate. */
 void parke_rate_control_add_setup(ParkeRateControl *rc, uint64_t bytes);

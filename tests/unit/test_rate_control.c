@@ -8,8 +8,9 @@
  * is repaid over a file's duration (a clip dearer or cheaper than the table
  * still ends within 5 % of the target) or, live, over the horizon, after
  * which the parameters get the whole target; a setup over the budget leaves
- * half the target to the parameters (min_share); no_skip keeps to levels
- * that code every frame.
+ * half the target to the parameters (min_share), and the texture and the
+ * patch are sized to the setup's room; no_skip keeps to levels that code
+ * every frame.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -294,6 +295,41 @@ static void test_frame_flags(void **state)
     parke_rate_control_free(&rc);
 }
 
+/* The setup sized to its room, (1 - min_share) * B * T / 8 = 3750 bytes for
+ * 1000 bit/s over 60 s: the texture shrinks to leave the patch its bytes,
+ * not under 1 KB, and stays when even 1 KB cannot fit; the patch takes
+ * what the coded setup has left. */
+static void test_setup_sizing(void **state)
+{
+    (void)state;
+    const struct { double duration; int texture; } cases[] = {
+        { 60, 3750 - (3700 - 2048) - 500 },    /* over: shrinks to fit */
+        { 120, 2048 },                          /* fits */
+        { 50, 1024 },                           /* over: not under 1 KB */
+        { 3, 2048 },                            /* out of reach: stays */
+    };
+    for (size_t i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        ParkeRateSettings s;
+        parke_rate_default_settings(&s);
+        s.duration = cases[i].duration;
+        assert_int_equal(parke_rate_texture_bytes(&s, 2048, 500), cases[i].texture);
+        assert_true(fabs(s.setup_bytes - (3700 - 2048 + cases[i].texture)) < 1e-9);
+    }
+    ParkeRateSettings s;
+    parke_rate_default_settings(&s);
+    s.duration = 60;
+    ParkeRateControl *rc;
+    assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+    const struct { uint64_t setup; int patch; } coded[] = {
+        { 3000, 500 }, { 3400, 350 }, { 3600, 0 }, { 3750 + 1025, 500 },
+    };
+    for (size_t i = 0; i < sizeof(coded) / sizeof(coded[0]); i++) {
+        parke_rate_control_set_setup(rc, coded[i].setup);
+        assert_int_equal(parke_rate_control_patch_bytes(rc, 500), coded[i].patch);
+    }
+    parke_rate_control_free(&rc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -306,6 +342,7 @@ int main(void)
         cmocka_unit_test(test_setup_repaid_file),
         cmocka_unit_test(test_setup_repaid_live),
         cmocka_unit_test(test_setup_over_budget),
+        cmocka_unit_test(test_setup_sizing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
