@@ -235,9 +235,9 @@ static void print_ablation_intro(void)
            "no-filter: no temporal filter on the fitted parameters; no-interp: every frame coded,\n"
            "none interpolated by the decoder, the rate control held to the same target with its\n"
            "levels that skip nothing; no-mouth / no-brows / no-eyes / no-aus: those groups\n"
-           "of action units sent as 0. parke has no texture patches yet, so there is no such\n"
-           "ablation. On the 3 s GRID clips the setup (model and keyframe, about 3.7 KB) is most\n"
-           "of the bytes. Encoder speeds are CPU time but still move with the machine's load:\n"
+           "of action units sent as 0; no-patch: no texture patch of the open mouth (the mouth\n"
+           "interior comes from the mouth-closed keyframe). On the 3 s GRID clips the setup (model,\n"
+           "keyframe and patch, about 4.2 KB) is most of the bytes. Encoder speeds are CPU time but still move with the machine's load:\n"
            "variants that do the same work as parke (no-filter, the AU groups) show the noise.\n"
            "Full data: [results/ablation.csv](results/ablation.csv).\n\n");
 }
