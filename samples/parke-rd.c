@@ -366,7 +366,9 @@ static int probe_clip(const Options *o, const char *path, ClipRun *cr)
         cr->clip.max_frames = cr->clip.max_frames && cr->clip.max_frames < n ? cr->clip.max_frames : (n > 0 ? n : 1);
     }
     cr->total = info->frames > 0 ? info->frames : 0;
-    if (cr->clip.max_frames && (!cr->total || cr->clip.max_frames < cr->total))
+    /* a limit caps a known count; an unknown one is counted below, up to the
+     * limit (a 3 s clip under --seconds 60 is 75 frames, not 1500) */
+    if (cr->clip.max_frames && cr->total && cr->clip.max_frames < cr->total)
         cr->total = cr->clip.max_frames;
     find_face(cr, pic);
     if (!cr->total) { /* no count in the file: count (the strip shows the middle frame) */

@@ -41,6 +41,13 @@ rows=$(tail -n +2 "$tmp/out/rd.csv" | wc -l)
 grep -q '^grid_bbaf2n,av1,20000,' "$tmp/out/rd.csv" || fail "no av1 20k row"
 grep -q '^grid_bbaf2n,x264,30000,.*,12,' "$tmp/out/rd.csv" || fail "no x264 30k row of 12 frames"
 grep -q '| grid_bbaf2n | x264 | 30.00 |' "$tmp/out/rd.md" || fail "rd.md has no x264 row"
+# a limit past the clip's end (mpg: no frame count in the file): the clip's
+# 75 frames are counted (they were taken as 500: the setup repaid over 20 s,
+# the contact sheet's rows past the end, so no sheet)
+"$rd" "$clip" --frames 500 --rates 1000 --codecs parke --sheet-rows 2 -o "$tmp/long" --quiet 2>"$tmp/err" ||
+    fail "--frames 500 on a 75-frame clip: exit $? ($(cat "$tmp/err"))"
+[ -s "$tmp/long/grid_bbaf2n-sheet.png" ] ||
+    fail "--frames 500 on a 75-frame clip: no contact sheet ($(cat "$tmp/err"))"
 # x264's second pass refuses a target under its estimated minimum: the row is
 # there, not reached, with the rate it reached and why
 "$rd" "$clip" --frames 12 --rates 2k --codecs x264 --best -o "$tmp/best" --quiet 2>"$tmp/err" ||
