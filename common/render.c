@@ -84,8 +84,7 @@ void parke_renderer_free(ParkeRenderer **r)
     *r = NULL;
 }
 
-/* Copy a plane with one replicated column and row (ParkeTexPlane). */
-static int tex_copy(ParkeTexPlane *t, const uint8_t *src, ptrdiff_t stride, int w, int h)
+int parke_tex_plane_copy(ParkeTexPlane *t, const uint8_t *src, ptrdiff_t stride, int w, int h)
 {
     t->w = w;
     t->h = h;
@@ -163,7 +162,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
         goto fail;
     for (int p = 0; p < 3; p++) {
         int w = p ? r->cw : r->w, h = p ? r->ch : r->h;
-        if ((err = tex_copy(&r->tex[p], keyframe->data[p], keyframe->stride[p], w, h)) < 0)
+        if ((err = parke_tex_plane_copy(&r->tex[p], keyframe->data[p], keyframe->stride[p], w, h)) < 0)
             goto fail;
     }
     parke_deform(model, au_q12, nau, r->def);

@@ -27,6 +27,10 @@ typedef struct ParkeTexPlane {
     int w, h;
 } ParkeTexPlane;
 
+/* A copy of a w x h plane with one replicated column and row, for the
+ * bilinear taps at the edge (the keyframe's planes, a patch's). */
+int parke_tex_plane_copy(ParkeTexPlane *t, const uint8_t *src, ptrdiff_t stride, int w, int h);
+
 /* Bilinear sample at (u, v), Q16 texels of this plane (texel i has its
  * centre at i + 0.5): weights in 1/16 steps (docs/renderer.md §6). */
 static inline uint8_t parke_sample_bilinear(const ParkeTexPlane *t, int64_t u, int64_t v)

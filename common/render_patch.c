@@ -75,23 +75,6 @@ static int64_t mouth_distance(const ParkeRenderer *r, const int32_t *a, const in
     return d;
 }
 
-/* Copy a plane with one replicated column and row (ParkeTexPlane). */
-static int ptex_copy(ParkeTexPlane *t, const uint8_t *src, ptrdiff_t stride, int w, int h)
-{
-    t->w = w;
-    t->h = h;
-    t->stride = w + 1;
-    t->data = malloc((size_t)(w + 1) * (h + 1));
-    if (!t->data)
-        return PARKE_ERR(ENOMEM);
-    for (int y = 0; y <= h; y++) {
-        uint8_t *d = t->data + y * t->stride;
-        memcpy(d, src + (y < h ? y : h - 1) * stride, (size_t)w);
-        d[w] = d[w - 1];
-    }
-    return 0;
-}
-
 /* A mouth triangle takes the patch when the patch saw its front and all its
  * corners lie inside the patch rectangle. */
 static void select_triangles(ParkeRenderer *r, const ParkeScreenVertex *pv)
@@ -129,7 +112,7 @@ int parke_renderer_set_patch(ParkeRenderer *r, const ParkePicture *patch, int px
     ParkeScreenVertex *pv = malloc(m->nverts * sizeof(*pv));
     int err = r->patch_tri && r->ppos && pv ? 0 : PARKE_ERR(ENOMEM);
     for (int p = 0; p < 3 && err >= 0; p++)
-        err = ptex_copy(&r->ptex[p], patch->data[p], patch->stride[p],
+        err = parke_tex_plane_copy(&r->ptex[p], patch->data[p], patch->stride[p],
                         p ? (patch->w + 1) / 2 : patch->w, p ? (patch->h + 1) / 2 : patch->h);
     if (err >= 0) {
         parke_deform(m, au_q12, nau, r->def);
