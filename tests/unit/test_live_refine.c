@@ -19,6 +19,7 @@
 #include "refine_abs.h"
 #include "render.h"
 #include "testface.h"
+#include "testface_fit.h"
 
 typedef struct Scene {
     const ParkeModel *m;
@@ -36,14 +37,7 @@ static void make_scene(Scene *s)
     memset(s, 0, sizeof(*s));
     s->m = parke_model_builtin();
     assert_non_null(s->m);
-    assert_int_equal(parke_testface_draw(s->m, 320, 240, NULL, &s->key, s->lm), 0);
-    ParkeFitSettings fs;
-    parke_fit_default_settings(&fs);
-    fs.fit_su = 0;
-    ParkeFitResult fit;
-    assert_int_equal(parke_fit_landmarks(s->m, s->lm, &fs, &fit), 0);
-    s->nau = parke_model_num_aus(s->m);
-    assert_int_equal(parke_fit_to_fixed(s->m, &fit, &s->pose, s->au, s->nau), 0);
+    testface_keyframe(s->m, 320, 240, &s->key, s->lm, &s->pose, s->au, &s->nau);
     ParkeRenderer *r;
     assert_int_equal(parke_renderer_create(NULL, &r), 0);
     assert_int_equal(parke_renderer_set_keyframe(r, s->m, &s->key, &s->pose, s->au, s->nau, 0), 0);

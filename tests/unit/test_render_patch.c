@@ -21,6 +21,7 @@
 #include "render.h"
 #include "render_region.h"
 #include "testface.h"
+#include "testface_fit.h"
 
 #define W 256
 #define H 192
@@ -71,14 +72,7 @@ static void make_scene(Scene *s)
     s->m = parke_model_builtin();
     assert_non_null(s->m);
     float lm[68][2];
-    assert_int_equal(parke_testface_draw(s->m, W, H, NULL, &s->key, lm), 0);
-    ParkeFitSettings fs;
-    parke_fit_default_settings(&fs);
-    fs.fit_su = 0;
-    ParkeFitResult fit;
-    assert_int_equal(parke_fit_landmarks(s->m, lm, &fs, &fit), 0);
-    s->nau = parke_model_num_aus(s->m);
-    assert_int_equal(parke_fit_to_fixed(s->m, &fit, &s->pose, s->au, s->nau), 0);
+    testface_keyframe(s->m, W, H, &s->key, lm, &s->pose, s->au, &s->nau);
     s->au25 = parke_model_find_unit(s->m, "AU25");
     s->au26 = parke_model_find_unit(s->m, "AU26");
     assert_true(s->au25 >= 0 && s->au26 >= 0);

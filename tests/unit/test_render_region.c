@@ -19,6 +19,7 @@
 #include "render_region.h"
 #include "test_rng.h"
 #include "testface.h"
+#include "testface_fit.h"
 
 #define W 320
 #define H 240
@@ -38,14 +39,7 @@ static void make_scene(Scene *s)
     s->m = parke_model_builtin();
     assert_non_null(s->m);
     float lm[68][2];
-    assert_int_equal(parke_testface_draw(s->m, W, H, NULL, &s->key, lm), 0);
-    ParkeFitSettings fs;
-    parke_fit_default_settings(&fs);
-    fs.fit_su = 0;
-    ParkeFitResult fit;
-    assert_int_equal(parke_fit_landmarks(s->m, lm, &fs, &fit), 0);
-    s->nau = parke_model_num_aus(s->m);
-    assert_int_equal(parke_fit_to_fixed(s->m, &fit, &s->pose, s->au, s->nau), 0);
+    testface_keyframe(s->m, W, H, &s->key, lm, &s->pose, s->au, &s->nau);
     ParkeRenderSettings rs;
     parke_render_default_settings(&rs);
     rs.draw_warp = 0;

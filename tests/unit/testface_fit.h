@@ -1,20 +1,23 @@
-/* The keyframe of the stream tests: the 128x96 test face and its fit. */
+/* The test face as a keyframe: drawn at w x h, its landmarks fitted (no
+ * shape units) and turned into the renderer's fixed-point pose and AUs.
+ * For the unit tests that render the test face (cmocka asserts inside). */
 #ifndef PARKE_TESTFACE_FIT_H
 #define PARKE_TESTFACE_FIT_H
 
-#include "photo_fit.h"
+#include "fit.h"
 #include "testface.h"
 
-static inline const ParkeModel *testface_fit(ParkePicture *photo, ParkePhotoFit *pf)
+static inline void testface_keyframe(const ParkeModel *m, int w, int h, ParkePicture *key,
+                                     float lm[68][2], ParkePose *pose, int32_t *au, int *nau)
 {
-    const ParkeModel *generic = parke_model_builtin();
-    assert_non_null(generic);
-    float lm[PARKE_NUM_LANDMARKS][2];
-    char err[256];
-    assert_int_equal(parke_testface_draw(generic, 128, 96, NULL, photo, lm), 0);
-    assert_int_equal(parke_photo_fit(generic, photo->w, photo->h, lm, PARKE_FIT_INTERP_SPRING, pf,
-                                     err, sizeof(err)), 0);
-    return generic;
+    assert_int_equal(parke_testface_draw(m, w, h, NULL, key, lm), 0);
+    ParkeFitSettings fs;
+    parke_fit_default_settings(&fs);
+    fs.fit_su = 0;
+    ParkeFitResult fit;
+    assert_int_equal(parke_fit_landmarks(m, lm, &fs, &fit), 0);
+    *nau = parke_model_num_aus(m);
+    assert_int_equal(parke_fit_to_fixed(m, &fit, pose, au, *nau), 0);
 }
 
 #endif
