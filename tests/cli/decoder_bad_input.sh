@@ -58,6 +58,19 @@ done
 grep -q 'CRC mismatch' <(timeout 10 "$dec" "$crashers/crc_mismatch.data.parke" 2>&1) ||
     fail "a CRC mismatch is not named"
 
+# A refused texture patch (mouth_patch.parke damaged) harms no frame: every
+# frame decodes, from the keyframe alone.
+n_ref=$(grep -c '^frame' "$vectors/mouth_patch.md5")
+for f in patch_odd_x.data patch_narrow.limit patch_codec.unsupported patch_flags.unsupported \
+         patch_garbage.data; do
+    run 0 "$crashers/$f.parke"
+    grep -q 'offset [0-9]*: packet seq [0-9]* (texture_patch.*refused' "$tmp/err" ||
+        fail "$f: the refused patch is not reported with its packet"
+    run 1 "$crashers/$f.parke" --strict
+    n=$(timeout 60 "$dec" "$crashers/$f.parke" --md5 2>/dev/null | grep -c '^frame')
+    [ "$n" = "$n_ref" ] || fail "$f: $n frames, the clean stream has $n_ref"
+done
+
 # The damaged stream still has one frame per frame number (concealment).
 n_ref=$(grep -c '^frame' "$vectors/face_lost.md5")
 n=$(timeout 60 "$dec" "$crashers/crc_mismatch.data.parke" --md5 2>/dev/null | grep -c '^frame')

@@ -12,6 +12,7 @@ import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SRC = os.path.join(HERE, "..", "conformance", "face_lost.parke")
+PATCH_SRC = os.path.join(HERE, "..", "conformance", "mouth_patch.parke")
 
 
 def packets(data):
@@ -103,6 +104,56 @@ def main():
     if h[2] & 1:
         h[15:17] = struct.pack(">H", 65535)
     write("message_too_large.limit.parke", build(p))
+
+    _patch_crashers()
+
+
+def _patch_fields(patch, num_aus):
+    """Bit offset of patch_x in a texture_patch payload: after 6 + num_aus
+    se(v) parameters (docs/bitstream.md 1.3, 5.10)."""
+    pos = 0
+    bit = lambda i: (patch[i >> 3] >> (7 - (i & 7))) & 1
+    for _ in range(6 + num_aus):
+        lz = 0
+        while not bit(pos + lz):
+            lz += 1
+        pos += 2 * lz + 1
+    return pos
+
+
+def _set_bits(buf, pos, n, value):
+    for i in range(n):
+        b = (value >> (n - 1 - i)) & 1
+        byte, sh = (pos + i) >> 3, 7 - ((pos + i) & 7)
+        buf[byte] = (buf[byte] & ~(1 << sh)) | (b << sh)
+
+
+def _patch_crashers():
+    """Damaged texture patches (type 8) of the mouth_patch vector: each is
+    refused with the error named, and the frames still decode."""
+    src = open(PATCH_SRC, "rb").read()
+    P = lambda: packets(src)
+    sh = first(P(), 1)[1]
+    num_aus = sh[12 + 1 + sh[12] + 4]
+    x = _patch_fields(first(P(), 8)[1], num_aus)
+
+    p = P(); pt = first(p, 8)[1]
+    _set_bits(pt, x, 16, 1)                   # patch_x odd
+    write("patch_odd_x.data.parke", build(p))
+    p = P(); pt = first(p, 8)[1]
+    _set_bits(pt, x + 32, 16, 8)              # patch_w below 16
+    write("patch_narrow.limit.parke", build(p))
+    p = P(); pt = first(p, 8)[1]
+    _set_bits(pt, x + 64, 8, 9)               # codec_id 9
+    write("patch_codec.unsupported.parke", build(p))
+    p = P(); pt = first(p, 8)[1]
+    _set_bits(pt, x + 72, 8, 1)               # a reserved patch flag
+    write("patch_flags.unsupported.parke", build(p))
+    p = P(); pt = first(p, 8)[1]
+    start = (x + 80 + 7) // 8 + 4             # past the AV1 sequence header's start
+    for i in range(start, len(pt)):
+        pt[i] = (i * 151 + 3) & 0xFF
+    write("patch_garbage.data.parke", build(p))
 
 
 def _length_past(src):

@@ -6,7 +6,9 @@
  * also after a setup repetition (which drops the patch at the receiver and
  * makes the writer send it again); the patch changes the open-mouth frames
  * and not the closed ones; a decoder that lost the patch still decodes every
- * frame; the patch is counted in the setup bytes; bad rectangles are refused.
+ * frame; a patch that arrives before the keyframe is ignored, a damaged one
+ * is refused and leaves the decoder as if it had been lost; the patch is
+ * counted in the setup bytes; bad rectangles are refused.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -23,6 +25,7 @@
 #include "packet.h"
 #include "parke/decoder.h"
 #include "stream_writer.h"
+#include "syntax.h"
 
 #define NFRAMES 24
 #define REPEAT 12
@@ -154,6 +157,74 @@ static void test_lost_patch(void **state)
     free_face(&f);
 }
 
+/* Packet `at` sent first (before the sequence header) or with its coded
+ * picture damaged (CRC made right): either way frames decode as without it. */
+static void decode_altered(const Capture *c, int at, int damage, Decoded *d)
+{
+    ParkeDecoder *dec;
+    assert_int_equal(parke_decoder_open(&dec, NULL), 0);
+    memset(d, 0, sizeof(*d));
+    uint8_t bad[1200];
+    ParkePacketHeader h;
+    const uint8_t *payload;
+    assert_true(parke_packet_parse(c->packet[at], c->size[at], &h, &payload) > 0);
+    memcpy(bad, payload, h.payload_length);
+    /* the coded picture cut to its first 4 bytes: no AV1 decoder takes it
+     * (damage further in, libaom still returns a picture) */
+    ParkePacketHeader sh_h;
+    const uint8_t *sh_payload;
+    assert_true(parke_packet_parse(c->packet[0], c->size[0], &sh_h, &sh_payload) > 0);
+    ParkeSequenceHeader sh;
+    ParkeBitReader br;
+    parke_br_init(&br, sh_payload, sh_h.payload_length);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &sh), 0);
+    ParkeMsgTexturePatch t;
+    parke_br_init(&br, payload, h.payload_length);
+    assert_int_equal(parke_msg_texture_patch_parse(&br, &t, &sh), 0);
+    h.payload_length = (uint16_t)(t.data - payload + 4);
+    uint8_t pkt[1200];
+    int n = parke_packet_write(pkt, sizeof(pkt), &h, bad);
+    assert_true(n > 0);
+    if (!damage)
+        assert_int_equal(parke_decoder_send_packet(dec, c->packet[at], c->size[at]), 0);
+    for (int i = 0; i < c->npackets; i++) {
+        if (i == at && !damage)
+            continue;
+        if (i == at)
+            assert_int_equal(parke_decoder_send_packet(dec, pkt, (size_t)n), PARKE_ERR_DATA);
+        else
+            assert_int_equal(parke_decoder_send_packet(dec, c->packet[i], c->size[i]), 0);
+        receive_all(dec, d);
+    }
+    assert_int_equal(parke_decoder_drain(dec), 0);
+    receive_all(dec, d);
+    parke_decoder_close(&dec);
+}
+
+static void test_patch_before_keyframe_or_damaged(void **state)
+{
+    (void)state;
+    Face f;
+    make_face(&f);
+    Capture with = { 0 }, without = { 0 };
+    ParkeStreamStats sw, so;
+    encode(&f, &with, 1, &sw);
+    encode(&f, &without, 0, &so);
+    int at = patch_packet(&with, 0);
+    assert_true(at > 0);
+    for (int damage = 0; damage < 2; damage++) {
+        Decoded d;
+        decode_altered(&with, at, damage, &d);
+        assert_int_equal(d.n, NFRAMES);
+        for (int i = 0; i < NFRAMES; i++)
+            assert_memory_equal(d.md5[i], i < REPEAT ? without.recon[i].md5 : with.recon[i].md5,
+                                16);
+    }
+    free_capture(&with);
+    free_capture(&without);
+    free_face(&f);
+}
+
 static void test_bad_rectangles(void **state)
 {
     (void)state;
@@ -185,6 +256,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_decoder_agrees),
         cmocka_unit_test(test_lost_patch),
+        cmocka_unit_test(test_patch_before_keyframe_or_damaged),
         cmocka_unit_test(test_bad_rectangles),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
