@@ -69,8 +69,9 @@ static inline int64_t parke_edge_step(ParkeRasterEdge *e)
 
 /* The rows of t with nl lower and nr upper bounds in the locals e (which the
  * span function's stores cannot alias, so they stay in registers). */
-static inline void parke_raster_rows(const ParkeRasterTri *t, ParkeRasterEdge *e, const int nl,
-                                     const int nr, ParkeSpanFn fn, void *ctx)
+static inline __attribute__((always_inline)) void
+parke_raster_rows(const ParkeRasterTri *t, ParkeRasterEdge *e, const int nl, const int nr,
+                  ParkeSpanFn fn, void *ctx)
 {
     for (int row = t->row0; row < t->row1; row++) {
         int64_t xs = t->cx0, xe = t->cx1;
@@ -88,8 +89,11 @@ static inline void parke_raster_rows(const ParkeRasterTri *t, ParkeRasterEdge *e
 }
 
 /* parke_raster_scan for a hot caller: with fn a constant the compiler
- * inlines the span function into the row loop (t itself is not advanced). */
-static inline void parke_raster_scan_inline(const ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
+ * inlines the span function into the row loop (t itself is not advanced).
+ * always_inline: without it GCC -O2 emits one shared copy that calls fn
+ * through the pointer on every row. */
+static inline __attribute__((always_inline)) void
+parke_raster_scan_inline(const ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
 {
     ParkeRasterEdge e[3];
     int nl = t->nleft, nr = t->nedges - t->nleft;
