@@ -40,6 +40,7 @@ set(PARKE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(DAV1D REQUIRED IMPORTED_TARGET dav1d)
 pkg_check_modules(XML2 REQUIRED IMPORTED_TARGET libxml-2.0)
 pkg_check_modules(V4L2 IMPORTED_TARGET libv4l2)
 pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)

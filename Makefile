@@ -7,7 +7,7 @@ CMAKE_FLAGS ?=
 
 # Debian packages the build, the tests and the demo need.
 PKGS = cmake make gcc clang pkg-config ffmpeg \
-       libavcodec-dev libavformat-dev libswscale-dev libavutil-dev \
+       libavcodec-dev libavformat-dev libswscale-dev libavutil-dev libdav1d-dev \
        libpng-dev libxml2-dev libcmocka-dev libv4l-dev libcairo2-dev \
        libdlib-data opencv-data libsdl2-dev
 

@@ -1,1 +1,1 @@
-parke_folder(decoder LIBS parke_protocol parke_common PkgConfig::AV PkgConfig::PNG)
+parke_folder(decoder LIBS parke_protocol parke_common PkgConfig::DAV1D PkgConfig::PNG)

@@ -1,5 +1,6 @@
 /*
- * Keyframe texture coding through libavcodec.  The texture must decode
+ * Keyframe texture coding (the encoder through libavcodec, the decoder with
+ * libdav1d and libpng directly).  The texture must decode
  * exactly the same everywhere, so only codecs whose decoding is exact by
  * their own standard are allowed: AV1 (the default, lossy) and PNG (lossless).
  *
@@ -21,9 +22,6 @@
  * that both headers can be included together. */
 
 #define PARKE_TEXTURE_MAX_BYTES (4 << 20)
-
-/* Route libav* log messages to a silent callback (once per process). */
-void parke_av_quiet(void);
 
 /* Decode a keyframe texture that must be w x h; out is allocated here. */
 int parke_texture_decode(int codec, const uint8_t *data, size_t size, int w, int h,

@@ -1,56 +1,20 @@
+/*
+ * Keyframe texture decoding with libdav1d (AV1) and libpng (PNG) directly.
+ * Through libavcodec the decoder pulled in about 90 shared libraries, whose
+ * loading and relocation cost parke-dec about 45 ms of CPU at every start
+ * (docs/renderer.md §12), more than a second's worth of frames' drawing on a
+ * short clip; AV1 and PNG decode exactly by their standards, so the bytes are
+ * those libavcodec gave (it used libdav1d too).
+ */
+#include <png.h>
+#include <setjmp.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-#include <libavcodec/avcodec.h>
-#include <libavutil/pixdesc.h>
+#include <dav1d/dav1d.h>
 
 #include "texture.h"
-
-static const AVCodec *find_decoder(int codec)
-{
-    if (codec == PARKE_TEXTURE_PNG)
-        return avcodec_find_decoder(AV_CODEC_ID_PNG);
-    /* dav1d first: it is the fastest; libaom and the native decoder agree with
-     * it bit for bit, as AV1 decoding is exact */
-    const AVCodec *c = avcodec_find_decoder_by_name("libdav1d");
-    return c ? c : avcodec_find_decoder(AV_CODEC_ID_AV1);
-}
-
-/* Run one packet through a fresh decoder and keep the single picture. */
-static int decode_one(const AVCodec *codec, const uint8_t *data, size_t size, int64_t max_pixels,
-                      AVFrame *frame, char *err, size_t errlen)
-{
-    AVCodecContext *ctx = avcodec_alloc_context3(codec);
-    AVPacket *pkt = av_packet_alloc();
-    int ret = PARKE_ERR(ENOMEM);
-    if (!ctx || !pkt)
-        goto end;
-    ctx->thread_count = 1;
-    /* the picture may only be as large as the texture we expect: a hostile
-     * payload must not make the codec allocate for a larger one */
-    ctx->max_pixels = max_pixels;
-    if (avcodec_open2(ctx, codec, NULL) < 0) {
-        snprintf(err, errlen, "cannot open the %s decoder", codec->name);
-        ret = PARKE_ERR_UNSUPPORTED;
-        goto end;
-    }
-    if (av_new_packet(pkt, (int)size) < 0)
-        goto end;
-    memcpy(pkt->data, data, size);
-    ret = avcodec_send_packet(ctx, pkt);
-    if (ret >= 0)
-        ret = avcodec_send_packet(ctx, NULL);
-    if (ret >= 0)
-        ret = avcodec_receive_frame(ctx, frame);
-    if (ret < 0) {
-        snprintf(err, errlen, "%s cannot decode the texture", codec->name);
-        ret = PARKE_ERR_DATA;
-    }
-end:
-    av_packet_free(&pkt);
-    avcodec_free_context(&ctx);
-    return ret;
-}
 
 static void copy_plane(uint8_t *dst, ptrdiff_t ds, const uint8_t *src, ptrdiff_t ss, int w, int h)
 {
@@ -58,35 +22,170 @@ static void copy_plane(uint8_t *dst, ptrdiff_t ds, const uint8_t *src, ptrdiff_t
         memcpy(dst + y * ds, src + y * ss, w);
 }
 
-static int unpack(const AVFrame *f, int codec, int w, int h, ParkePicture *out, char *err, size_t errlen)
+static int check_size(int pw, int ph, int w, int h, char *err, size_t errlen)
 {
-    int cw = (w + 1) / 2, ch = (h + 1) / 2;
-    int want_h = codec == PARKE_TEXTURE_PNG ? h + 2 * ch : h;
-    int want_fmt = codec == PARKE_TEXTURE_PNG ? AV_PIX_FMT_GRAY8 : AV_PIX_FMT_YUV420P;
-    if (f->width != w || f->height != want_h) {
-        snprintf(err, errlen, "texture is %dx%d, the header says %dx%d", f->width, f->height, w, want_h);
-        return PARKE_ERR_DATA;
+    if (pw == w && ph == h)
+        return 0;
+    snprintf(err, errlen, "texture is %dx%d, the header says %dx%d", pw, ph, w, h);
+    return PARKE_ERR_DATA;
+}
+
+/* The first picture of data; returns 0 with pic set, or a negative DAV1D_ERR. */
+static int dav1d_first_picture(Dav1dContext *c, const uint8_t *data, size_t size, Dav1dPicture *pic)
+{
+    Dav1dData in;
+    uint8_t *buf = dav1d_data_create(&in, size);
+    if (!buf)
+        return DAV1D_ERR(ENOMEM);
+    memcpy(buf, data, size);
+    int ret;
+    do {
+        ret = dav1d_send_data(c, &in);
+        if (ret < 0 && ret != DAV1D_ERR(EAGAIN))
+            break;
+        ret = dav1d_get_picture(c, pic);
+        if (ret != DAV1D_ERR(EAGAIN))
+            break;
+    } while (in.sz > 0);
+    /* everything sent: what the decoder still holds (one frame delay) */
+    while (ret == DAV1D_ERR(EAGAIN) && in.sz == 0) {
+        ret = dav1d_get_picture(c, pic);
+        if (ret == DAV1D_ERR(EAGAIN))
+            break;
     }
-    if (f->format != want_fmt && !(codec == PARKE_TEXTURE_AV1 && f->format == AV_PIX_FMT_YUVJ420P)) {
-        snprintf(err, errlen, "texture pixel format %s is not allowed",
-                 av_get_pix_fmt_name(f->format) ? av_get_pix_fmt_name(f->format) : "?");
+    dav1d_data_unref(&in);
+    return ret == DAV1D_ERR(EAGAIN) ? DAV1D_ERR(EINVAL) : ret;
+}
+
+static int decode_av1(const uint8_t *data, size_t size, int w, int h, ParkePicture *out, char *err,
+                      size_t errlen)
+{
+    Dav1dSettings s;
+    dav1d_default_settings(&s);
+    s.n_threads = 1;
+    s.max_frame_delay = 1;
+    s.all_layers = 0;               /* as libavcodec's libdav1d wrapper */
+    s.logger.callback = NULL;       /* the library never prints */
+    /* a hostile payload must not make the codec allocate for a larger picture */
+    s.frame_size_limit = (unsigned)((w + 128) * (h + 128));
+    Dav1dContext *c = NULL;
+    if (dav1d_open(&c, &s) < 0) {
+        snprintf(err, errlen, "cannot open the dav1d decoder");
         return PARKE_ERR_UNSUPPORTED;
     }
-    int ret = parke_picture_alloc(out, w, h);
+    Dav1dPicture pic;
+    memset(&pic, 0, sizeof(pic));
+    int ret = dav1d_first_picture(c, data, size, &pic);
+    if (ret == DAV1D_ERR(ENOMEM)) {
+        ret = PARKE_ERR(ENOMEM);
+    } else if (ret < 0) {
+        snprintf(err, errlen, "dav1d cannot decode the texture");
+        ret = PARKE_ERR_DATA;
+    } else if ((ret = check_size(pic.p.w, pic.p.h, w, h, err, errlen)) == 0) {
+        if (pic.p.layout != DAV1D_PIXEL_LAYOUT_I420 || pic.p.bpc != 8) {
+            snprintf(err, errlen, "texture is not 8-bit 4:2:0");
+            ret = PARKE_ERR_UNSUPPORTED;
+        } else if ((ret = parke_picture_alloc(out, w, h)) == 0) {
+            int cw = (w + 1) / 2, ch = (h + 1) / 2;
+            copy_plane(out->data[0], out->stride[0], pic.data[0], pic.stride[0], w, h);
+            copy_plane(out->data[1], out->stride[1], pic.data[1], pic.stride[1], cw, ch);
+            copy_plane(out->data[2], out->stride[2], pic.data[2], pic.stride[1], cw, ch);
+        }
+    }
+    dav1d_picture_unref(&pic);
+    dav1d_close(&c);
+    return ret;
+}
+
+typedef struct PngSrc {
+    const uint8_t *data;
+    size_t size, pos;
+} PngSrc;
+
+static void png_read_mem(png_structp png, png_bytep dst, size_t n)
+{
+    PngSrc *s = png_get_io_ptr(png);
+    if (n > s->size - s->pos)
+        png_error(png, "truncated");
+    memcpy(dst, s->data + s->pos, n);
+    s->pos += n;
+}
+
+static void png_quiet(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    (void)msg;
+}
+
+static void png_fail(png_structp png, png_const_charp msg)
+{
+    (void)msg;
+    png_longjmp(png, 1);
+}
+
+/* One 8-bit grey image of w x (h + 2 ch) (texture.h) into rows, that many
+ * rows of w bytes (ptrs: one pointer per row). */
+static int decode_png_rows(png_structp png, png_infop info, int w, int h, uint8_t *rows,
+                           png_bytep *ptrs, char *err, size_t errlen)
+{
+    png_uint_32 pw, ph;
+    int depth, type, interlace;
+    png_read_info(png, info);
+    png_get_IHDR(png, info, &pw, &ph, &depth, &type, &interlace, NULL, NULL);
+    int want_h = h + 2 * ((h + 1) / 2);
+    int ret = check_size((int)pw, (int)ph, w, want_h, err, errlen);
     if (ret < 0)
         return ret;
-    if (codec == PARKE_TEXTURE_PNG) {
-        const uint8_t *s = f->data[0];
-        ptrdiff_t ls = f->linesize[0];
-        copy_plane(out->data[0], out->stride[0], s, ls, w, h);
-        copy_plane(out->data[1], out->stride[1], s + h * ls, ls, cw, ch);
-        copy_plane(out->data[2], out->stride[2], s + (h + ch) * ls, ls, cw, ch);
-    } else {
-        copy_plane(out->data[0], out->stride[0], f->data[0], f->linesize[0], w, h);
-        copy_plane(out->data[1], out->stride[1], f->data[1], f->linesize[1], cw, ch);
-        copy_plane(out->data[2], out->stride[2], f->data[2], f->linesize[2], cw, ch);
+    /* what libavcodec decoded as 8-bit grey (others were refused): no
+     * palette, no transparency, no 16-bit or packed samples */
+    if (type != PNG_COLOR_TYPE_GRAY || depth != 8 || png_get_valid(png, info, PNG_INFO_tRNS)) {
+        snprintf(err, errlen, "texture PNG is not 8-bit grey");
+        return PARKE_ERR_UNSUPPORTED;
     }
+    png_set_interlace_handling(png);
+    png_read_update_info(png, info);
+    for (int y = 0; y < want_h; y++)
+        ptrs[y] = rows + (size_t)y * w;
+    png_read_image(png, ptrs);
     return 0;
+}
+
+static int decode_png(const uint8_t *data, size_t size, int w, int h, ParkePicture *out, char *err,
+                      size_t errlen)
+{
+    int cw = (w + 1) / 2, ch = (h + 1) / 2, want_h = h + 2 * ch;
+    uint8_t *rows = malloc((size_t)w * want_h);
+    png_bytep *ptrs = malloc((size_t)want_h * sizeof(*ptrs));
+    if (!rows || !ptrs) {
+        free(rows);
+        free(ptrs);
+        return PARKE_ERR(ENOMEM);
+    }
+    png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, NULL, png_fail, png_quiet);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    PngSrc src = { data, size, 0 };
+    /* volatile: changed between setjmp and a longjmp back to it */
+    volatile int ret = PARKE_ERR(ENOMEM);
+    if (png && info) {
+        if (setjmp(png_jmpbuf(png))) {
+            snprintf(err, errlen, "png cannot decode the texture");
+            ret = PARKE_ERR_DATA;
+        } else {
+            /* libavcodec did not check the chunk CRCs either */
+            png_set_crc_action(png, PNG_CRC_QUIET_USE, PNG_CRC_QUIET_USE);
+            png_set_read_fn(png, &src, png_read_mem);
+            ret = decode_png_rows(png, info, w, h, rows, ptrs, err, errlen);
+        }
+    }
+    png_destroy_read_struct(png ? &png : NULL, info ? &info : NULL, NULL);
+    if (ret == 0 && (ret = parke_picture_alloc(out, w, h)) == 0) {
+        copy_plane(out->data[0], out->stride[0], rows, w, w, h);
+        copy_plane(out->data[1], out->stride[1], rows + (size_t)h * w, w, cw, ch);
+        copy_plane(out->data[2], out->stride[2], rows + (size_t)(h + ch) * w, w, cw, ch);
+    }
+    free(rows);
+    free(ptrs);
+    return ret;
 }
 
 int parke_texture_decode(int codec, const uint8_t *data, size_t size, int w, int h,
@@ -101,19 +200,6 @@ int parke_texture_decode(int codec, const uint8_t *data, size_t size, int w, int
         snprintf(err, errlen, "texture of %zu bytes, %dx%d: outside the limits", size, w, h);
         return PARKE_ERR_LIMIT;
     }
-    parke_av_quiet();
-    const AVCodec *codec_impl = find_decoder(codec);
-    if (!codec_impl) {
-        snprintf(err, errlen, "this FFmpeg has no %s decoder", codec == PARKE_TEXTURE_PNG ? "PNG" : "AV1");
-        return PARKE_ERR_UNSUPPORTED;
-    }
-    AVFrame *frame = av_frame_alloc();
-    if (!frame)
-        return PARKE_ERR(ENOMEM);
-    /* PNG packs the chroma planes below the luma: twice the rows at most */
-    int ret = decode_one(codec_impl, data, size, (int64_t)(w + 128) * (2 * h + 128), frame, err, errlen);
-    if (ret >= 0)
-        ret = unpack(frame, codec, w, h, out, err, errlen);
-    av_frame_free(&frame);
-    return ret;
+    return codec == PARKE_TEXTURE_PNG ? decode_png(data, size, w, h, out, err, errlen)
+                                      : decode_av1(data, size, w, h, out, err, errlen);
 }

@@ -9,7 +9,7 @@
 #include <libavutil/opt.h>
 
 #include "compare_codec.h"
-#include "texture.h"
+#include "av_quiet.h"
 
 /* One keyframe for the whole clip, as in a call (keyframes on request only). */
 #define GOP_FRAMES 100000

@@ -14,7 +14,7 @@
 
 #include "camera.h"
 #include "media.h"
-#include "texture.h"
+#include "av_quiet.h"
 
 #define MAX_SIDE 16384
 #define MAX_PIXELS (64 << 20)

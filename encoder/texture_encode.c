@@ -6,6 +6,7 @@
 #include <libavcodec/avcodec.h>
 #include <libavutil/opt.h>
 
+#include "av_quiet.h"
 #include "texture_encode.h"
 
 void parke_texture_default_settings(ParkeTextureSettings *s)

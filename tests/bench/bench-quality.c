@@ -39,7 +39,7 @@
 #include "metrics.h"
 #include "picture_io.h"
 #include "render.h"
-#include "texture.h"
+#include "av_quiet.h"
 #include "texture_encode.h"
 
 #define NTEX 5

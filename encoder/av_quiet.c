@@ -8,7 +8,7 @@
 
 #include <libavutil/log.h>
 
-#include "texture.h"
+#include "av_quiet.h"
 
 static void silent(void *avcl, int level, const char *fmt, va_list vl)
 {
