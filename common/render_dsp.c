@@ -106,7 +106,14 @@ int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1)
         return 0;
     const ParkeTexPlane *t = c->tex[0];
     int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
-    return u[0] >= 32768 && u[1] <= hu && v[0] >= 32768 && v[1] <= hv;
+    if (u[0] < 32768 || u[1] > hu || v[0] < 32768 || v[1] > hv)
+        return 0;
+    if (c->all_seen)
+        return 1;
+    /* the depth-map test steps the keyframe depth in 32 bits */
+    int64_t k[2];
+    plane_range(&c->zk, x0, y0, x1, y1, k);
+    return k[0] >= INT32_MIN && k[1] <= INT32_MAX;
 }
 
 enum { SEEN_NONE, SEEN_ALL, SEEN_TEST };   /* the depth-map test of a triangle */
@@ -151,30 +158,40 @@ static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int6
 }
 
 /*
- * head_span_plain for a triangle whose depth-map test is settled (mode
- * SEEN_NONE or SEEN_ALL), in 32-bit arithmetic.  In a span without clamps
- * the depth is inside [-2^30, 2^30] and s = u - 1/2, r = v - 1/2 inside
- * [0, (w - 1) 2^16] at both ends (w <= 16384), so, the planes being affine,
- * at every pixel; stepping modulo 2^32 then gives exactly those values
- * (the gradients themselves need not fit: only the sums are used).
+ * head_span_plain in 32-bit arithmetic, for a pass without clamps
+ * (c->plain).  In such a span the depth is inside [-2^30, 2^30], s = u - 1/2
+ * and r = v - 1/2 inside [0, (w - 1) 2^16] (w <= 16384), and for SEEN_TEST
+ * the keyframe depth inside int32 (parke_head_box_plain), at both ends and
+ * so, the planes being affine, at every pixel; stepping modulo 2^32 then
+ * gives exactly those values (the gradients themselves need not fit: only
+ * the sums are used).  always_inline: one copy per scan loop.
  */
-static inline void head_span_fast(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u,
-                                  int64_t v, const int nplanes, const int mode)
+static inline __attribute__((always_inline)) void
+head_span_fast(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u, int64_t v,
+               int64_t zk, const int nplanes, const int mode)
 {
     uint32_t zz = (uint32_t)z, gz = (uint32_t)c->z.gx;
     uint32_t s = (uint32_t)(u - 32768), gu = (uint32_t)c->u.gx;
     uint32_t r = (uint32_t)(v - 32768), gv = (uint32_t)c->v.gx;
+    uint32_t k = (uint32_t)zk, gk = (uint32_t)c->zk.gx;
     int32_t *zb = c->zbuf + y * c->zstride;
     uint8_t *d0 = c->dst[0] + y * c->dst_stride;
     uint8_t *d1 = nplanes == 2 ? c->dst[1] + y * c->dst_stride : NULL;
     const uint8_t *p0 = c->tex[0]->data, *p1 = c->tex[1]->data;
-    const ptrdiff_t st = c->tex[0]->stride;
-    for (int x = x0; x < x1; x++, zz += gz, s += gu, r += gv) {
+    const ptrdiff_t st = c->tex[0]->stride, ds = c->dstride;
+    const int32_t *dm = c->dmax + ds + 1;
+    const int tshift = nplanes == 1 ? 16 : 15;
+    const int64_t tol = c->tol;
+    for (int x = x0; x < x1; x++, zz += gz, s += gu, r += gv, k += gk) {
         int32_t zi = (int32_t)zz;
         if (zi >= zb[x])
             continue;
         zb[x] = zi;
-        if (mode == SEEN_ALL) {
+        /* chroma: the depth-map texel is u >> 15, K twice the Q16 depth */
+        if (mode == SEEN_ALL ||
+            (mode == SEEN_TEST &&
+             (int64_t)(int32_t)k * nplanes - tol <=
+                 dm[((r + 32768) >> tshift) * ds + ((s + 32768) >> tshift)])) {
             d0[x] = parke_sample_inside32(p0, st, s, r);
             if (nplanes == 2)
                 d1[x] = parke_sample_inside32(p1, st, s, r);
@@ -193,9 +210,9 @@ static inline void head_span_plain_any(ParkeHeadSpan *c, int y, int x0, int x1, 
                                        int64_t u, int64_t v, int64_t zk, const int nplanes)
 {
     if (!c->seen_possible)
-        head_span_fast(c, y, x0, x1, z, u, v, nplanes, SEEN_NONE);
+        head_span_fast(c, y, x0, x1, z, u, v, 0, nplanes, SEEN_NONE);
     else if (c->all_seen)
-        head_span_fast(c, y, x0, x1, z, u, v, nplanes, SEEN_ALL);
+        head_span_fast(c, y, x0, x1, z, u, v, 0, nplanes, SEEN_ALL);
     else
         head_span_plain(c, y, x0, x1, z, u, v, zk, nplanes, SEEN_TEST);
 }
@@ -259,16 +276,17 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     }
 }
 
-/* Spans of a pass without clamps (c->plain) whose depth-map test is
- * settled: only the planes used are evaluated. */
-static inline void head_span_settled(void *vc, int y, int x0, int x1, const int nplanes,
-                                     const int mode)
+/* Spans of a pass without clamps (c->plain): only the planes its seen mode
+ * uses are evaluated. */
+static inline __attribute__((always_inline)) void
+head_span_settled(void *vc, int y, int x0, int x1, const int nplanes, const int mode)
 {
     ParkeHeadSpan *c = vc;
     int64_t z = parke_plane_at(&c->z, x0, y);
-    int64_t u = mode == SEEN_ALL ? parke_plane_at(&c->u, x0, y) : 0;
-    int64_t v = mode == SEEN_ALL ? parke_plane_at(&c->v, x0, y) : 0;
-    head_span_fast(c, y, x0, x1, z, u, v, nplanes, mode);
+    int64_t u = mode != SEEN_NONE ? parke_plane_at(&c->u, x0, y) : 0;
+    int64_t v = mode != SEEN_NONE ? parke_plane_at(&c->v, x0, y) : 0;
+    int64_t zk = mode == SEEN_TEST ? parke_plane_at(&c->zk, x0, y) : 0;
+    head_span_fast(c, y, x0, x1, z, u, v, zk, nplanes, mode);
 }
 
 /* always_inline: the scan loops call these by a constant pointer */
@@ -280,6 +298,16 @@ static inline __attribute__((always_inline)) void span_luma_all(void *c, int y, 
 static inline __attribute__((always_inline)) void span_luma_none(void *c, int y, int x0, int x1)
 {
     head_span_settled(c, y, x0, x1, 1, SEEN_NONE);
+}
+
+static inline __attribute__((always_inline)) void span_luma_test(void *c, int y, int x0, int x1)
+{
+    head_span_settled(c, y, x0, x1, 1, SEEN_TEST);
+}
+
+static inline __attribute__((always_inline)) void span_chroma_test(void *c, int y, int x0, int x1)
+{
+    head_span_settled(c, y, x0, x1, 2, SEEN_TEST);
 }
 
 static inline __attribute__((always_inline)) void span_chroma_all(void *c, int y, int x0, int x1)
@@ -299,6 +327,8 @@ static void head_luma(ParkeHeadSpan *c, ParkeRasterTri *t)
         parke_raster_scan_inline(t, span_luma_all, c);
     else if (c->plain && !c->seen_possible)
         parke_raster_scan_inline(t, span_luma_none, c);
+    else if (c->plain)
+        parke_raster_scan_inline(t, span_luma_test, c);
     else
         parke_raster_scan_inline(t, head_span_luma, c);
 }
@@ -309,6 +339,8 @@ static void head_chroma(ParkeHeadSpan *c, ParkeRasterTri *t)
         parke_raster_scan_inline(t, span_chroma_all, c);
     else if (c->plain && !c->seen_possible)
         parke_raster_scan_inline(t, span_chroma_none, c);
+    else if (c->plain)
+        parke_raster_scan_inline(t, span_chroma_test, c);
     else
         parke_raster_scan_inline(t, head_span_chroma, c);
 }

@@ -132,7 +132,8 @@ void parke_render_warp_span_c(void *ctx, int y, int x0, int x1);
 void parke_render_warp_span_sse2(void *ctx, int y, int x0, int x1);
 void parke_head_fill_init(ParkeHeadSpan *c);
 /* No pixel of the box [x0, x1] x [y0, y1] (inclusive) needs a clamp in the
- * head kernel (depth, depth-map texel, bilinear taps), so neither does a
+ * head kernel (depth, depth-map texel, bilinear taps; with the depth-map
+ * test not settled, the keyframe depth inside int32 too), so neither does a
  * span inside it; the planes are affine, so the corners decide. */
 int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1);
 
