@@ -82,6 +82,22 @@ static int tri_plain(const ParkeHeadSpan *c, const ParkeRasterTri *t)
     return x0 <= x1 && parke_head_box_plain(c, x0, t->row0, x1, t->row1 - 1);
 }
 
+/* Both gradients of the plane of a[3] are inside the clamp (|g| < 2^40)
+ * without computing them: |N| < A2 2^(39 - sub - frac), which
+ * floor(|N| / 2^(39 - sub - frac)) < A2 implies, makes |N 2^(sub+frac) / A2|
+ * < 2^39, and parke_plane_grad rounds that to the nearest.  (|N| < 2^52.) */
+static int grad_small(const ParkeRasterTri *t, const int32_t a[3], int frac)
+{
+    int64_t da1 = (int64_t)a[1] - a[0], da2 = (int64_t)a[2] - a[0];
+    int64_t dx1 = (int64_t)t->x[1] - t->x[0], dx2 = (int64_t)t->x[2] - t->x[0];
+    int64_t dy1 = (int64_t)t->y[1] - t->y[0], dy2 = (int64_t)t->y[2] - t->y[0];
+    int64_t nx = da1 * dy2 - da2 * dy1, ny = da2 * dx1 - da1 * dx2;
+    int k = 39 - t->sub - frac;
+    nx = nx < 0 ? -nx : nx;
+    ny = ny < 0 ? -ny : ny;
+    return (nx >> k) < t->area2 && (ny >> k) < t->area2;
+}
+
 /* Settle the depth-map test for every pixel of a triangle that takes
  * texture, when the keyframe's slack (parke_render_seen_slack) exceeds the
  * planes' error.  The exact plane is, at a pixel centre inside the
@@ -92,25 +108,36 @@ static int tri_plain(const ParkeHeadSpan *c, const ParkeRasterTri *t)
  * sub 5) is off by less than M = ((W + H) >> 5) + 4 in Q17, and u, v by
  * less than M units of 2^-16 (luma) or 2^-15 (chroma) texels: with
  * M < 2^15, less than one texel, which the slack box's margin covers.  A
- * clamped gradient breaks the bound: then every pixel is tested. */
-static void seen_mode(ParkeHeadSpan *c, const int64_t slack[2], const int32_t x[3],
-                      const int32_t y[3], int64_t g[4][2])
+ * clamped gradient of u, v or zk breaks the bound: then every pixel is
+ * tested.  Decided before any of those gradients is computed, so that a
+ * settled triangle computes only the ones it uses. */
+static void seen_mode(ParkeHeadSpan *c, const int64_t slack[2], const ParkeRasterTri *t,
+                      const int32_t u[3], const int32_t v[3], const int32_t zk[3])
 {
-    for (int i = 1; i < 4; i++)
-        for (int k = 0; k < 2; k++)
-            if (g[i][k] <= -PARKE_PLANE_MAX_GRAD || g[i][k] >= PARKE_PLANE_MAX_GRAD)
-                return;
+    const int32_t *x = t->x, *y = t->y;
     int32_t x0 = x[0], x1 = x[0], y0 = y[0], y1 = y[0];
     for (int k = 1; k < 3; k++) {
         x0 = x[k] < x0 ? x[k] : x0, x1 = x[k] > x1 ? x[k] : x1;
         y0 = y[k] < y0 ? y[k] : y0, y1 = y[k] > y1 ? y[k] : y1;
     }
     int64_t m = ((((int64_t)x1 - x0) + ((int64_t)y1 - y0)) >> 5) + 4;
-    if (m >= 32768)
+    if (m >= 32768 || (slack[0] < m && slack[1] <= m))
         return;
+    if (!grad_small(t, u, PARKE_TEX_FRAC) || !grad_small(t, v, PARKE_TEX_FRAC) ||
+        !grad_small(t, zk, PARKE_DEPTH_FRAC)) {
+        /* near the clamp: the exact gradients decide */
+        int64_t g[2];
+        const int32_t *a[3] = { u, v, zk };
+        for (int i = 0; i < 3; i++) {
+            parke_plane_grad(t, a[i], i < 2 ? PARKE_TEX_FRAC : PARKE_DEPTH_FRAC, &g[0], &g[1]);
+            for (int k = 0; k < 2; k++)
+                if (g[k] <= -PARKE_PLANE_MAX_GRAD || g[k] >= PARKE_PLANE_MAX_GRAD)
+                    return;
+        }
+    }
     if (slack[0] >= m)
         c->all_seen = 1;
-    else if (slack[1] > m)
+    else
         c->seen_possible = 0;
 }
 
@@ -138,20 +165,22 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
     if (!vis[0] && !vis[1])
         return;                          /* no pixel centre inside */
     ParkeHeadSpan c;
-    int64_t g[4][2];
+    int64_t g[4][2] = { { 0 } };
     c.seen_possible = r->key_front[t] && !stretched(u, v, rt[0].area2, r->s.stretch_limit,
                                                         r->key_scale, r->cur_scale);
+    c.all_seen = 0;
+    if (c.seen_possible && !r->no_seen_slack)
+        seen_mode(&c, r->seen_slack + 2 * t, &rt[0], u, v, zk);
+    /* only the planes the kernels read: u, v where the texture is sampled,
+     * zk where the depth-map test is not settled (the others stay 0) */
     parke_plane_grad(&rt[0], z, PARKE_DEPTH_FRAC, &g[0][0], &g[0][1]);
     if (c.seen_possible) {
         parke_plane_grad(&rt[0], u, PARKE_TEX_FRAC, &g[1][0], &g[1][1]);
         parke_plane_grad(&rt[0], v, PARKE_TEX_FRAC, &g[2][0], &g[2][1]);
-        parke_plane_grad(&rt[0], zk, PARKE_DEPTH_FRAC, &g[3][0], &g[3][1]);
-    } else {
-        memset(g[1], 0, sizeof(g) - sizeof(g[0]));
     }
-    c.all_seen = 0;
-    if (c.seen_possible && !r->no_seen_slack)
-        seen_mode(&c, r->seen_slack + 2 * t, x, y, g);
+    if (c.seen_possible && !c.all_seen)
+        parke_plane_grad(&rt[0], zk, PARKE_DEPTH_FRAC, &g[3][0], &g[3][1]);
+    int need_uv = c.seen_possible, need_zk = c.seen_possible && !c.all_seen;
     c.corner_fill = &r->corner_fill[9 * t];
     c.dmax = r->dmax;
     c.dstride = r->w + 2;
@@ -165,9 +194,13 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         /* chroma: one more sub-pixel bit and one less fraction bit, so the
          * gradients are the same numbers */
         parke_plane_base(&c.z, pt, z[0], PARKE_DEPTH_FRAC - pass, g[0][0], g[0][1]);
-        parke_plane_base(&c.u, pt, u[0], PARKE_TEX_FRAC - pass, g[1][0], g[1][1]);
-        parke_plane_base(&c.v, pt, v[0], PARKE_TEX_FRAC - pass, g[2][0], g[2][1]);
-        parke_plane_base(&c.zk, pt, zk[0], PARKE_DEPTH_FRAC - pass, g[3][0], g[3][1]);
+        c.u = c.v = c.zk = (ParkePlane){ 0, 0, 0 };
+        if (need_uv) {
+            parke_plane_base(&c.u, pt, u[0], PARKE_TEX_FRAC - pass, g[1][0], g[1][1]);
+            parke_plane_base(&c.v, pt, v[0], PARKE_TEX_FRAC - pass, g[2][0], g[2][1]);
+        }
+        if (need_zk)
+            parke_plane_base(&c.zk, pt, zk[0], PARKE_DEPTH_FRAC - pass, g[3][0], g[3][1]);
         c.tri = pt;
         c.fill_ready = 0;
         c.chroma = pass;

@@ -180,8 +180,10 @@ static inline int zbuf_run_end(const int32_t *zb, int x, int e, int covered)
 }
 
 /* The warp kernel on the pixels of [x0, x1) the head did not draw.  Inside
- * the head's box the covered pixels are skipped run by run. */
-static void warp_span_around_head(void *vc, int y, int x0, int x1)
+ * the head's box the covered pixels are skipped run by run.  Inlined into
+ * the scan loops (parke_raster_scan_inline): one call per row saved. */
+static inline __attribute__((always_inline)) void warp_span_around_head(void *vc, int y, int x0,
+                                                                        int x1)
 {
     ParkeWarpSpan *c = vc;
     const int *b = c->box;
@@ -239,7 +241,7 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zbuf = head ? r->zbuf : NULL;
         c.zstride = r->w;
         c.box = r->head_box;
-        parke_raster_scan(&rt, warp_span_around_head, &c);
+        parke_raster_scan_inline(&rt, warp_span_around_head, &c);
     }
     if (chroma) {
         parke_plane_base(&c.u, &rc, u[0], PARKE_TEX_FRAC - 1, gux, guy);
@@ -253,7 +255,7 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zbuf = head ? r->zbuf_c : NULL;
         c.zstride = r->cw;
         c.box = r->head_box_c;
-        parke_raster_scan(&rc, warp_span_around_head, &c);
+        parke_raster_scan_inline(&rc, warp_span_around_head, &c);
     }
 }
 
