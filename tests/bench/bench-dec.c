@@ -103,6 +103,7 @@ typedef struct Sink {
     Params *rec;               /* NULL: no recording */
     long cap, nrec, frames;
     int err;
+    int nodraw;                /* the renderer draws neither head nor warp */
 } Sink;
 
 static void take(Sink *k, const ParkePicture *pic, const ParkeFrameInfo *fi)
@@ -154,6 +155,8 @@ static long decode_sink(const Stream *s, Sink *k, int keep)
             continue;
         while (parke_decoder_send_packet(k->d, pkt, (size_t)size) == PARKE_ERR(EAGAIN))
             drain(k);
+        if (k->nodraw && k->d->renderer)
+            k->d->renderer->s.draw_head = k->d->renderer->s.draw_warp = 0;
         drain(k);
     }
     parke_decoder_drain(k->d);
@@ -238,7 +241,7 @@ static double replay(ParkeRenderer *r, const Params *p, long n, int mode, ParkeP
 typedef struct Row {
     const char *name;
     long frames, drawn;
-    Times e2e, y4m, child;
+    Times e2e, y4m, child, nodraw;
     double params, copy, warp, head, all;
 } Row;
 
@@ -249,7 +252,7 @@ static int measure(const char *name, const char *path, const char *dec, const St
 {
     memset(row, 0, sizeof(*row));
     row->name = name;
-    row->e2e.cpu = row->y4m.cpu = row->child.cpu = 1e30;
+    row->e2e.cpu = row->y4m.cpu = row->child.cpu = row->nodraw.cpu = 1e30;
     /* one decode that records the parameters and keeps the decoder */
     Sink k = { .cap = 1 << 15 };
     k.rec = malloc((size_t)k.cap * sizeof(*k.rec));
@@ -270,6 +273,11 @@ static int measure(const char *name, const char *path, const char *dec, const St
             return -1;
         if (t.cpu < row->child.cpu)
             row->child = t;
+        Sink nd = { .nodraw = 1 };
+        c0 = cpu_now(), w0 = wall_now();
+        if (decode_sink(s, &nd, 0) != row->frames)
+            return -1;
+        keep_best(&row->nodraw, c0, w0);
     }
     ParkeDecoder *d = k.d;
     ParkePicture out;
@@ -319,15 +327,17 @@ static void print_rows(const Row *rows, int n, int runs)
     }
     printf("\nWhere the time goes, microseconds of CPU per output frame: the drawn frames' "
            "parameters replayed on the decoder's renderer (its last keyframe), pass by pass; "
-           "*parse + timeline* is pictures minus the whole renderer, *y4m output* is y4m minus "
-           "pictures.\n\n"
+           "*parse + timeline* is the decode with the renderer drawing neither head nor warp "
+           "minus the replay's deform, project and keyframe copy (both small, so their noise "
+           "is small; pictures minus the whole replay was a difference of two large noisy "
+           "numbers, and came out negative), *y4m output* is y4m minus pictures.\n\n"
            "| stream | parse + timeline | deform + project | keyframe copy | warp | head | "
            "renderer total | y4m output | total |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (int i = 0; i < n; i++) {
         const Row *r = &rows[i];
         double f = 1e6 / r->frames;
         printf("| %s | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f |\n", r->name,
-               (r->e2e.cpu - r->all) * f, r->params * f, r->copy * f, r->warp * f, r->head * f,
+               (r->nodraw.cpu - r->params - r->copy) * f, r->params * f, r->copy * f, r->warp * f, r->head * f,
                r->all * f, (r->y4m.cpu - r->e2e.cpu) * f, r->y4m.cpu * f);
     }
 }
