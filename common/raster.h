@@ -54,6 +54,12 @@ int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3]
 /* The same, clipped to columns [cx0, cx1) and rows [cy0, cy1). */
 int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
                             int sub, int cx0, int cy0, int cx1, int cy1);
+/* parke_raster_setup_clip of the same vertices with one more sub-pixel bit
+ * (chroma after luma), from c, which a parke_raster_setup* call that
+ * returned 1 set up: the per-row steps are c's (the division by dy is
+ * shared), only each edge's start is computed. */
+int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0, int cy0, int cx1,
+                             int cy1);
 /* Call fn for every span of a triangle set up by parke_raster_setup. */
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx);
 

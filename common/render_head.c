@@ -161,7 +161,10 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
                                      clip[3]);
     if (rt[0].area2 <= 0)
         return;                          /* back-facing or degenerate */
-    vis[1] = chroma && parke_raster_setup(&rt[1], x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw, r->ch);
+    /* the chroma edges from the luma ones when those were set up */
+    vis[1] = chroma && (vis[0] ? parke_raster_setup_finer(&rt[1], &rt[0], 0, 0, r->cw, r->ch)
+                               : parke_raster_setup(&rt[1], x, y, PARKE_SUBPIXEL_FRAC + 1, r->cw,
+                                                    r->ch));
     if (!vis[0] && !vis[1])
         return;                          /* no pixel centre inside */
     ParkeHeadSpan c;

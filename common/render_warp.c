@@ -222,8 +222,9 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     int luma = parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC, b, b, r->w - b, r->h - b);
     if (rt.area2 <= 0)
         return;          /* folded over (or degenerate): not drawn */
-    int chroma = parke_raster_setup_clip(&rc, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc, r->cw - bc,
-                                         r->ch - bc);
+    int chroma = luma ? parke_raster_setup_finer(&rc, &rt, bc, bc, r->cw - bc, r->ch - bc)
+                      : parke_raster_setup_clip(&rc, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc,
+                                                r->cw - bc, r->ch - bc);
     if (!luma && !chroma)
         return;
     /* the chroma planes (sub 5, frac 11) have the same gradients */

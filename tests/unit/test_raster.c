@@ -476,6 +476,55 @@ static void test_warp_kernel_matches_direct(void **state)
     check_warp_kernel(1);
 }
 
+/* parke_raster_setup_finer (chroma from the luma set-up) gives the very
+ * set-up parke_raster_setup_clip makes with one more sub-pixel bit: rows,
+ * edge order, every edge's start and step; small and large triangles,
+ * horizontal edges, clip rectangles. */
+static void test_setup_finer_matches(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    int checked = 0;
+    for (int i = 0; i < 20000; i++) {
+        int32_t x[3], y[3];
+        int big = i % 3 == 0, c = 400 + irand(&st, -300, 300);
+        for (int k = 0; k < 3; k++) {
+            x[k] = big ? irand(&st, -3000, 9000) : c + irand(&st, -40, 40);
+            y[k] = big ? irand(&st, -3000, 8000) : c + irand(&st, -40, 40);
+        }
+        if (i % 7 == 0)
+            y[1] = y[0];                      /* a horizontal edge */
+        int cx0 = irand(&st, -5, 20), cy0 = irand(&st, -5, 20);
+        int cx1 = cx0 + irand(&st, 1, 300), cy1 = cy0 + irand(&st, 1, 300);
+        ParkeRasterTri l, a, b;
+        if (!parke_raster_setup_clip(&l, x, y, 4, 0, 0, 400, 300))
+            continue;
+        int ra = parke_raster_setup_clip(&a, x, y, 5, cx0, cy0, cx1, cy1);
+        int rb = parke_raster_setup_finer(&b, &l, cx0, cy0, cx1, cy1);
+        assert_int_equal(ra, rb);
+        if (!ra)
+            continue;
+        assert_int_equal(a.area2, b.area2);
+        assert_int_equal(a.sub, b.sub);
+        assert_int_equal(a.row0, b.row0);
+        assert_int_equal(a.row1, b.row1);
+        assert_int_equal(a.cx0, b.cx0);
+        assert_int_equal(a.cx1, b.cx1);
+        assert_int_equal(a.nleft, b.nleft);
+        assert_int_equal(a.nedges, b.nedges);
+        for (int k = 0; k < a.nedges; k++) {
+            assert_int_equal(a.e[k].q, b.e[k].q);
+            assert_int_equal(a.e[k].r, b.e[k].r);
+            assert_int_equal(a.e[k].qs, b.e[k].qs);
+            assert_int_equal(a.e[k].rs, b.e[k].rs);
+            assert_int_equal(a.e[k].d, b.e[k].d);
+        }
+        checked++;
+    }
+    print_message("%d set-ups compared\n", checked);
+    assert_true(checked > 3000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -486,6 +535,7 @@ int main(void)
         cmocka_unit_test(test_plane_error_bound),
         cmocka_unit_test(test_warp_kernel_matches_direct),
         cmocka_unit_test(test_seen_slack_same_pixels),
+        cmocka_unit_test(test_setup_finer_matches),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
