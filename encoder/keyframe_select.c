@@ -40,11 +40,17 @@ static double eye_ratio(const float lm[][2], int c0, int u0, int u1, int c1, int
     return w > 0 ? (dist(lm, u0, l0) + dist(lm, u1, l1)) / (2 * w) : 0;
 }
 
+void parke_eye_aspect_ratios(const float lm[PARKE_NUM_LANDMARKS][2], double ear[2])
+{
+    ear[0] = eye_ratio(lm, 42, 43, 44, 45, 46, 47);
+    ear[1] = eye_ratio(lm, 36, 37, 38, 39, 40, 41);
+}
+
 double parke_eye_aspect_ratio(const float lm[PARKE_NUM_LANDMARKS][2])
 {
-    double r = eye_ratio(lm, 36, 37, 38, 39, 40, 41);
-    double l = eye_ratio(lm, 42, 43, 44, 45, 46, 47);
-    return r < l ? r : l;   /* one closed eye makes a bad keyframe */
+    double e[2];
+    parke_eye_aspect_ratios(lm, e);
+    return e[0] < e[1] ? e[0] : e[1];   /* one closed eye makes a bad keyframe */
 }
 
 double parke_mouth_aspect_ratio(const float lm[PARKE_NUM_LANDMARKS][2])

@@ -75,8 +75,12 @@ typedef struct ParkeKeyframeScore {
 
 void parke_keyframe_default_settings(ParkeKeyframeSettings *s);
 
-/* Eye and mouth aspect ratios of 68 landmarks (definitions above). */
+/* Eye and mouth aspect ratios of 68 landmarks (definitions above);
+ * parke_eye_aspect_ratio() is the smaller eye's.  parke_eye_aspect_ratios()
+ * gives both: ear[0] the person's left eye (points 42-47, the one AU45L
+ * closes), ear[1] the right eye (36-41, AU45R). */
 double parke_eye_aspect_ratio(const float lm[PARKE_NUM_LANDMARKS][2]);
+void parke_eye_aspect_ratios(const float lm[PARKE_NUM_LANDMARKS][2], double ear[2]);
 double parke_mouth_aspect_ratio(const float lm[PARKE_NUM_LANDMARKS][2]);
 
 /* Variance of the Laplacian of the luma inside the box (l, t, r, b pixels,

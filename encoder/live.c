@@ -25,6 +25,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     parke_refine_default_settings(&s->refine);
     s->refine_every = 1;
     s->refine_region = 1.15;
+    s->eye_choice = 1;
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;
@@ -207,20 +208,41 @@ static void add_correction(ParkePose *p, const ParkePose *c)
     p->scale = add_clamped(p->scale, c->scale, 1, INT32_MAX);
 }
 
+/* AU45L/R: the EAR's (in f->au) or the plain fit's, by the rendering. */
+static void choose_eyes(ParkeLive *lv, const LiveSlot *s, const ParkeFitResult *plain,
+                        ParkeLiveFrame *f)
+{
+    const ParkeModel *m = lv->pf.specific;
+    int unit[2] = { parke_model_find_unit(m, "AU45L"), parke_model_find_unit(m, "AU45R") };
+    int32_t alt[2] = { 0, 0 };
+    for (int e = 0; e < 2; e++)
+        if (unit[e] >= 0) {
+            const ParkeUnit *u = &m->units[unit[e]];
+            double q = round(plain->unit[unit[e]] * 4096);
+            alt[e] = (int32_t)(q < u->min ? u->min : q > u->max ? u->max : q);
+        }
+    /* on a renderer error the EAR's stay */
+    (void)parke_live_choose_eyes(lv->renderer, &s->pic, &lv->render_pic, s->res.pts, &f->pose,
+                                 f->au, f->nau, unit, alt);
+}
+
 /* Pose and AUs of a face frame: landmark fit, then (every refine_every-th
  * face frame) analysis by synthesis.  Returns 0, or 1 when the fit failed
  * (the frame is then treated as faceless). */
 static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
 {
     double t0 = now();
-    ParkeFitResult fit;
+    ParkeFitResult fit, plain;
     const ParkeModel *m = lv->pf.specific;
-    if (parke_track_params_frame(lv->track, s->res.pts, NULL, &fit) < 0 ||
+    if (parke_track_params_frame(lv->track, s->res.pts, s->res.raw, &plain, &fit) < 0 ||
         parke_fit_to_fixed(m, &fit, &f->pose, f->au, lv->pf.nau) < 0)
         return 1;
     f->nau = lv->pf.nau;
     f->fit_rms_px = fit.rms_px;
     f->pose_lm = f->pose;
+    /* before the refinement, which draws the eyes as chosen */
+    if (lv->s.eye_choice && lv->s.track.eyes_ear)
+        choose_eyes(lv, s, &plain, f);
     memcpy(f->au_lm, f->au, sizeof(f->au));
     double t1 = now();
     f->t_fit = t1 - t0;

@@ -68,6 +68,9 @@ typedef struct ParkeLiveSettings {
                                   * PSNR, 1.25 at most 0.05 dB more) */
     int refine_mouth;            /* 0 (default): the mouth opening is left out of the
                                   * photometric error (refine_abs.h says why) */
+    int eye_choice;              /* 1 (default): per eye, AU45 of the EAR or of the fit
+                                  * (track_params.h), whichever renders closer to the
+                                  * frame around the eye (live_eyes.c); 0: the EAR's */
     int camera;                  /* 1: the path is a camera device (media.h
                                   * parke_media_open_camera), default 0 */
     int camera_w, camera_h;      /* its wanted size, 0 = 640x480 */

@@ -69,5 +69,12 @@ int parke_live_select_keyframe(ParkeLive *lv, int reason, char *err, size_t errl
  * from the keyframe's for scene_frames frames), -1 no. */
 int parke_live_keyframe_reason(ParkeLive *lv, const LiveSlot *slot);
 void parke_live_keyframe_free(ParkeLive *lv);
+/* Per eye (unit[0] AU45L on points 42-47, unit[1] AU45R on 36-41; -1 none)
+ * au[unit] or alt, whichever draws closer to pic around that eye; out is a
+ * picture of pic's size to draw into.  Returns 0 or the renderer's error
+ * (au unchanged). */
+int parke_live_choose_eyes(ParkeRenderer *ren, const ParkePicture *pic, ParkePicture *out,
+                           const float lm[PARKE_NUM_LANDMARKS][2], const ParkePose *pose,
+                           int32_t *au, int nau, const int unit[2], const int32_t alt[2]);
 
 #endif

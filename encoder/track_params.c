@@ -2,6 +2,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "keyframe_select.h"
 #include "parke/common.h"
 #include "project.h"
 #include "track_params.h"
@@ -17,6 +18,8 @@ struct ParkeTrackParams {
     double x[NPARAM], dx[NPARAM];   /* filtered value and speed, per parameter */
     uint8_t bypass[PARKE_MAX_UNITS];
     double face_w;             /* pixels, for tx/ty speed units */
+    int eye_unit[2];           /* AU45L, AU45R (model index), -1: none */
+    double key_ear[2], key_au45[2];   /* the keyframe's; key_ear 0: not set */
 };
 
 void parke_track_default_settings(ParkeTrackSettings *s)
@@ -33,6 +36,9 @@ void parke_track_default_settings(ParkeTrackSettings *s)
     s->min_cutoff = 3;
     s->beta = 2;
     s->d_cutoff = 2;
+    s->eyes_ear = 1;
+    s->ear_shut = 0.6;
+    s->ear_open = 0.9;
 }
 
 int parke_track_params_new(ParkeTrackParams **out, const ParkeModel *specific,
@@ -45,7 +51,8 @@ int parke_track_params_new(ParkeTrackParams **out, const ParkeModel *specific,
         s = &def;
     }
     if (!specific || !(s->rate > 0) || !(s->min_cutoff > 0) || !(s->beta >= 0) ||
-        !(s->d_cutoff > 0) || specific->nunits > PARKE_MAX_UNITS)
+        !(s->d_cutoff > 0) || specific->nunits > PARKE_MAX_UNITS ||
+        !(s->ear_shut > 0 && s->ear_shut < s->ear_open))
         return PARKE_ERR(EINVAL);
     ParkeTrackParams *t = calloc(1, sizeof(*t));
     if (!t)
@@ -55,6 +62,8 @@ int parke_track_params_new(ParkeTrackParams **out, const ParkeModel *specific,
     t->s.fit.init = NULL;
     for (uint32_t u = 0; u < specific->nunits; u++)
         t->bypass[u] = !strncmp(specific->units[u].name, "AU45", 4);
+    t->eye_unit[0] = parke_model_find_unit(specific, "AU45L");
+    t->eye_unit[1] = parke_model_find_unit(specific, "AU45R");
     *out = t;
     return 0;
 }
@@ -68,6 +77,39 @@ void parke_track_params_free(ParkeTrackParams **t)
 void parke_track_params_reset(ParkeTrackParams *t)
 {
     t->have = 0;
+}
+
+int parke_track_params_set_eyes(ParkeTrackParams *t, const float key_lm[PARKE_NUM_LANDMARKS][2],
+                                const ParkeFitResult *key_fit)
+{
+    if (!t || !key_lm || !key_fit)
+        return PARKE_ERR(EINVAL);
+    parke_eye_aspect_ratios(key_lm, t->key_ear);
+    for (int e = 0; e < 2; e++) {
+        int u = t->eye_unit[e];
+        if (t->key_ear[e] < 0.1 || u < 0)
+            t->key_ear[e] = 0;
+        else
+            t->key_au45[e] = fmin(fmax(key_fit->unit[u], t->m->units[u].min / 4096.0),
+                                  t->m->units[u].max / 4096.0);
+    }
+    return 0;
+}
+
+/* AU45L/R from the eyes' opening against the keyframe's (header). */
+static void eyes_from_ear(const ParkeTrackParams *t, const float (*lm)[2], ParkeFitResult *out)
+{
+    double ear[2];
+    parke_eye_aspect_ratios(lm, ear);
+    for (int e = 0; e < 2; e++) {
+        if (!(t->key_ear[e] > 0))
+            continue;
+        double r = ear[e] / t->key_ear[e];
+        double shut = (t->s.ear_open - r) / (t->s.ear_open - t->s.ear_shut);
+        shut = shut < 0 ? 0 : shut > 1 ? 1 : shut;
+        int u = t->eye_unit[e];
+        out->unit[u] = t->key_au45[e] + (t->m->units[u].max / 4096.0 - t->key_au45[e]) * shut;
+    }
 }
 
 /* Parameters in the units the speeds are measured in (header). */
@@ -121,7 +163,7 @@ static void filter(ParkeTrackParams *t, const double *v)
 }
 
 int parke_track_params_frame(ParkeTrackParams *t, const float lm[PARKE_NUM_LANDMARKS][2],
-                             ParkeFitResult *raw, ParkeFitResult *out)
+                             const float (*eye_lm)[2], ParkeFitResult *raw, ParkeFitResult *out)
 {
     ParkeFitSettings fs = t->s.fit;
     fs.init = t->have ? &t->prev : NULL;
@@ -150,6 +192,8 @@ int parke_track_params_frame(ParkeTrackParams *t, const float lm[PARKE_NUM_LANDM
         }
         from_vector(t, t->x, out);
     }
+    if (t->s.eyes_ear)
+        eyes_from_ear(t, eye_lm ? eye_lm : lm, out);
     t->prev = fit;
     t->have = 1;
     return 0;

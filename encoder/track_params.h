@@ -9,6 +9,15 @@
  * marching, the prior), with cutoffs that open with speed so that a nod or
  * a spoken syllable passes.  The eyelid AUs (AU45*) bypass it: a blink lasts
  * 3-5 frames and any smoothing would halve it.
+ *
+ * Once the keyframe's eyes are known (parke_track_params_set_eyes), AU45L/R
+ * do not come from the fit but from each eye's aspect ratio (EAR,
+ * keyframe_select.h) against the keyframe's: dlib's points on a shut eye
+ * stay about half the open EAR apart (0.14-0.20 against 0.33-0.37 on the
+ * GRID clips), so the fit, which closes the model's lids onto those points,
+ * gave 0.5-0.9 on shut eyes and kept the iris visible.  The EAR is measured
+ * on the tracker's unfiltered points: the landmark filter holds a reopening
+ * lid back by 3-6 frames.
  */
 #ifndef PARKE_TRACK_PARAMS_H
 #define PARKE_TRACK_PARAMS_H
@@ -30,6 +39,11 @@ typedef struct ParkeTrackSettings {
     double d_cutoff;        /* Hz, speed estimate; default 2 */
     /* Speeds are measured per second in: degrees (angles), face widths/100
      * (tx, ty), percent (scale), AU intensity * 100. */
+    int eyes_ear;           /* 1 (default): AU45L/R from the EAR once set_eyes was called */
+    double ear_shut;        /* EAR / the keyframe's EAR at or under which an eye is
+                             * shut (AU45 1); default 0.6 */
+    double ear_open;        /* at or over which it is as open as in the keyframe (the
+                             * keyframe's AU45); linear between; default 0.9 */
 } ParkeTrackSettings;
 
 void parke_track_default_settings(ParkeTrackSettings *s);
@@ -43,11 +57,22 @@ void parke_track_params_free(ParkeTrackParams **t);
 void parke_track_params_reset(ParkeTrackParams *t);
 
 /*
- * Fit one frame.  raw (may be NULL) receives the plain fit, out the filtered
- * parameters (pose and unit[]; rms_px, mean_norm from the fit).  Returns 0 or
- * the fit's error (the state is then reset).
+ * The keyframe's eyes, for AU45 from the EAR: its landmarks (unfiltered, as
+ * parke_track_params_frame's eye_lm) and its fit (the AU45L/R it was drawn
+ * with).  An eye with an EAR under 0.1 (shut on the keyframe) keeps the fit's
+ * AU45.  Returns 0 or PARKE_ERR(EINVAL).
+ */
+int parke_track_params_set_eyes(ParkeTrackParams *t, const float key_lm[PARKE_NUM_LANDMARKS][2],
+                                const ParkeFitResult *key_fit);
+
+/*
+ * Fit one frame.  eye_lm: the points the eyes' opening is measured on (the
+ * tracker's unfiltered ones; NULL: lm).  raw (may be NULL) receives the
+ * plain fit, out the filtered parameters (pose and unit[]; rms_px, mean_norm
+ * from the fit) with AU45L/R from the EAR (above).  Returns 0 or the fit's
+ * error (the state is then reset).
  */
 int parke_track_params_frame(ParkeTrackParams *t, const float lm[PARKE_NUM_LANDMARKS][2],
-                             ParkeFitResult *raw, ParkeFitResult *out);
+                             const float (*eye_lm)[2], ParkeFitResult *raw, ParkeFitResult *out);
 
 #endif

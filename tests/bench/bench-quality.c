@@ -23,7 +23,11 @@
  * 0.05 dB on fgnet_franck, docs/live-encoder.md).
  *
  * Usage: bench-quality [DATA_DIR] [--clip FILE --frames N] [--sheet OUT.png] [--ear-open E]
- *                      [--sheet-at F1,F2,...] [--csv OUT.csv]
+ *                      [--sheet-at F1,F2,...] [--csv OUT.csv] [--eyes-fit]
+ *                      [--no-eye-choice] [--ear-shut R] [--ear-open-ratio R]
+ * --eyes-fit takes AU45L/R from the landmark fit as before the EAR mapping
+ * (track_params.h), --no-eye-choice from the EAR alone (live.h eye_choice);
+ * --ear-shut and --ear-open-ratio set the EAR mapping.
  * The sheet has one row per sampled frame (evenly spread, or the frames of
  * --sheet-at): source | decoded keyframe texture rendered | error heat map
  * (|dY| x 4: black 0, red 32, yellow 64 and more).  --csv writes one line per
@@ -46,7 +50,8 @@
 #define NREG 7
 #define NBIN 4
 #define MAX_SECONDS 240
-#define SHEET_ROWS 6
+#define SHEET_ROWS 12   /* at most, with --sheet-at */
+#define SHEET_SPREAD 6  /* evenly spread rows without it */
 
 enum { R_FRAME, R_BOX, R_OUT, R_BELOW, R_MOUTH, R_EYES, R_BAND };
 static const char *const reg_name[NREG] = { "frame", "face box", "outside box", "below the box",
@@ -403,7 +408,7 @@ static void measure(Run *r, const ParkeLiveFrame *f)
         a->sec_scale[sec] += f->pose.scale / 65536.0;
         a->sec_width[sec] += f->lm[16][0] - f->lm[0][0];
     }
-    if (r->sheet && r->rows < SHEET_ROWS && sheet_wants(r, f->index))
+    if (r->sheet && r->rows < (opt_sheet_n ? SHEET_ROWS : SHEET_SPREAD) && sheet_wants(r, f->index))
         sheet_row(r, src);
     if (r->csv)
         csv_row(r, f, box_mse);
@@ -411,6 +416,9 @@ static void measure(Run *r, const ParkeLiveFrame *f)
 
 static double opt_ear_open;   /* --ear-open: the keyframe's eyes-open EAR, 0 = default */
 static const char *opt_csv;   /* --csv: per-frame numbers */
+static int opt_eyes_fit;      /* --eyes-fit: AU45 from the landmark fit, not the EAR */
+static int opt_no_eye_choice; /* --no-eye-choice: the EAR's AU45, not chosen by rendering */
+static double opt_ear_shut, opt_ear_open_ratio;   /* --ear-shut, --ear-open-ratio */
 
 static int run_clip(const char *path, int max_frames, const char *sheet, Acc *acc)
 {
@@ -419,6 +427,12 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
     parke_live_default_settings(&ls);
     if (opt_ear_open > 0)
         ls.key.ear_open = opt_ear_open;
+    ls.track.eyes_ear = !opt_eyes_fit;
+    ls.eye_choice = !opt_no_eye_choice;
+    if (opt_ear_shut > 0)
+        ls.track.ear_shut = opt_ear_shut;
+    if (opt_ear_open_ratio > 0)
+        ls.track.ear_open = opt_ear_open_ratio;
     ls.identity_check = 0;   /* as the video mode runs it (live_encode.c) */
     ls.scene_frames = 0;
     ParkeLive *lv;
@@ -438,7 +452,7 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
     if (ret >= 0)
         ret = parke_picture_alloc(&r->out, mi->w, mi->h);
     int64_t total = max_frames > 0 ? max_frames : mi->frames > 0 ? mi->frames : 75;
-    r->sheet_every = (int)(total / SHEET_ROWS) > 0 ? (int)(total / SHEET_ROWS) : 1;
+    r->sheet_every = (int)(total / SHEET_SPREAD) > 0 ? (int)(total / SHEET_SPREAD) : 1;
     if (ret >= 0 && sheet && !(r->sheet = calloc((size_t)mi->w * 9 * mi->h * SHEET_ROWS, 1)))
         ret = PARKE_ERR(ENOMEM);
     if (ret >= 0 && opt_csv) {
@@ -566,6 +580,11 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--sheet") && i + 1 < argc) sheet = argv[++i];
         else if (!strcmp(argv[i], "--ear-open") && i + 1 < argc) opt_ear_open = atof(argv[++i]);
         else if (!strcmp(argv[i], "--csv") && i + 1 < argc) opt_csv = argv[++i];
+        else if (!strcmp(argv[i], "--eyes-fit")) opt_eyes_fit = 1;
+        else if (!strcmp(argv[i], "--no-eye-choice")) opt_no_eye_choice = 1;
+        else if (!strcmp(argv[i], "--ear-shut") && i + 1 < argc) opt_ear_shut = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--ear-open-ratio") && i + 1 < argc)
+            opt_ear_open_ratio = atof(argv[++i]);
         else if (!strcmp(argv[i], "--sheet-at") && i + 1 < argc) {
             char *p = argv[++i], *end;
             while (*p && opt_sheet_n < SHEET_ROWS) {

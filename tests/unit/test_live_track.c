@@ -4,8 +4,10 @@
  * generous 24 dB), the mouth-opening AUs follow the speaker's mouth (the
  * fit shares an opening between AU26 jaw drop and AU27 mouth stretch, so
  * their sum is compared with the inner-lip distance; AU26 alone must move
- * too), a blink (the frame with the smallest eye opening) comes through the
- * parameter filter as AU45 > 0.5 while open eyes stay below 0.3,
+ * too), a blink (the frame with the smallest eye opening) comes out as a shut
+ * lid (AU45L > 0.95: from the eye aspect ratio, track_params.h) while the
+ * widest eyes stay below 0.15 and no clearly open frame (EAR > 0.32) goes
+ * over 0.3,
  * refinement never raises the photometric error it measures, and the
  * refined parameters render at least as close to the source on average.
  */
@@ -137,8 +139,11 @@ static void test_grid_tracking(void **state)
     }
     print_message("blink at face frame %d: EAR %.2f AU45L %.2f; widest eyes EAR %.2f AU45L %.2f\n",
                   blink, tr.ear[blink], tr.au45[blink], tr.ear[open], tr.au45[open]);
-    assert_true(tr.au45[blink] > 0.5);
-    assert_true(tr.au45[open] < 0.3);
+    assert_true(tr.au45[blink] > 0.95);
+    assert_true(tr.au45[open] < 0.15);
+    for (int i = 0; i < tr.faces; i++)
+        if (tr.ear[i] > 0.32)
+            assert_true(tr.au45[i] < 0.3);
     assert_true(tr.refined >= 70);
 }
 
