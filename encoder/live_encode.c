@@ -15,6 +15,7 @@ struct ParkeLiveEncoder {
     ParkeRateControl *rc;       /* NULL: none */
     int64_t coded_n;            /* frames given to the writer */
     ParkeLivePatch patch;       /* the mouth's texture patch (live_patch.h) */
+    int32_t lid[2];             /* AU45L/R of the last face frame given, -1: none */
     const volatile sig_atomic_t *stop;
 };
 
@@ -38,6 +39,7 @@ int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const cha
         return ret;
     }
     e->st.key_index = -1;
+    e->lid[0] = e->lid[1] = -1;
     e->au_mask = ~(uint64_t)0;
     const ParkeMediaInfo *mi = parke_live_info(e->lv);
     parke_live_patch_init(&e->patch, PARKE_LIVE_PATCH_BYTES,
@@ -90,6 +92,7 @@ static int new_keyframe(ParkeLiveEncoder *e, char *err, size_t errlen)
     keyframe_input(e, &in);
     count_keyframe(e);
     parke_live_patch_restart(&e->patch);
+    e->lid[0] = e->lid[1] = -1;   /* the next AUs are another model's */
     return parke_stream_writer_new_keyframe(e->w, &in, NULL, err, errlen);
 }
 
@@ -99,6 +102,26 @@ static uint64_t stream_bytes(const ParkeStreamWriter *w)
 {
     const ParkeStreamStats *st = parke_stream_writer_stats(w);
     return PARKE_CONTAINER_HEADER + st->setup_bytes + st->frames_packet_bytes + st->other_bytes;
+}
+
+/* A blink lasts 3-5 frames: when a lid jumps (AU45 by a quarter or more
+ * between two frames) both frames are coded, so that the decoder's
+ * interpolation between coded frames neither starts nor ends it early
+ * (with every 6th frame coded, grid_bbaf2n's lids went half down two frames
+ * before its blink).  Returns 1 when this frame must be coded. */
+static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
+{
+    const ParkeModel *m = parke_live_keyframe(e->lv)->specific;
+    int jump = 0;
+    for (int k = 0; k < 2; k++) {
+        int u = parke_model_find_unit(m, k ? "AU45R" : "AU45L");
+        int32_t v = au && u >= 0 && u < nau ? au[u] : -1;
+        jump |= v >= 0 && e->lid[k] >= 0 && abs(v - e->lid[k]) >= 4096 / 4;
+        e->lid[k] = v;
+    }
+    if (jump)
+        parke_stream_writer_unskip_last(e->w);
+    return jump;
 }
 
 /* One frame to the writer: pose NULL = no face. */
@@ -111,6 +134,8 @@ static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t
     ParkeStreamFrame sf = { .au = au };
     if (e->rc)
         sf.flags = parke_rate_control_frame(e->rc, e->coded_n);
+    if (lid_jump(e, pose ? au : NULL, pose ? nau : 0))
+        sf.flags &= ~(unsigned)PARKE_STREAM_SKIP;
     e->coded_n++;
     if (pose) {
         sf.pose = *pose;

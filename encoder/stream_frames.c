@@ -189,6 +189,17 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     return g->count == w->s.group_frames ? parke_stream_flush(w) : 0;
 }
 
+int parke_stream_writer_unskip_last(ParkeStreamWriter *w)
+{
+    if (!w)
+        return 0;
+    ParkeMsgFrames *g = &w->group;
+    if (g->count == 0 || !g->skipped[g->count - 1])
+        return 0;
+    g->skipped[g->count - 1] = 0;
+    return 1;
+}
+
 int parke_stream_writer_finish(ParkeStreamWriter *w)
 {
     if (!w)

@@ -120,6 +120,11 @@ int parke_stream_writer_open(ParkeStreamWriter **out, const ParkeStreamSettings 
                              const ParkeStreamInput *in, ParkePacketFn packet, void *opaque,
                              char *err, size_t errlen);
 int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f);
+/* Code the last frame given after all, when it was given with
+ * PARKE_STREAM_SKIP and its group is not flushed yet: the caller learnt from
+ * the next frame that interpolating it would be wrong (live_encode.c: an
+ * eyelid that jumps).  Returns 1 when it changed that, 0 when not. */
+int parke_stream_writer_unskip_last(ParkeStreamWriter *w);
 /*
  * Replace the keyframe from the next frame on (another person, a scene
  * change, a better picture; docs/bitstream.md 2): flushes the group, ends a

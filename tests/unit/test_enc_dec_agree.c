@@ -5,7 +5,9 @@
  * decoded one by one and after every frame the decoder must hold the same
  * state hash and range-coder state and show the same pixels.  Also with a
  * frames packet dropped: its frames are concealed (the last picture again)
- * and after the next absolute group both sides agree again.
+ * and after the next absolute group both sides agree again.  And with frames
+ * given as PARKE_STREAM_SKIP, some of them coded after all
+ * (parke_stream_writer_unskip_last, as live_encode.c does when a lid jumps).
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -50,7 +52,10 @@ static void script_frame(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, in
 
 typedef void (*FrameFn)(const ParkePhotoFit *pf, int i, ParkeStreamFrame *f, int32_t *au);
 
-static void encode_with(Capture *c, int code_every, int group, FrameFn frame_fn)
+/* unskip (NULL: none): frames given with PARKE_STREAM_SKIP except every 4th,
+ * and every 4th + 1 of them taken back with parke_stream_writer_unskip_last;
+ * unskip[i] = 1 where it did so. */
+static void encode_with(Capture *c, int code_every, int group, FrameFn frame_fn, uint8_t *unskip)
 {
     ParkePicture photo;
     ParkePhotoFit pf;
@@ -72,7 +77,14 @@ static void encode_with(Capture *c, int code_every, int group, FrameFn frame_fn)
     for (int i = 0; i < NFRAMES; i++) {
         ParkeStreamFrame f;
         frame_fn(&pf, i, &f, au);
+        if (unskip && i % 4 && !(f.flags & PARKE_STREAM_FACE_ABSENT))
+            f.flags |= PARKE_STREAM_SKIP;
         assert_int_equal(parke_stream_writer_frame(w, &f), 0);
+        if (unskip && i % 4 == 1 && (f.flags & PARKE_STREAM_SKIP)) {
+            /* 0 when the frame closed its group (flushed) or began an absolute one */
+            unskip[i] = (uint8_t)parke_stream_writer_unskip_last(w);
+            assert_int_equal(parke_stream_writer_unskip_last(w), 0);   /* once only */
+        }
     }
     assert_int_equal(parke_stream_writer_finish(w), 0);
     parke_stream_writer_close(&w);
@@ -83,7 +95,7 @@ static void encode_with(Capture *c, int code_every, int group, FrameFn frame_fn)
 
 static void encode(Capture *c, int code_every)
 {
-    encode_with(c, code_every, 5, script_frame);
+    encode_with(c, code_every, 5, script_frame, NULL);
 }
 
 /* Every frame jumps between the extremes: a group of 64 such frames does not
@@ -185,7 +197,7 @@ static void agree_when_groups_split(void **state)
     (void)state;
     Capture c = { 0 };
     Decoded d;
-    encode_with(&c, 1, 64, jumpy_frame);
+    encode_with(&c, 1, 64, jumpy_frame, NULL);
     int frames_packets = 0;
     for (int i = 0; i < c.npackets; i++)
         frames_packets += c.packet[i][3] == PARKE_PKT_FRAMES;
@@ -197,6 +209,30 @@ static void agree_when_groups_split(void **state)
     free_capture(&c);
 }
 
+/* Skipped frames coded after all: decoded, not interpolated, and both
+ * sides agree. */
+static void agree_when_unskipped(void **state)
+{
+    (void)state;
+    Capture c = { 0 };
+    Decoded d;
+    uint8_t unskip[NFRAMES] = { 0 };
+    encode_with(&c, 1, 10, script_frame, unskip);
+    decode(&c, -1, &d);
+    assert_int_equal(d.n, NFRAMES);
+    int interpolated = 0, unskipped = 0;
+    for (int i = 0; i < NFRAMES; i++) {
+        assert_agree(&c.recon[i], &d, i);
+        if (unskip[i])
+            assert_int_equal(d.info[i].kind, PARKE_FRAME_DECODED);
+        unskipped += unskip[i];
+        interpolated += d.info[i].kind == PARKE_FRAME_INTERPOLATED;
+    }
+    assert_true(unskipped >= 10);
+    assert_true(interpolated > 20);   /* the others stay skipped */
+    free_capture(&c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -204,6 +240,7 @@ int main(void)
         cmocka_unit_test(agree_with_skipped_frames),
         cmocka_unit_test(agree_after_loss),
         cmocka_unit_test(agree_when_groups_split),
+        cmocka_unit_test(agree_when_unskipped),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
