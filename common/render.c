@@ -18,6 +18,7 @@ void parke_render_default_settings(ParkeRenderSettings *s)
     s->stretch_limit = 3;
     s->draw_warp = 1;
     s->draw_head = 1;
+    s->body = 0;
 }
 
 static int check_settings(const ParkeRenderSettings *s)
@@ -27,7 +28,7 @@ static int check_settings(const ParkeRenderSettings *s)
         s->outer_scale < 0 || s->outer_scale > (8 << 16) ||
         s->border_nx < 1 || s->border_nx > 256 || s->border_ny < 1 || s->border_ny > 256 ||
         s->border_band < 0 || s->border_band > 64 || s->stretch_limit < 1 ||
-        s->stretch_limit > 1024)
+        s->stretch_limit > 1024 || (s->body != 0 && s->body != 1))
         return PARKE_ERR(EINVAL);
     return 0;
 }
@@ -154,6 +155,8 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
     parke_render_patch_keyframe(r, au_q12, nau);
     r->focal = focal;
     r->key_scale = pose->scale;
+    r->body_d[0] = r->body_d[1] = 0;
+    r->body_s = 65536;
     r->w = keyframe->w;
     r->h = keyframe->h;
     r->cw = (r->w + 1) / 2;
@@ -200,6 +203,8 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     if (err < 0)
         return err;
     r->cur_scale = pose->scale;
+    if (r->s.body)
+        parke_render_body_neck(r);
     parke_render_patch_select(r, au_q12, nau);
     copy_keyframe(r, out);
     /* the head first: the warp then skips the pixels it covers, which the
@@ -209,5 +214,17 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     if (r->s.draw_warp)
         parke_render_warp_draw(r, out);
     r->drawn = 1;
+    return 0;
+}
+
+int parke_renderer_set_body(ParkeRenderer *r, const int32_t body[3])
+{
+    if (!r || !body || !r->s.body || body[0] < -(1 << 22) || body[0] > (1 << 22) ||
+        body[1] < -(1 << 22) || body[1] > (1 << 22) || body[2] < -(1 << 14) ||
+        body[2] > (1 << 14))
+        return PARKE_ERR(EINVAL);
+    r->body_d[0] = (int32_t)parke_rshift_round(body[0], 12);
+    r->body_d[1] = (int32_t)parke_rshift_round(body[1], 12);
+    r->body_s = 65536 + body[2];
     return 0;
 }

@@ -39,6 +39,8 @@ typedef struct ParkeRenderSettings {
                                 * taken out) takes the fill colour; default 3 */
     int draw_warp;             /* 0: background is the plain keyframe; default 1 */
     int draw_head;             /* 0: no head pass (debug); default 1 */
+    int body;                  /* 1: body control points and body motion (docs/renderer.md
+                                * §8.5; the sequence header's BODY flag); default 0 */
 } ParkeRenderSettings;
 
 void parke_render_default_settings(ParkeRenderSettings *s);
@@ -84,6 +86,15 @@ int parke_renderer_clear_patch(ParkeRenderer *r);   /* 0, or PARKE_ERR(EINVAL) f
  * weigh the encoder's photometric error.  PARKE_ERR(EINVAL) before the
  * first draw after set_keyframe. */
 int parke_renderer_head_mask(const ParkeRenderer *r, uint8_t *mask, ptrdiff_t stride);
+
+/*
+ * The body motion of the following draws (settings.body = 1; docs/renderer.md
+ * §8.5): body[0], body[1] the translation, Q16 pixels, |.| <= 2^22; body[2]
+ * the scale about the picture's bottom centre minus 1, Q16, |.| <= 2^14.
+ * set_keyframe resets it to 0 (the keyframe's).  Returns 0 or
+ * PARKE_ERR(EINVAL) (out of range, settings.body = 0).
+ */
+int parke_renderer_set_body(ParkeRenderer *r, const int32_t body[3]);
 
 /* 4:2:0 -> packed RGB24 (w*3 bytes per row at rgb_stride): integer BT.601
  * limited range, nearest chroma sample (docs/renderer.md §9). */

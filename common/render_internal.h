@@ -163,8 +163,10 @@ struct ParkeRenderer {
     int drawn;                   /* a frame was drawn since set_keyframe */
     /* warp mesh */
     int nborder, nwarp, nwtri;
+    int nbody;                   /* body points, the last of the warp's (§8.5) */
     int32_t *wkey, *wcur;        /* 2 per point, Q4 luma */
     uint16_t *wtri;
+    int32_t body_d[2], body_s;   /* body motion: translation Q4, scale Q16 (65536 = 1) */
     /* texture patch (render_patch.c) */
     int have_patch, patch_on;    /* patch_on: the frame drawn samples it */
     int patch_x, patch_y;        /* its rectangle's corner in the frame */
@@ -194,6 +196,8 @@ int parke_render_warp_setup(ParkeRenderer *r);
 void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key,
                               int32_t *pts);
 void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out);
+/* Body mode: the head's neck vertices in r->cur follow the body (§8.5). */
+void parke_render_body_neck(ParkeRenderer *r);
 /* render_patch.c */
 void parke_render_patch_free(ParkeRenderer *r);
 void parke_render_patch_keyframe(ParkeRenderer *r, const int32_t *au_q12, int nau);

@@ -21,6 +21,8 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
     if (err < 0)
         return err;
     r->cur_scale = pose->scale;
+    if (r->s.body)
+        parke_render_body_neck(r);
     parke_render_patch_select(r, au_q12, nau);
     r->drawn = 0;
     if (clip[0] >= clip[2] || clip[1] >= clip[3])

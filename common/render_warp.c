@@ -2,7 +2,8 @@
  * Rubber-sheet warp of the background (thesis ch. 2, docs/renderer.md §8):
  * control points on the frame border (fixed), a ring that follows the head
  * (its neck part keeps the keyframe's rotation) and an outer ring that moves
- * by half, triangulated once at the keyframe.
+ * by half, triangulated once at the keyframe.  In body mode (§8.5) a row of
+ * body points, the bottom edge and the neck follow a body motion.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -87,7 +88,7 @@ static void ring_base(const ParkeRenderer *r, const ParkeScreenVertex *sv, int k
     b->m = m;
     b->sv = sv;
     b->key = r->key;
-    b->neck = !key;
+    b->neck = !key && !r->s.body;   /* body mode: the neck is in sv already */
     b->sc = r->cur_scale;
     b->sk = r->key_scale;
     b->ymax = m->verts[m->ring[0]].y;
@@ -98,6 +99,29 @@ static void ring_base(const ParkeRenderer *r, const ParkeScreenVertex *sv, int k
     centroid(m, r->key, &b->kx, &b->ky);
 }
 
+/* The body motion of a keyframe position (Q4) on one axis: scaled about the
+ * picture's bottom centre, then translated. */
+static int64_t body_map(const ParkeRenderer *r, int64_t v, int axis)
+{
+    int64_t a = axis ? 16 * (int64_t)r->h : 8 * (int64_t)r->w;
+    return a + parke_rshift_round((v - a) * r->body_s, 16) + r->body_d[axis];
+}
+
+/* Body mode, in a frame: the bottom edge's inner points slide along it (the
+ * map is increasing, so they keep their order; the corners stay), the body
+ * points move with the body. */
+static void body_points_move(const ParkeRenderer *r, int32_t *pts)
+{
+    int nx = r->s.border_nx;
+    int64_t W = 16 * (int64_t)r->w, lim = PARKE_SCREEN_LIMIT;
+    for (int i = nx + 2; i < 2 * nx + 1; i++)
+        pts[2 * i] = clampi(body_map(r, r->wkey[2 * i], 0), 16, W - 16);
+    for (int k = r->nwarp - r->nbody; k < r->nwarp; k++) {
+        pts[2 * k] = clampi(body_map(r, r->wkey[2 * k], 0), -lim, lim);
+        pts[2 * k + 1] = clampi(body_map(r, r->wkey[2 * k + 1], 1), -lim, lim);
+    }
+}
+
 /* Ring points from projected vertices sv: inner ring scaled about the ring
  * centroid by ring_scale, outer ring by outer_scale and clamped to the frame.
  * key = 1: keyframe positions; 0: current (the outer ring moves by half). */
@@ -106,6 +130,8 @@ void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *s
 {
     int n = (int)r->model->nring;
     int32_t *in = pts + 2 * r->nborder, *out = in + 2 * n;
+    if (!key && r->s.body)
+        body_points_move(r, pts);
     if (!n)
         return;
     RingBase b;
@@ -129,33 +155,112 @@ void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *s
             const int32_t *o = r->wkey + 2 * (r->nborder + n + k);
             ox = o[0] + parke_rshift_round(ox - o[0], 1);
             oy = o[1] + parke_rshift_round(oy - o[1], 1);
+            int64_t vy = r->model->verts[r->model->ring[k]].y;
+            if (r->s.body && vy > NECK_TOP) {
+                /* below the chin the outer ring goes over to the body's motion */
+                int64_t w = parke_round_div((b.ymax - vy) * 65536, b.ymax - NECK_TOP);
+                int64_t mx = body_map(r, o[0], 0), my = body_map(r, o[1], 1);
+                ox = clampi(mx + parke_rshift_round((ox - mx) * w, 16), 0, W);
+                oy = clampi(my + parke_rshift_round((oy - my) * w, 16), 0, H);
+            }
         }
         out[2 * k] = (int32_t)ox;
         out[2 * k + 1] = (int32_t)oy;
     }
 }
 
+/* Is (x, y) inside the polygon of the n points p (crossing number, exact)? */
+static int inside_polygon(const int32_t *p, int n, int64_t x, int64_t y)
+{
+    int in = 0;
+    for (int i = 0, j = n - 1; i < n; j = i++) {
+        int64_t ax = p[2 * j], ay = p[2 * j + 1], bx = p[2 * i], by = p[2 * i + 1];
+        if ((ay > y) == (by > y))
+            continue;
+        /* x left of the edge's crossing of row y */
+        int64_t l = (x - ax) * (by - ay), rr = (bx - ax) * (y - ay);
+        if (by > ay ? l < rr : l > rr)
+            in ^= 1;
+    }
+    return in;
+}
+
+/* Body mode, at the keyframe: a row of points at 220/256 of the way from the
+ * ring's centroid down to the bottom edge, at the bottom edge's columns,
+ * except those inside the outer ring (the shoulders, where a torso moves). */
+static int body_points_key(const ParkeRenderer *r, int32_t *p)
+{
+    int nx = r->s.border_nx, nr = (int)r->model->nring, n = 0;
+    if (!r->s.body || !nr)
+        return 0;
+    int64_t cx, cy, W = 16 * (int64_t)r->w, H = 16 * (int64_t)r->h;
+    centroid(r->model, r->key, &cx, &cy);
+    int64_t y = cy + parke_rshift_round((H - cy) * 220, 8);
+    const int32_t *outer = r->wkey + 2 * (r->nborder + nr);
+    for (int i = 1; i < nx; i++) {
+        int64_t x = i * W / nx;
+        if (inside_polygon(outer, nr, x, y))
+            continue;
+        p[2 * n] = (int32_t)x;
+        p[2 * n + 1] = (int32_t)y;
+        n++;
+    }
+    return n;
+}
+
 int parke_render_warp_setup(ParkeRenderer *r)
 {
     int nb = 2 * (r->s.border_nx + 1) + 2 * (r->s.border_ny - 1);
-    int n = nb + 2 * (int)r->model->nring;
-    if (n > 65536)
+    int n = nb + 2 * (int)r->model->nring, nmax = n + (r->s.body ? r->s.border_nx - 1 : 0);
+    if (nmax > 65536)
         return PARKE_ERR_LIMIT;
     r->nborder = nb;
     r->nwarp = n;
-    r->wkey = malloc((size_t)n * 2 * sizeof(int32_t));
-    r->wcur = malloc((size_t)n * 2 * sizeof(int32_t));
-    r->wtri = malloc((size_t)n * 2 * 3 * sizeof(uint16_t));
+    r->nbody = 0;
+    r->wkey = malloc((size_t)nmax * 2 * sizeof(int32_t));
+    r->wcur = malloc((size_t)nmax * 2 * sizeof(int32_t));
+    r->wtri = malloc((size_t)nmax * 2 * 3 * sizeof(uint16_t));
     if (!r->wkey || !r->wcur || !r->wtri)
         return PARKE_ERR(ENOMEM);
     border_points(r, r->wkey);
     parke_render_warp_points(r, r->key, 1, r->wkey);
+    r->nbody = body_points_key(r, r->wkey + 2 * n);
+    r->nwarp = n += r->nbody;
     memcpy(r->wcur, r->wkey, (size_t)n * 2 * sizeof(int32_t));
     int nt = parke_delaunay(r->wkey, n, r->wtri, 2 * n);
     if (nt < 0)
         return nt;
     r->nwtri = nt;
     return 0;
+}
+
+/* Body mode: the §8.1 neck rule on every head vertex below the chin, the
+ * neck's base carried by the body's motion of the ring's centroid, so that
+ * the head's own neck and collar stay on the body (docs/renderer.md §8.5). */
+void parke_render_body_neck(ParkeRenderer *r)
+{
+    const ParkeModel *m = r->model;
+    if (!m->nring)
+        return;
+    RingBase b;
+    ring_base(r, r->cur, 0, &b);
+    if (b.ymax <= NECK_TOP)
+        return;
+    int64_t tx = body_map(r, b.kx, 0) - b.kx, ty = body_map(r, b.ky, 1) - b.ky;
+    for (uint32_t v = 0; v < m->nverts; v++) {
+        int64_t vy = m->verts[v].y;
+        if (vy <= NECK_TOP)
+            continue;
+        int64_t w = vy >= b.ymax ? 0 : parke_round_div((b.ymax - vy) * 65536, b.ymax - NECK_TOP);
+        const ParkeScreenVertex *q = &r->key[v];
+        ParkeScreenVertex *p = &r->cur[v];
+        int64_t bx = b.cx + parke_round_div((q->x - b.kx) * b.sc, b.sk) + tx;
+        int64_t by = b.cy + parke_round_div((q->y - b.ky) * b.sc, b.sk) + ty;
+        p->x = clampi(bx + parke_rshift_round((p->x - bx) * w, 16), -PARKE_SCREEN_LIMIT,
+                      PARKE_SCREEN_LIMIT);
+        p->y = clampi(by + parke_rshift_round((p->y - by) * w, 16), -PARKE_SCREEN_LIMIT,
+                      PARKE_SCREEN_LIMIT);
+    }
 }
 
 /* The first x in [x, e) whose z-buffer entry is (covered = 1) or is not

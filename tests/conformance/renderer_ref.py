@@ -5,7 +5,7 @@
 # (model, keyframe, poses, parke_delaunay's warp triangulation to compare
 # with its own, and the C renderer's output; tests/unit/test_render.c writes
 # one) and reports how many samples differ.  Exit status 0 when none does.
-# Usage: renderer_ref.py DUMP.json ...   (default settings only)
+# Usage: renderer_ref.py DUMP.json ...   (default settings; "body" in the dump: body mode, §8.5)
 import json, sys
 
 def rsr(x, s): return (x + (1 << (s - 1))) >> s
@@ -247,10 +247,58 @@ def main(fn):
         return inner, full
     ki, kf = rings(key)
     wkey = border + ki + kf
+    body = d.get('body')
+    if body:
+        # body mode (§8.5): a row of body points outside the outer ring
+        bd, bs = (rsr(body[0], 12), rsr(body[1], 12)), 65536 + body[2]
+        def M(v, axis):
+            a = HH if axis else WW // 2
+            return a + rsr((v - a) * bs, 16) + bd[axis]
+        def inside(P, x, y):
+            c = False
+            for i in range(len(P)):
+                (ax, ay), (bx, by) = P[i - 1], P[i]
+                if (ay > y) == (by > y): continue
+                l, r = (x - ax) * (by - ay), (bx - ax) * (y - ay)
+                if (l < r if by > ay else l > r): c = not c
+            return c
+        yrow = centroid(key)[1] + rsr((HH - centroid(key)[1]) * 220, 8)
+        bodyk = [(i * WW // nx, yrow) for i in range(1, nx) if not inside(kf, i * WW // nx, yrow)]
+        wkey = wkey + bodyk
     # frame
     cur = project(deform(d, d['au']), d['p'], focal)
-    ci, cf = rings(neck(cur))
-    wcur = border + ci + [(kf[k][0] + rsr(cf[k][0] - kf[k][0], 1), kf[k][1] + rsr(cf[k][1] - kf[k][1], 1)) for k in range(nr)]
+    if body:
+        # the head's neck follows the body: §8.1's rule on every vertex, the base moved by the body
+        (Cx, Cy), (Kx, Ky) = centroid(cur), centroid(key)
+        sc, sk = d['p'][5], d['kp'][5]
+        tx, ty = M(Kx, 0) - Kx, M(Ky, 1) - Ky
+        SL = 1 << 19
+        for v in range(len(cur)):
+            vy = d['verts'][v][1]
+            if vy <= NT: continue
+            w = 0 if vy >= ymax else rdiv((ymax - vy) * 65536, ymax - NT)
+            bx = Cx + rdiv((key[v][0] - Kx) * sc, sk) + tx
+            by = Cy + rdiv((key[v][1] - Ky) * sc, sk) + ty
+            cur[v] = (clamp(bx + rsr((cur[v][0] - bx) * w, 16), -SL, SL),
+                      clamp(by + rsr((cur[v][1] - by) * w, 16), -SL, SL), cur[v][2])
+        ci, cf = rings(cur)
+    else:
+        ci, cf = rings(neck(cur))
+    outer = [(kf[k][0] + rsr(cf[k][0] - kf[k][0], 1), kf[k][1] + rsr(cf[k][1] - kf[k][1], 1)) for k in range(nr)]
+    wborder = border
+    if body:
+        for k in range(nr):
+            vy = d['verts'][ring[k]][1]
+            if vy <= NT: continue
+            w = rdiv((ymax - vy) * 65536, ymax - NT)
+            mx, my = M(kf[k][0], 0), M(kf[k][1], 1)
+            outer[k] = (clamp(mx + rsr((outer[k][0] - mx) * w, 16), 0, WW), clamp(my + rsr((outer[k][1] - my) * w, 16), 0, HH))
+        wborder = border[:]
+        for i in range(nx + 2, 2 * nx + 1):   # the bottom edge's inner points slide along it
+            wborder[i] = (clamp(M(border[i][0], 0), 16, WW - 16), HH)
+    wcur = wborder + ci + outer
+    if body:
+        wcur = wcur + [(clamp(M(x, 0), -2**19, 2**19), clamp(M(y, 1), -2**19, 2**19)) for (x, y) in bodyk]
     wtri = delaunay(wkey)
     if wtri != [tuple(t) for t in d['wtri']]:
         print(f"{fn}: the warp triangulation differs from parke_delaunay's")

@@ -297,6 +297,69 @@ static void test_neck_keeps_rotation(void **state)
     parke_model_free(&m);
 }
 
+/* Body mode (docs/renderer.md §8.5): the body points and the bottom edge's
+ * inner points follow the body motion, the rest of the border stays, the
+ * neck cut moves with the body; without the setting set_body is refused and
+ * nothing moves (the MD5 pins hold the rest). */
+static void test_body_points(void **state)
+{
+    Fixture *f = *state;
+    int32_t move[3] = { 8 << 16, -3 * 65536, 0 };
+    assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, 0), 0);
+    assert_int_equal(parke_renderer_set_body(f->r, move), PARKE_ERR(EINVAL));
+    assert_int_equal(f->r->nbody, 0);
+    ParkeRenderSettings s;
+    parke_render_default_settings(&s);
+    s.body = 1;
+    ParkeRenderer *r;
+    assert_int_equal(parke_renderer_create(&s, &r), 0);
+    ParkeModel *m = neck_model(f->m);
+    assert_non_null(m);
+    assert_int_equal(parke_renderer_set_keyframe(r, m, &f->key, &f->kp, NULL, 0, 0), 0);
+    assert_true(r->nbody > 0);
+    int32_t bad[3] = { 0, 0, (1 << 14) + 1 };
+    assert_int_equal(parke_renderer_set_body(r, bad), PARKE_ERR(EINVAL));
+    /* no motion at the keyframe's pose: the keyframe itself */
+    assert_int_equal(parke_renderer_draw(r, &f->kp, NULL, 0, &f->out), 0);
+    for (int y = 0; y < H; y++)
+        assert_memory_equal(f->out.data[0] + y * f->out.stride[0], f->key.data[0] + y * f->key.stride[0], W);
+    assert_int_equal(parke_renderer_set_body(r, move), 0);
+    assert_int_equal(parke_renderer_draw(r, &f->kp, NULL, 0, &f->out), 0);
+    int nx = s.border_nx;
+    for (int i = 0; i < r->nborder; i++) {
+        int dx = r->wcur[2 * i] - r->wkey[2 * i], dy = r->wcur[2 * i + 1] - r->wkey[2 * i + 1];
+        int bottom_inner = i >= nx + 2 && i <= 2 * nx;
+        assert_int_equal(dx, bottom_inner ? 128 : 0);   /* 8 px, inside the corners */
+        assert_int_equal(dy, 0);
+    }
+    for (int k = r->nwarp - r->nbody; k < r->nwarp; k++) {
+        assert_int_equal(r->wcur[2 * k] - r->wkey[2 * k], 128);
+        assert_int_equal(r->wcur[2 * k + 1] - r->wkey[2 * k + 1], -48);
+    }
+    int low = 0;
+    for (uint32_t k = 1; k < m->nring; k++)
+        if (m->verts[m->ring[k]].y > m->verts[m->ring[low]].y)
+            low = (int)k;
+    const ParkeScreenVertex *lc = &r->cur[m->ring[low]], *lk = &r->key[m->ring[low]];
+    assert_int_equal(lc->x - lk->x, 128);   /* the neck cut sits on the body */
+    assert_int_equal(lc->y - lk->y, -48);
+    /* a scale of 1.25 about the bottom centre: the bottom edge spreads, and
+     * a translation far to the left pins its points 1 px inside the corner */
+    int32_t wide[3] = { 0, 0, 1 << 14 }, left[3] = { -64 * 65536, 0, 1 << 14 };
+    assert_int_equal(parke_renderer_set_body(r, wide), 0);
+    assert_int_equal(parke_renderer_draw(r, &f->kp, NULL, 0, &f->out), 0);
+    for (int i = nx + 2; i <= 2 * nx; i++) {
+        int32_t x = r->wkey[2 * i], c = 8 * W;
+        int32_t want = c + (int32_t)(((int64_t)(x - c) * 81920 + 32768) >> 16);
+        assert_int_equal(r->wcur[2 * i], want < 16 ? 16 : want > 16 * W - 16 ? 16 * W - 16 : want);
+    }
+    assert_int_equal(parke_renderer_set_body(r, left), 0);
+    assert_int_equal(parke_renderer_draw(r, &f->kp, NULL, 0, &f->out), 0);
+    assert_int_equal(r->wcur[2 * (nx + 2)], 16);
+    parke_renderer_free(&r);
+    parke_model_free(&m);
+}
+
 /* The MOUTH patch sits behind the right ear (back-facing in the frontal
  * keyframe): turned into view it shows the cavity colour, not texture. */
 static void test_unseen_gets_fill(void **state)
@@ -452,10 +515,13 @@ static void dump_patch(FILE *f, const DumpPatch *pt)
 
 static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, const ParkePicture *key,
                        const ParkePicture *out, const ParkePose *kp, const ParkePose *p,
-                       int32_t kau, int32_t au, int32_t focal, const DumpPatch *pt)
+                       int32_t kau, int32_t au, int32_t focal, const DumpPatch *pt,
+                       const int32_t *body)
 {
     fprintf(f, "{\"W\": %d, \"H\": %d, \"focal\": %d, \"kau\": %d, \"au\": %d,\n",
             key->w, key->h, focal, kau, au);
+    if (body)
+        fprintf(f, "\"body\": [%d,%d,%d],\n", body[0], body[1], body[2]);
     fprintf(f, "\"kp\": [%d,%d,%d,%d,%d,%d], \"p\": [%d,%d,%d,%d,%d,%d],\n", kp->yaw, kp->pitch,
             kp->roll, kp->tx, kp->ty, kp->scale, p->yaw, p->pitch, p->roll, p->tx, p->ty, p->scale);
     fprintf(f, "\"verts\": [");
@@ -539,20 +605,34 @@ static void test_matches_doc_reference(void **state)
     int fd = mkstemp(path);
     assert_true(fd >= 0);
     close(fd);
-    for (int i = 0; i < 5; i++) {
+    /* the 6th and 7th: body mode (§8.5) on the model with a neck, a body
+     * motion that rises and widens, and one that pushes the bottom edge's
+     * points against the corners */
+    ParkeRenderSettings bs;
+    parke_render_default_settings(&bs);
+    bs.body = 1;
+    ParkeRenderer *br;
+    assert_int_equal(parke_renderer_create(&bs, &br), 0);
+    static const int32_t body[7][3] = { [5] = { 5 << 16, -4 * 65536, 4000 },
+                                        [6] = { -60 * 65536, 9 << 16, -16000 } };
+    for (int i = 0; i < 7; i++) {
         int32_t kau = 700, au = 3000;
-        const ParkeModel *m = i == 3 ? neck : i == 4 ? lips : f->m;
-        assert_int_equal(parke_renderer_set_keyframe(f->r, m, &key, &kp, &kau, 1, focal[i]), 0);
+        const ParkeModel *m = i == 3 || i > 4 ? neck : i == 4 ? lips : f->m;
+        ParkeRenderer *rr = i > 4 ? br : f->r;
+        assert_int_equal(parke_renderer_set_keyframe(rr, m, &key, &kp, &kau, 1, focal[i % 5]), 0);
         ParkePose p = kp;
-        p.yaw = yaw[i], p.pitch = -1200, p.roll = roll[i];
+        p.yaw = yaw[i % 5], p.pitch = -1200, p.roll = roll[i % 5];
         p.tx += 7 << 16, p.ty -= 3 << 16, p.scale += 2000;
         if (i == 4)
-            assert_int_equal(parke_renderer_set_patch(f->r, &ppic, pt.px, pt.py, &pt.pose, &pt.au, 1),
+            assert_int_equal(parke_renderer_set_patch(rr, &ppic, pt.px, pt.py, &pt.pose, &pt.au, 1),
                              0);
-        assert_int_equal(parke_renderer_draw(f->r, &p, &au, 1, &out), 0);
+        if (i > 4)
+            assert_int_equal(parke_renderer_set_body(rr, body[i]), 0);
+        assert_int_equal(parke_renderer_draw(rr, &p, &au, 1, &out), 0);
         FILE *df = fopen(path, "w");
         assert_non_null(df);
-        dump_frame(df, m, f->r, &key, &out, &kp, &p, kau, au, focal[i], i == 4 ? &pt : NULL);
+        dump_frame(df, m, rr, &key, &out, &kp, &p, kau, au, focal[i % 5], i == 4 ? &pt : NULL,
+                   i > 4 ? body[i] : NULL);
         fclose(df);
         char cmd[512];
         snprintf(cmd, sizeof(cmd), "python3 %s/tests/conformance/renderer_ref.py %s",
@@ -560,6 +640,7 @@ static void test_matches_doc_reference(void **state)
         assert_int_equal(system(cmd), 0);
     }
     remove(path);
+    parke_renderer_free(&br);
     parke_picture_free(&ppic);
     parke_model_free(&lips);
     parke_model_free(&neck);
@@ -644,6 +725,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_builtin_model, setup, teardown),
         cmocka_unit_test_setup_teardown(test_matches_doc_reference, setup, teardown),
         cmocka_unit_test_setup_teardown(test_head_mask, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_body_points, setup, teardown),
         cmocka_unit_test_setup_teardown(test_errors, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
