@@ -64,6 +64,7 @@ struct ParkeDecoder {
     int ready;                      /* the renderer holds this model and keyframe */
     unsigned poison;                /* PARKE_DEC_POISON_* */
     ParkeRenderer *renderer;
+    int renderer_body;              /* the renderer's body mode (the header's BODY flag) */
     ParkeFrameCoder fc;
     ParkeMsgSpecificModel *msm;     /* parse scratch (large) */
     ParkeMsgFrames group;           /* parse scratch */

@@ -38,6 +38,13 @@ static int draw(ParkeDecoder *d, const ParkeDecSlot *s)
     for (int j = 0; j < d->sh.num_aus; j++)
         if (d->sh.au_unit[j] < nau)
             au_model[d->sh.au_unit[j]] = au[j];
+    if (d->renderer_body) {
+        int32_t body[PARKE_BODY_COMPONENTS];
+        parke_dequantise_body(&d->sh, &s->q, body);
+        int ret = parke_renderer_set_body(d->renderer, body);
+        if (ret < 0)
+            return ret;
+    }
     return parke_renderer_draw(d->renderer, &pose, au_model, nau, &d->out);
 }
 

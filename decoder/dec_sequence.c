@@ -49,8 +49,20 @@ static int try_ready(ParkeDecoder *d, const ParkeMessage *m)
     for (int j = 0; j < d->sh.num_aus; j++)
         if (d->sh.au_unit[j] < nau)
             au_model[d->sh.au_unit[j]] = au[j];
-    int ret = parke_renderer_set_keyframe(d->renderer, d->specific, &d->keyframe, &pose, au_model,
-                                          nau, (int32_t)d->sh.focal_length);
+    int body = (d->sh.flags & PARKE_SEQ_FLAG_BODY) != 0, ret = 0;
+    if (body != d->renderer_body) {   /* the body mode is a renderer setting (renderer.md §8.5) */
+        ParkeRenderSettings rs;
+        parke_render_default_settings(&rs);
+        rs.body = body;
+        ParkeRenderer *nr;
+        if ((ret = parke_renderer_create(&rs, &nr)) < 0)
+            return refuse(d, m, PARKE_DEC_POISON_INTERNAL, ret, "no renderer");
+        parke_renderer_free(&d->renderer);
+        d->renderer = nr;
+        d->renderer_body = body;
+    }
+    ret = parke_renderer_set_keyframe(d->renderer, d->specific, &d->keyframe, &pose, au_model,
+                                      nau, (int32_t)d->sh.focal_length);
     if (ret < 0)
         return refuse(d, m, PARKE_DEC_POISON_INTERNAL, ret, "the renderer cannot use this keyframe");
     d->poison &= ~(unsigned)PARKE_DEC_POISON_INTERNAL;

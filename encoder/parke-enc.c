@@ -43,6 +43,7 @@ typedef struct Options {
     int stats, interp, extras;
     int patch;                      /* --patch: the test face's open mouth as a texture patch */
     int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
+    int no_body;                    /* video: --no-body */
     ParkeStreamSettings ss;
 } Options;
 
@@ -117,6 +118,8 @@ static void usage(FILE *f)
         "                        or --absolute-interval turn it off\n"
         "  --setup-horizon S     seconds the setup is repaid over when the duration is\n"
         "                        unknown (default 60)\n"
+        "  --no-body             no body motion (the shoulders are warped with the head\n"
+        "                        only; docs/renderer.md 8.5)\n"
         "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
         "  --patch-bytes N       largest size of that patch (default %d; --bitrate takes\n"
         "                        what the setup's room has left, under 250 bytes none)\n"
@@ -155,6 +158,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'X': o->extras = 1; return 0;
     case 'Q': o->patch = 1; return 0;
     case 'G': o->patch_bytes = 0; return 0;
+    case 'D': o->no_body = 1; return 0;
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
@@ -224,7 +228,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "group", 1, 0, 'g' }, { "absolute-interval", 1, 0, 'a' }, { "code-every", 1, 0, 'e' },
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
-        { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' },
+        { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' }, { "no-body", 0, 0, 'D' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -516,6 +520,9 @@ static int run_script(ParkeStreamWriter *w, Source *src, const Options *o)
             f.lost_reason = PARKE_FACE_LOST_NO_FACE;
         }
         parke_photo_fit_params(src->cur, sf, &f.pose, au);
+        f.body[0] = (int32_t)lrint(sf->body_dx * 65536);
+        f.body[1] = (int32_t)lrint(sf->body_dy * 65536);
+        f.body[2] = (int32_t)lrint((sf->body_zoom - 1) * 65536);
         ret = parke_stream_writer_frame(w, &f);
     }
     return ret < 0 ? ret : parke_stream_writer_finish(w);
@@ -557,6 +564,11 @@ static int encode(const Options *o, Source *src, Output *out)
     ParkeStreamInput in = { .generic = src->generic, .specific = src->pf.specific,
                             .keyframe = &src->photo, .key_pose = src->pf.pose, .key_au = src->pf.au,
                             .rate_num = o->rate_num, .rate_den = o->rate_den };
+    for (size_t i = 0; i < src->script.nframes; i++) {   /* a script that moves the body */
+        const ParkeScriptFrame *sf = &src->script.frames[i];
+        if (sf->body_dx != 0 || sf->body_dy != 0 || sf->body_zoom != 1)
+            ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
+    }
     ParkeStreamWriter *w;
     int ret = parke_stream_writer_open(&w, &ss, &in, packet_cb, out, err, sizeof(err));
     if (ret < 0) {
@@ -668,6 +680,8 @@ static int encode_video(Options *o, Output *out)
     o->rate_num = mi->rate_num;
     o->rate_den = mi->rate_den;
     ParkeStreamSettings ss = o->ss;
+    if (!o->no_body)
+        ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
     ParkeRateControl *rc;
     parke_live_encoder_set_patch(e, o->patch_bytes);
     if ((ret = rate_open(o, mi, &ss, &rc)) < 0) {

@@ -44,6 +44,8 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
         { "yaw", &f->yaw, -90, 90 }, { "pitch", &f->pitch, -90, 90 },
         { "roll", &f->roll, -90, 90 }, { "dx", &f->dx, -16384, 16384 },
         { "dy", &f->dy, -16384, 16384 }, { "zoom", &f->zoom, 0.1, 10 },
+        { "body_dx", &f->body_dx, -64, 64 }, { "body_dy", &f->body_dy, -64, 64 },
+        { "body_zoom", &f->body_zoom, 0.75, 1.25 },
     };
     for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
         if (strcmp(key, keys[i].name))
@@ -57,7 +59,7 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
     }
     int u = parke_model_find_unit(model, key);
     if (u < 0 || model->units[u].kind != PARKE_UNIT_AU) {
-        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom or an AU name)", key);
+        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom or an AU name)", key);
         return PARKE_ERR_DATA;
     }
     double lo = model->units[u].min / 4096.0, hi = model->units[u].max / 4096.0;

@@ -32,7 +32,13 @@ static int show_group(ParkeStreamWriter *w, uint32_t start, const ParkeMsgFrames
             parke_dequantise(&w->sh, &g->frame[k], &pose, au);
             for (int j = 0; j < w->sh.num_aus; j++)
                 au_model[w->sh.au_unit[j]] = au[j];
-            ret = parke_renderer_draw(w->renderer, &pose, au_model, w->nau_model, &w->recon);
+            if (w->sh.flags & PARKE_SEQ_FLAG_BODY) {
+                int32_t body[PARKE_BODY_COMPONENTS];
+                parke_dequantise_body(&w->sh, &g->frame[k], body);
+                ret = parke_renderer_set_body(w->renderer, body);
+            }
+            if (ret >= 0)
+                ret = parke_renderer_draw(w->renderer, &pose, au_model, w->nau_model, &w->recon);
         }
         if (ret >= 0)
             ret = emit(w, start + (uint32_t)k,
@@ -184,6 +190,7 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     for (int j = 0; j < w->sh.num_aus; j++)
         au[j] = f->au ? f->au[w->sh.au_unit[j]] : 0;
     parke_quantise(&w->sh, &f->pose, au, q);
+    parke_quantise_body(&w->sh, f->body, q);
     g->skipped[k] = (f->flags & PARKE_STREAM_SKIP) && !(k == 0 && g->absolute);
     w->next_frame++;
     return g->count == w->s.group_frames ? parke_stream_flush(w) : 0;

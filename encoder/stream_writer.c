@@ -96,6 +96,10 @@ static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
     for (int j = 0; j < sh->num_aus; j++)
         sh->au_unit[j] = (uint8_t)j;
     sh->flags = w->s.seq_flags;
+    if (sh->flags & PARKE_SEQ_FLAG_BODY) {
+        sh->body_step[0] = sh->body_step[1] = 1 << 15;   /* 0.5 px */
+        sh->body_step[2] = 256;                          /* 1/256 */
+    }
     if (w->s.crop_w) {
         if ((w->s.crop_x | w->s.crop_y) & 1 || w->s.crop_x < 0 || w->s.crop_y < 0 ||
             w->s.crop_w > 65535 || w->s.crop_h > 65535 || w->s.crop_x > 65535 || w->s.crop_y > 65535)
@@ -229,6 +233,7 @@ static int setup_renderer(ParkeStreamWriter *w)
 {
     ParkeRenderSettings rs;
     parke_render_default_settings(&rs);
+    rs.body = (w->sh.flags & PARKE_SEQ_FLAG_BODY) != 0;
     ParkePose pose;
     int32_t au[PARKE_MAX_AUS], au_model[PARKE_MAX_UNITS] = { 0 };
     parke_dequantise(&w->sh, &w->fc.key, &pose, au);

@@ -61,7 +61,7 @@ typedef struct ParkeStreamSettings {
     int repeat_setup;           /* resend header, model and keyframe every N frames for
                                  * late joiners (each followed by an absolute group);
                                  * 0 = never (default) */
-    uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order); default 0 */
+    uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order, BODY); default 0 */
     uint8_t stream_id;          /* default 0 */
     int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
     int vertex_step;            /* the specific model's residual step, Q16 mm; 0 = the
@@ -93,6 +93,8 @@ typedef struct ParkeStreamFrame {
     const int32_t *au;          /* Q12 by model unit, as key_au */
     unsigned flags;             /* PARKE_STREAM_* */
     int lost_reason;            /* with FACE_ABSENT: enum ParkeFaceLostReason */
+    int32_t body[3];            /* with seq_flags BODY: the body motion (docs/renderer.md
+                                 * §8.5): Q16 px, Q16 px, scale - 1 in Q16 */
 } ParkeStreamFrame;
 
 typedef struct ParkeStreamStats {

@@ -11,17 +11,14 @@
 #include "parke/common.h"
 #include "syntax.h"
 
-static int32_t param(const ParkeQuantParams *q, int i)
+static int32_t param(const ParkeFrameCoder *fc, const ParkeQuantParams *q, int i)
 {
-    return i < PARKE_POSE_COMPONENTS ? q->pose[i] : q->au[i - PARKE_POSE_COMPONENTS];
+    return *parke_param_ptr(&fc->sh, (ParkeQuantParams *)q, i);
 }
 
-static void set_param(ParkeQuantParams *q, int i, int32_t v)
+static void set_param(const ParkeFrameCoder *fc, ParkeQuantParams *q, int i, int32_t v)
 {
-    if (i < PARKE_POSE_COMPONENTS)
-        q->pose[i] = v;
-    else
-        q->au[i - PARKE_POSE_COMPONENTS] = v;
+    *parke_param_ptr(&fc->sh, q, i) = v;
 }
 
 int parke_frame_coder_init(ParkeFrameCoder *fc, const ParkeSequenceHeader *sh,
@@ -33,7 +30,8 @@ int parke_frame_coder_init(ParkeFrameCoder *fc, const ParkeSequenceHeader *sh,
     memset(fc, 0, sizeof(*fc));
     fc->sh = *sh;
     fc->key = *keyframe;
-    fc->nparams = PARKE_POSE_COMPONENTS + sh->num_aus;
+    memset(fc->key.body, 0, sizeof(fc->key.body));   /* the keyframe's body motion is 0 */
+    fc->nparams = parke_num_params(sh);
     for (int i = 0; i < fc->nparams; i++)
         parke_param_range(sh, i, &fc->lo[i], &fc->hi[i]);
     return 0;
@@ -49,7 +47,7 @@ void parke_frame_coder_desync(ParkeFrameCoder *fc)
 static void reset(ParkeFrameCoder *fc)
 {
     for (int i = 0; i < fc->nparams; i++) {
-        fc->prev[i] = fc->prev2[i] = param(&fc->key, i);
+        fc->prev[i] = fc->prev2[i] = param(fc, &fc->key, i);
         fc->last_res[i] = 0;
         parke_sint_ctx_init(&fc->ctx[i]);
     }
@@ -61,8 +59,8 @@ static void reset(ParkeFrameCoder *fc)
 
 static int32_t predict(const ParkeFrameCoder *fc, int i)
 {
-    int order2 = i < PARKE_POSE_COMPONENTS ? fc->sh.flags & PARKE_SEQ_FLAG_PRED2_POSE
-                                           : fc->sh.flags & PARKE_SEQ_FLAG_PRED2_AU;
+    int au = i >= PARKE_POSE_COMPONENTS && i < PARKE_POSE_COMPONENTS + fc->sh.num_aus;
+    int order2 = fc->sh.flags & (au ? PARKE_SEQ_FLAG_PRED2_AU : PARKE_SEQ_FLAG_PRED2_POSE);
     if (!order2 || fc->ncoded < 2)
         return fc->prev[i];
     int64_t p = 2 * (int64_t)fc->prev[i] - fc->prev2[i];
@@ -73,7 +71,7 @@ static void update(ParkeFrameCoder *fc, const ParkeQuantParams *q, const int32_t
 {
     for (int i = 0; i < fc->nparams; i++) {
         fc->prev2[i] = fc->prev[i];
-        fc->prev[i] = param(q, i);
+        fc->prev[i] = param(fc, q, i);
         fc->last_res[i] = res[i];
     }
     if (fc->ncoded < 2)
@@ -84,7 +82,7 @@ void parke_frame_coder_last(const ParkeFrameCoder *fc, ParkeQuantParams *q)
 {
     memset(q, 0, sizeof(*q));
     for (int i = 0; i < fc->nparams; i++)
-        set_param(q, i, fc->prev[i]);
+        set_param(fc, q, i, fc->prev[i]);
 }
 
 void parke_msg_frames_fill_skipped(const ParkeSequenceHeader *sh, const ParkeQuantParams *before,
@@ -139,8 +137,8 @@ static void write_frame(ParkeFrameCoder *fc, ParkeRangeEncoder *e, const ParkeQu
 {
     int32_t res[PARKE_MAX_PARAMS];
     for (int i = 0; i < fc->nparams; i++) {
-        int32_t pred = fc->ncoded ? predict(fc, i) : param(&fc->key, i);
-        res[i] = param(q, i) - pred;     /* both in [lo, hi]: no overflow */
+        int32_t pred = fc->ncoded ? predict(fc, i) : param(fc, &fc->key, i);
+        res[i] = param(fc, q, i) - pred;     /* both in [lo, hi]: no overflow */
         parke_rc_enc_sint(e, &fc->ctx[i], fc->last_res[i], res[i]);
     }
     update(fc, q, res);
@@ -152,12 +150,12 @@ static int read_frame(ParkeFrameCoder *fc, ParkeRangeDecoder *d, ParkeQuantParam
     int32_t res[PARKE_MAX_PARAMS];
     memset(q, 0, sizeof(*q));
     for (int i = 0; i < fc->nparams; i++) {
-        int32_t pred = fc->ncoded ? predict(fc, i) : param(&fc->key, i);
+        int32_t pred = fc->ncoded ? predict(fc, i) : param(fc, &fc->key, i);
         res[i] = parke_rc_dec_sint(d, &fc->ctx[i], fc->last_res[i]);
         int64_t v = (int64_t)pred + res[i];
         if (v < fc->lo[i] || v > fc->hi[i])
             return PARKE_ERR_DATA;
-        set_param(q, i, (int32_t)v);
+        set_param(fc, q, i, (int32_t)v);
     }
     update(fc, q, res);
     return 0;

@@ -66,6 +66,11 @@ int parke_sequence_header_check(const ParkeSequenceHeader *sh)
         return PARKE_ERR_LIMIT;
     if (sh->flags & ~PARKE_SEQ_FLAGS_KNOWN)
         return PARKE_ERR_UNSUPPORTED;
+    if ((sh->flags & PARKE_SEQ_FLAG_BODY) &&
+        (sh->body_step[0] < 1 || sh->body_step[0] > PARKE_MAX_BODY_POS_STEP ||
+         sh->body_step[1] < 1 || sh->body_step[1] > PARKE_MAX_BODY_POS_STEP ||
+         sh->body_step[2] < 1 || sh->body_step[2] > PARKE_MAX_BODY_SCALE_STEP))
+        return PARKE_ERR_LIMIT;
     return 0;
 }
 
@@ -130,6 +135,9 @@ int parke_msg_sequence_header_write(ParkeBitWriter *bw, const ParkeSequenceHeade
     parke_bw_put_u(bw, 16, sh->crop_w);
     parke_bw_put_u(bw, 16, sh->crop_h);
     parke_bw_put_u(bw, 8, sh->flags);
+    if (sh->flags & PARKE_SEQ_FLAG_BODY)
+        for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
+            parke_bw_put_u(bw, 24, sh->body_step[i]);
     return parke_bw_finish(bw);
 }
 
@@ -165,16 +173,38 @@ int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh)
     sh->crop_w = (uint16_t)parke_br_get_u(br, 16);
     sh->crop_h = (uint16_t)parke_br_get_u(br, 16);
     sh->flags = (uint8_t)parke_br_get_u(br, 8);
+    if (sh->flags & PARKE_SEQ_FLAG_BODY)
+        for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
+            sh->body_step[i] = parke_br_get_u(br, 24);
     if (parke_br_status(br) < 0)
         return PARKE_ERR_DATA;
     return parke_sequence_header_check(sh);
+}
+
+int parke_num_params(const ParkeSequenceHeader *sh)
+{
+    return PARKE_POSE_COMPONENTS + sh->num_aus +
+           (sh->flags & PARKE_SEQ_FLAG_BODY ? PARKE_BODY_COMPONENTS : 0);
+}
+
+int32_t *parke_param_ptr(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int i)
+{
+    if (i < PARKE_POSE_COMPONENTS)
+        return &q->pose[i];
+    i -= PARKE_POSE_COMPONENTS;
+    return i < sh->num_aus ? &q->au[i] : &q->body[i - sh->num_aus];
 }
 
 void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi)
 {
     int64_t max, min;
     uint32_t step;
-    if (i >= PARKE_POSE_COMPONENTS) {
+    int b = i - PARKE_POSE_COMPONENTS - sh->num_aus;   /* body component, when >= 0 */
+    if (b >= 0) {
+        step = sh->body_step[b < PARKE_BODY_COMPONENTS ? b : 0];
+        max = b < 2 ? PARKE_MAX_BODY_POS : PARKE_MAX_BODY_SCALE;
+        min = -max;
+    } else if (i >= PARKE_POSE_COMPONENTS) {
         step = sh->au_step;
         max = PARKE_MAX_AU_VALUE;
         min = -max;
@@ -193,8 +223,8 @@ void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_
 int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q)
 {
     int32_t lo, hi;
-    for (int i = 0; i < PARKE_POSE_COMPONENTS + sh->num_aus; i++) {
-        int32_t v = i < PARKE_POSE_COMPONENTS ? q->pose[i] : q->au[i - PARKE_POSE_COMPONENTS];
+    for (int i = 0; i < parke_num_params(sh); i++) {
+        int32_t v = *parke_param_ptr(sh, (ParkeQuantParams *)q, i);
         parke_param_range(sh, i, &lo, &hi);
         if (v < lo || v > hi)
             return PARKE_ERR_LIMIT;
@@ -221,7 +251,9 @@ void parke_dequantise(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
 static int32_t quant1(const ParkeSequenceHeader *sh, int i, int32_t v)
 {
     int32_t lo, hi;
-    uint32_t step = i < PARKE_POSE_COMPONENTS ? sh->pose_step[i] : sh->au_step;
+    int b = i - PARKE_POSE_COMPONENTS - sh->num_aus;
+    uint32_t step = i < PARKE_POSE_COMPONENTS ? sh->pose_step[i] : b < 0 ? sh->au_step :
+                    sh->body_step[b];
     parke_param_range(sh, i, &lo, &hi);
     int64_t q = parke_round_div(v, step ? step : 1);
     return q < lo ? lo : q > hi ? hi : (int32_t)q;
@@ -239,6 +271,22 @@ void parke_quantise(const ParkeSequenceHeader *sh, const ParkePose *pose,
         q->au[i] = quant1(sh, PARKE_POSE_COMPONENTS + i, au[i]);
 }
 
+void parke_dequantise_body(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                           int32_t body[PARKE_BODY_COMPONENTS])
+{
+    int on = (sh->flags & PARKE_SEQ_FLAG_BODY) != 0;
+    for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
+        body[i] = on ? q->body[i] * (int32_t)sh->body_step[i] : 0;
+}
+
+void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_COMPONENTS],
+                         ParkeQuantParams *q)
+{
+    int on = (sh->flags & PARKE_SEQ_FLAG_BODY) != 0;
+    for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
+        q->body[i] = on ? quant1(sh, PARKE_POSE_COMPONENTS + sh->num_aus + i, body[i]) : 0;
+}
+
 void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
                        const ParkeQuantParams *b, int k, int n, ParkeQuantParams *out)
 {
@@ -251,5 +299,7 @@ void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
             ((int64_t)b->pose[i] - a->pose[i]) * k, n);
     for (int i = 0; i < sh->num_aus; i++)
         r.au[i] = a->au[i] + (int32_t)parke_round_div(((int64_t)b->au[i] - a->au[i]) * k, n);
+    for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
+        r.body[i] = a->body[i] + (int32_t)parke_round_div(((int64_t)b->body[i] - a->body[i]) * k, n);
     *out = r;
 }

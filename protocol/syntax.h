@@ -59,12 +59,20 @@ enum ParkePoseComponent {
     PARKE_POSE_SCALE,
     PARKE_POSE_COMPONENTS
 };
-#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS)
+/* Body motion (docs/renderer.md §8.5), coded after the AUs with BODY set:
+ * translation x, y (Q16 pixels) and scale minus 1 (Q16). */
+#define PARKE_BODY_COMPONENTS 3
+#define PARKE_MAX_BODY_POS (1 << 22)        /* |body x|, |body y| in Q16 pixels (64 px) */
+#define PARKE_MAX_BODY_SCALE (1 << 14)      /* |body scale - 1| in Q16 (0.25) */
+#define PARKE_MAX_BODY_POS_STEP (1 << 20)   /* Q16 pixels (16 px) */
+#define PARKE_MAX_BODY_SCALE_STEP 4096      /* Q16 (1/16) */
+#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS + PARKE_BODY_COMPONENTS)
 
 /* sequence_header flags */
-#define PARKE_SEQ_FLAG_PRED2_POSE 0x01   /* second-order prediction of pose */
+#define PARKE_SEQ_FLAG_PRED2_POSE 0x01   /* second-order prediction of pose (and body) */
 #define PARKE_SEQ_FLAG_PRED2_AU 0x02     /* second-order prediction of AUs */
-#define PARKE_SEQ_FLAGS_KNOWN 0x03
+#define PARKE_SEQ_FLAG_BODY 0x04         /* frames carry a body motion; body_step follows */
+#define PARKE_SEQ_FLAGS_KNOWN 0x07
 
 typedef struct ParkeSequenceHeader {
     uint16_t frame_width, frame_height;         /* 16..4096 */
@@ -79,6 +87,7 @@ typedef struct ParkeSequenceHeader {
     uint32_t vertex_step;                       /* Q16 mm, specific-model residuals */
     uint16_t crop_x, crop_y, crop_w, crop_h;    /* keyframe crop inside the frame */
     uint8_t flags;                              /* PARKE_SEQ_FLAG_* */
+    uint32_t body_step[PARKE_BODY_COMPONENTS];  /* with BODY: Q16 px, Q16 px, Q16 */
 } ParkeSequenceHeader;
 
 /* Quantised parameters of one frame: pose[] and au[] are integers q; the
@@ -86,6 +95,7 @@ typedef struct ParkeSequenceHeader {
 typedef struct ParkeQuantParams {
     int32_t pose[PARKE_POSE_COMPONENTS];
     int32_t au[PARKE_MAX_AUS];
+    int32_t body[PARKE_BODY_COMPONENTS];        /* coded only with BODY; else 0 */
 } ParkeQuantParams;
 
 /* Large (about 48 KiB): allocate it rather than putting it on the stack. */
@@ -158,6 +168,14 @@ int parke_sequence_header_check_model(const ParkeSequenceHeader *sh, const Parke
 /* Valid range [*lo, *hi] of the quantised value of parameter i (pose
  * components, then AUs) under the header's steps. */
 void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi);
+/* Coded parameters per frame: 6 + num_aus (+ 3 with BODY); i-th of q. */
+int parke_num_params(const ParkeSequenceHeader *sh);
+int32_t *parke_param_ptr(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int i);
+/* Body motion of q (0 without BODY): Q16 px, Q16 px, Q16 (renderer units). */
+void parke_dequantise_body(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                           int32_t body[PARKE_BODY_COMPONENTS]);
+void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_COMPONENTS],
+                         ParkeQuantParams *q);
 /* PARKE_ERR_LIMIT when a value is out of its range. */
 int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q);
 /* Dequantise: pose in ParkePose units, AUs in Q12 (au[i] for coded AU i). */
@@ -208,7 +226,7 @@ int parke_msg_texture_patch_parse(ParkeBitReader *br, ParkeMsgTexturePatch *m,
 typedef struct ParkeFrameCoder {
     ParkeSequenceHeader sh;
     ParkeQuantParams key;               /* keyframe parameters: the absolute predictor */
-    int nparams;                        /* 6 + num_aus */
+    int nparams;                        /* parke_num_params() */
     int synced;
     uint32_t next_timestamp;            /* expected timestamp of the next group */
     int ncoded;                         /* coded frames since the reset, saturating at 2 */

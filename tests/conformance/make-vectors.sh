@@ -32,6 +32,7 @@ vectors=(
   "long_group|--size 96x80 --group 64 --absolute-interval 0 --crf 50"
   "new_keyframe|--size 128x96 --group 8"
   "mouth_patch|--size 160x128 --group 10 --patch"
+  "body|--size 160x128 --group 10"
 )
 
 for v in "${vectors[@]}"; do

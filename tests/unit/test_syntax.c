@@ -381,7 +381,7 @@ static void test_texture_and_small_messages(void **state)
 
 static void random_track(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int n)
 {
-    int np = PARKE_POSE_COMPONENTS + sh->num_aus;
+    int np = parke_num_params(sh);
     memset(q, 0, sizeof(*q) * (size_t)n);
     for (int i = 0; i < np; i++) {
         int32_t lo, hi;
@@ -395,10 +395,7 @@ static void random_track(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int
             else if (r < 40)
                 v += (int32_t)(rnd() % 7) - 3;
             v = v < lo ? lo : v > hi ? hi : v;
-            if (i < PARKE_POSE_COMPONENTS)
-                q[f].pose[i] = v;
-            else
-                q[f].au[i - PARKE_POSE_COMPONENTS] = v;
+            *parke_param_ptr(sh, &q[f], i) = v;
         }
     }
 }
@@ -469,10 +466,15 @@ static void test_frames_round_trip(void **state)
     static ParkeQuantParams track[NF];
     static ParkeMsgFrames m, back;
     static uint8_t buf[16384];
-    for (int variant = 0; variant < 4; variant++) {
+    for (int variant = 0; variant < 6; variant++) {
         ParkeSequenceHeader sh;
         make_header(&sh, variant == 3 ? PARKE_MAX_AUS : (int)(rnd() % 20));
         sh.flags = (uint8_t)(variant & 3);
+        if (variant >= 4) {         /* and a body motion (docs/bitstream.md 5.2) */
+            sh.flags |= PARKE_SEQ_FLAG_BODY;
+            sh.body_step[0] = sh.body_step[1] = 1 << 15;
+            sh.body_step[2] = 256;
+        }
         random_track(&sh, track, NF);
         ParkeFrameCoder enc, dec;
         assert_int_equal(parke_frame_coder_init(&enc, &sh, &track[0]), 0);
@@ -519,6 +521,91 @@ static void test_frames_round_trip(void **state)
             f += m.count;
         }
     }
+}
+
+/* BODY (docs/bitstream.md 5.2, 5.8): the header carries the body steps only
+ * with the flag, the frames three more parameters with their ranges; a body
+ * value out of range is malformed data, the keyframe's body is 0. */
+static void test_body_parameters(void **state)
+{
+    (void)state;
+    ParkeSequenceHeader sh, back, plain;
+    make_header(&sh, 3);
+    plain = sh;
+    plain.body_step[0] = 77;        /* not written without the flag */
+    uint8_t buf[256], buf2[256];
+    ParkeBitWriter bw;
+    ParkeBitReader br;
+    parke_bw_init(&bw, buf2, sizeof(buf2));
+    int nplain = parke_msg_sequence_header_write(&bw, &plain);
+    parke_br_init(&br, buf2, (size_t)nplain);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    assert_int_equal(back.body_step[0], 0);
+    sh.flags = PARKE_SEQ_FLAG_BODY;
+    sh.body_step[0] = 1 << 14, sh.body_step[1] = 1 << 15, sh.body_step[2] = 256;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int n = parke_msg_sequence_header_write(&bw, &sh);
+    assert_int_equal(n, nplain + 9);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    assert_memory_equal(back.body_step, sh.body_step, sizeof(sh.body_step));
+    parke_br_init(&br, buf, (size_t)n - 1);     /* a body step cut short */
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
+    back = sh;
+    back.body_step[2] = 0;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    back.body_step[2] = PARKE_MAX_BODY_SCALE_STEP + 1;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    back.body_step[2] = 256;
+    back.flags |= 0x08;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_UNSUPPORTED);
+    assert_int_equal(parke_num_params(&sh), PARKE_POSE_COMPONENTS + 3 + 3);
+    int32_t lo, hi;
+    parke_param_range(&sh, PARKE_POSE_COMPONENTS + 3, &lo, &hi);
+    assert_int_equal(hi, PARKE_MAX_BODY_POS >> 14);
+    assert_int_equal(lo, -hi);
+    parke_param_range(&sh, PARKE_POSE_COMPONENTS + 5, &lo, &hi);
+    assert_int_equal(hi, PARKE_MAX_BODY_SCALE / 256);
+    /* quantise / dequantise, and nothing without the flag */
+    ParkeQuantParams q;
+    memset(&q, 0, sizeof(q));
+    q.pose[PARKE_POSE_SCALE] = 10;
+    int32_t body[3] = { 5 << 16, -(3 << 15), 4000 }, out[3];
+    parke_quantise_body(&sh, body, &q);
+    assert_int_equal(q.body[0], 20);
+    assert_int_equal(q.body[1], -3);
+    assert_int_equal(q.body[2], 16);             /* 4000 / 256 = 15.6 */
+    parke_dequantise_body(&sh, &q, out);
+    assert_int_equal(out[0], 5 << 16);
+    assert_int_equal(out[2], 16 * 256);
+    parke_dequantise_body(&plain, &q, out);
+    assert_int_equal(out[0], 0);
+    /* a frame whose body x leaves the decoder's range: PARKE_ERR_DATA */
+    ParkeSequenceHeader wide = sh;
+    wide.body_step[0] = 1 << 12;                 /* the encoder's range is 4x larger */
+    ParkeFrameCoder enc, dec;
+    ParkeQuantParams key;
+    memset(&key, 0, sizeof(key));
+    key.pose[PARKE_POSE_SCALE] = 10;
+    assert_int_equal(parke_frame_coder_init(&enc, &wide, &key), 0);
+    assert_int_equal(parke_frame_coder_init(&dec, &sh, &key), 0);
+    static ParkeMsgFrames m, got;
+    memset(&m, 0, sizeof(m));
+    m.count = 1;
+    m.absolute = 1;
+    m.frame[0] = key;
+    m.frame[0].body[0] = (PARKE_MAX_BODY_POS >> 14) + 1;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
+    assert_true(n > 0);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), PARKE_ERR_DATA);
+    assert_int_equal(dec.synced, 0);
+    assert_int_equal(parke_msg_frames_check(&m, &sh), PARKE_ERR_LIMIT);
+    /* the keyframe's body is 0 whatever the caller's struct holds */
+    key.body[1] = 5;
+    assert_int_equal(parke_frame_coder_init(&enc, &sh, &key), 0);
+    assert_int_equal(enc.key.body[1], 0);
 }
 
 static void test_fill_skipped(void **state)
@@ -700,6 +787,7 @@ int main(void)
         cmocka_unit_test(test_texture_and_small_messages),
         cmocka_unit_test(test_texture_patch),
         cmocka_unit_test(test_frames_round_trip),
+        cmocka_unit_test(test_body_parameters),
         cmocka_unit_test(test_fill_skipped),
         cmocka_unit_test(test_frames_loss_and_resync),
         cmocka_unit_test(test_frames_validator_and_garbage),
