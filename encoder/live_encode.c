@@ -2,6 +2,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "body_motion.h"
 #include "container.h"
 #include "live_encode.h"
 #include "live_patch.h"
@@ -16,6 +17,9 @@ struct ParkeLiveEncoder {
     int64_t coded_n;            /* frames given to the writer */
     ParkeLivePatch patch;       /* the mouth's texture patch (live_patch.h) */
     int32_t lid[2];             /* AU45L/R of the last face frame given, -1: none */
+    int body;                   /* the stream carries a body motion (seq_flags BODY) */
+    ParkeBodyTracker bt;
+    int32_t body_now[3];        /* the frame's, 0 without a face */
     const volatile sig_atomic_t *stop;
 };
 
@@ -81,6 +85,11 @@ static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, Parke
     e->st.key_index = k->index;
     e->st.key_score = k->score;
     count_keyframe(e);
+    e->body = (ss->seq_flags & PARKE_SEQ_FLAG_BODY) != 0;
+    if (e->body && parke_body_keyframe(&e->bt, k->pic) < 0) {
+        snprintf(err, errlen, "out of memory");
+        return PARKE_ERR(ENOMEM);
+    }
     return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
 }
 
@@ -93,6 +102,10 @@ static int new_keyframe(ParkeLiveEncoder *e, char *err, size_t errlen)
     count_keyframe(e);
     parke_live_patch_restart(&e->patch);
     e->lid[0] = e->lid[1] = -1;   /* the next AUs are another model's */
+    if (e->body && parke_body_keyframe(&e->bt, parke_live_keyframe(e->lv)->pic) < 0) {
+        snprintf(err, errlen, "out of memory");
+        return PARKE_ERR(ENOMEM);
+    }
     return parke_stream_writer_new_keyframe(e->w, &in, NULL, err, errlen);
 }
 
@@ -139,6 +152,7 @@ static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t
     e->coded_n++;
     if (pose) {
         sf.pose = *pose;
+        memcpy(sf.body, e->body_now, sizeof(sf.body));
     } else {
         sf.flags = PARKE_STREAM_FACE_ABSENT | (sf.flags & PARKE_STREAM_RESYNC);
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
@@ -185,6 +199,20 @@ static int offer_patch(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
     return 0;
 }
 
+/* The body motion against the keyframe: the shoulders, below the nose tip
+ * and beside the landmarks' box grown by a tenth (body_motion.h). */
+static void estimate_body(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
+{
+    float l = f->lm[0][0], r = l, t = f->lm[0][1], b = t;
+    for (int i = 1; i < PARKE_NUM_LANDMARKS; i++) {
+        l = f->lm[i][0] < l ? f->lm[i][0] : l, r = f->lm[i][0] > r ? f->lm[i][0] : r;
+        t = f->lm[i][1] < t ? f->lm[i][1] : t, b = f->lm[i][1] > b ? f->lm[i][1] : b;
+    }
+    float g = 0.1f * (r - l);
+    int box[5] = { (int)(l - g), (int)t, (int)(r + g), (int)b, (int)f->lm[30][1] };
+    parke_body_estimate(&e->bt, f->pic, box, e->body_now);
+}
+
 /* One analysed frame to the writer. */
 static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
@@ -195,7 +223,10 @@ static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
     e->st.faces++;
     e->st.refined += f->refined;
     e->st.renders += f->refined ? f->refine.renders : 0;
+    if (e->body)
+        estimate_body(e, f);
     int ret = write_frame(e, &f->pose, f->au, f->nau);
+    memset(e->body_now, 0, sizeof(e->body_now));
     return ret < 0 ? ret : offer_patch(e, f);
 }
 
@@ -332,6 +363,7 @@ void parke_live_encoder_close(ParkeLiveEncoder **pe)
         return;
     parke_stream_writer_close(&e->w);
     parke_live_patch_free(&e->patch);
+    parke_body_free(&e->bt);
     parke_live_close(&e->lv);
     free(e);
     *pe = NULL;

@@ -15,7 +15,7 @@
 
 /* The single-part variants of "--ablate all". */
 static const char all_variants[] =
-    "no-refine,no-filter,no-interp,no-patch,no-mouth,no-brows,no-eyes,no-aus";
+    "no-refine,no-filter,no-interp,no-patch,no-body,no-mouth,no-brows,no-eyes,no-aus";
 
 enum { AU_MOUTH = 1, AU_BROWS = 2, AU_EYES = 4, AU_ALL = 7 };
 
@@ -28,6 +28,7 @@ static const struct {
     { "no-filter", "--no-filter", 0 },
     { "no-interp", "--no-interp", 0 },
     { "no-patch", "--no-patch", 0 },
+    { "no-body", "--no-body", 0 },
     { "no-mouth", NULL, AU_MOUTH },
     { "no-brows", NULL, AU_BROWS },
     { "no-eyes", NULL, AU_EYES },
@@ -100,7 +101,7 @@ static int parse_variant(RdVariant *v, const char *s, size_t len, char *err, siz
         }
         if (bad || n == 0) {
             snprintf(err, errlen, "--ablate: unknown variant '%.*s' (no-refine, no-filter, "
-                     "no-interp, no-mouth, no-brows, no-eyes, no-aus, refine-every=N, joined by +; "
+                     "no-interp, no-patch, no-body, no-mouth, no-brows, no-eyes, no-aus, refine-every=N, joined by +; "
                      "or all)", (int)(n < 40 ? n : 40), p);
             return -1;
         }

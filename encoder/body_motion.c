@@ -1,0 +1,124 @@
+/*
+ * Body motion estimation (body_motion.h).  Measured with the same matching
+ * at half resolution and a full search as an oracle (docs/live-encoder.md):
+ * the shoulders against the background carry the estimate; the collar, in
+ * the face's columns, follows the neck and is left out.
+ */
+#include <math.h>
+#include <stdlib.h>
+
+#include "body_motion.h"
+
+#define STEPS 3
+#define ITERS 4
+#define SMOOTH 0.6     /* weight of the new estimate in the output */
+
+static void quarter(const ParkePicture *p, float *d, int w, int h)
+{
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            const uint8_t *a = p->data[0] + 4 * y * p->stride[0] + 4 * x;
+            int s = 0;
+            for (int j = 0; j < 4; j++, a += p->stride[0])
+                s += a[0] + a[1] + a[2] + a[3];
+            d[y * w + x] = (float)s * (1.0f / 16);
+        }
+}
+
+int parke_body_keyframe(ParkeBodyTracker *t, const ParkePicture *key)
+{
+    parke_body_free(t);
+    t->w = key->w / 4;
+    t->h = key->h / 4;
+    if (t->w < 4 || t->h < 4)
+        return 0;
+    t->key = malloc(sizeof(float) * (size_t)t->w * t->h);
+    t->cur = malloc(sizeof(float) * (size_t)t->w * t->h);
+    if (!t->key || !t->cur) {
+        parke_body_free(t);
+        return PARKE_ERR(ENOMEM);
+    }
+    quarter(key, t->key, t->w, t->h);
+    return 0;
+}
+
+void parke_body_free(ParkeBodyTracker *t)
+{
+    free(t->key);
+    free(t->cur);
+    *t = (ParkeBodyTracker){ .m = { 0, 0, 1 }, .out = { 0, 0, 1 } };
+}
+
+static float sample(const ParkeBodyTracker *t, float x, float y)
+{
+    x = x < 0 ? 0 : x > t->w - 1.001f ? t->w - 1.001f : x;
+    y = y < 0 ? 0 : y > t->h - 1.001f ? t->h - 1.001f : y;
+    int ix = (int)x, iy = (int)y;
+    float fx = x - ix, fy = y - iy;
+    const float *p = t->key + iy * t->w + ix;
+    return (p[0] + (p[1] - p[0]) * fx) * (1 - fy) + (p[t->w] + (p[t->w + 1] - p[t->w]) * fx) * fy;
+}
+
+/* SAD of the region against the keyframe mapped by m (the inverse map). */
+static double cost(const ParkeBodyTracker *t, const int r[3], const double m[3])
+{
+    float ax = t->w * 0.5f, ay = (float)t->h, is = (float)(1 / m[2]);
+    double sad = 0;
+    for (int y = r[0]; y < t->h - 1; y++) {
+        float ky = ay + ((float)y - (float)m[1] - ay) * is;
+        for (int x = 1; x < t->w - 1; x++) {
+            if (x >= r[1] && x <= r[2])
+                continue;
+            float kx = ax + ((float)x - (float)m[0] - ax) * is;
+            sad += fabsf(t->cur[y * t->w + x] - sample(t, kx, ky));
+        }
+    }
+    return sad;
+}
+
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+void parke_body_estimate(ParkeBodyTracker *t, const ParkePicture *pic, const int box[5],
+                         int32_t body[3])
+{
+    body[0] = body[1] = body[2] = 0;
+    if (!t->key || pic->w / 4 != t->w || pic->h / 4 != t->h)
+        return;
+    quarter(pic, t->cur, t->w, t->h);
+    int r[3] = { box[4] / 4, box[0] / 4, (box[2] + 3) / 4 };
+    if (r[0] > t->h - 4)
+        r[0] = t->h - 4;
+    if (r[0] < 1)
+        r[0] = 1;
+    double m[3] = { t->m[0], t->m[1], t->m[2] }, best = cost(t, r, m);
+    static const double step[STEPS][3] = { { 1, 1, 0.02 }, { 0.5, 0.5, 0.01 }, { 0.25, 0.25, 0.005 } };
+    for (int l = 0; l < STEPS; l++)
+        for (int it = 0, moved = 1; moved && it < ITERS; it++) {
+            moved = 0;
+            for (int c = 0; c < 3; c++)
+                for (int sgn = -1; sgn <= 1; sgn += 2) {
+                    double n[3] = { m[0], m[1], m[2] };
+                    n[c] += sgn * step[l][c];
+                    n[2] = clampd(n[2], 0.78, 1.22);
+                    double v = cost(t, r, n);
+                    if (v < best) {
+                        best = v;
+                        m[0] = n[0], m[1] = n[1], m[2] = n[2];
+                        moved = 1;
+                    }
+                }
+        }
+    m[0] = clampd(m[0], -15, 15);   /* quarter pixels: 60 px */
+    m[1] = clampd(m[1], -15, 15);
+    for (int c = 0; c < 3; c++) {
+        t->m[c] = m[c];
+        double v = c < 2 ? 4 * m[c] : m[c];
+        t->out[c] += SMOOTH * (v - t->out[c]);
+    }
+    body[0] = (int32_t)lrint(t->out[0] * 65536);
+    body[1] = (int32_t)lrint(t->out[1] * 65536);
+    body[2] = (int32_t)lrint((t->out[2] - 1) * 65536);
+}
