@@ -2,11 +2,27 @@
  * Luma of the head in a box (render_region.h).  Every pixel's value depends
  * only on the triangles that cover it, drawn in index order, so clipping
  * each triangle's luma pass to the box gives the full draw's bytes there.
+ * A triangle whose three vertices lie on the same outer side of the box
+ * covers no pixel of it and is skipped before its set-up: a third of the
+ * head's triangles for the encoder's face boxes.
  */
 #include <string.h>
 
 #include "render_internal.h"
 #include "render_region.h"
+
+/* For each vertex, the sides of the box it is beyond (bit 0 left, 1 right,
+ * 2 above, 3 below), in whole pixels: a vertex left of column c0's left
+ * edge (x < c0 in sub-pixel units shifted down) is left of every pixel
+ * centre of the box, and likewise for the other sides. */
+static void outside_sides(const ParkeScreenVertex *v, uint32_t n, const int clip[4], uint8_t *side)
+{
+    int32_t x0 = clip[0] * (1 << PARKE_SUBPIXEL_FRAC), x1 = clip[2] * (1 << PARKE_SUBPIXEL_FRAC);
+    int32_t y0 = clip[1] * (1 << PARKE_SUBPIXEL_FRAC), y1 = clip[3] * (1 << PARKE_SUBPIXEL_FRAC);
+    for (uint32_t i = 0; i < n; i++)
+        side[i] = (uint8_t)((v[i].x < x0) | (v[i].x >= x1) << 1 | (v[i].y < y0) << 2 |
+                            (v[i].y >= y1) << 3);
+}
 
 int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
                                  int nau, const int box[4], ParkePicture *out)
@@ -35,8 +51,13 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
         for (size_t x = 0; x < n; x++)
             zb[x] = INT32_MAX;
     }
-    if (r->s.draw_head) {
-        for (uint32_t t = 0; t < r->model->ntris; t++)
+    if (!r->s.draw_head)
+        return 0;
+    uint8_t side[PARKE_MAX_VERTICES];
+    outside_sides(r->cur, r->model->nverts, clip, side);
+    for (uint32_t t = 0; t < r->model->ntris; t++) {
+        const uint16_t *v = r->model->tris[t].v;
+        if (!(side[v[0]] & side[v[1]] & side[v[2]]))
             parke_render_head_tri(r, t, out, clip, 0);
     }
     return 0;

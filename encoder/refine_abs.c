@@ -23,6 +23,7 @@ struct ParkeRefiner {
     int32_t *idx;           /* offsets of the compared pixels in the luma plane */
     float *ref, *res0, *res1, *jac;   /* camera values, residuals, Jacobian (P x N) */
     float *tmp;             /* N floats of scratch */
+    double jtj[MAXP * MAXP];   /* J^T J of the Jacobian in jac (photometric term only) */
     uint16_t *xy;           /* column and row of each compared pixel */
     size_t cap;
     /* where each unit can change the picture: the vertices of the triangles it
@@ -258,6 +259,33 @@ static int32_t clamp_param(const Param *q, double v)
     return (int32_t)lrint(v);
 }
 
+/* The vector loops over the pixels: restrict, and blocks of eight that the
+ * compiler turns into two SSE2 operations (at -O2 it vectorises no loop
+ * that needs a scalar remainder, and none that it would have to version for
+ * aliasing). */
+static void scaled_difference(float *restrict out, const float *restrict a,
+                              const float *restrict b, float scale, long n)
+{
+    long i = 0;
+    for (; i + 8 <= n; i += 8) {
+        for (int k = 0; k < 8; k++)
+            out[i + k] = (a[i + k] - b[i + k]) * scale;
+    }
+    for (; i < n; i++)
+        out[i] = (a[i] - b[i]) * scale;
+}
+
+static void axpy(float *restrict y, const float *restrict x, float a, long n)
+{
+    long i = 0;
+    for (; i + 8 <= n; i += 8) {
+        for (int k = 0; k < 8; k++)
+            y[i + k] += a * x[i + k];
+    }
+    for (; i < n; i++)
+        y[i] += a * x[i];
+}
+
 /* Render the working parameters (the luma in the compared pixels' box only);
  * residuals into res; returns the SSE.  With `part` (a box inside r->box)
  * only that box is drawn, and the pixels outside it keep res0's residuals:
@@ -345,26 +373,56 @@ static int jacobian(ParkeRefiner *r, Work *w)
         if (!isfinite(sse))
             return -1;
         float *col = r->jac + (size_t)j * w->n;
-        float inv = step != 0 ? (float)(1 / step) : 0;
-        for (long i = 0; i < w->n; i++)
-            col[i] = step != 0 ? (r->res1[i] - r->res0[i]) * inv : 0;
+        if (step != 0)
+            scaled_difference(col, r->res1, r->res0, (float)(1 / step), w->n);
+        else
+            memset(col, 0, sizeof(*col) * (size_t)w->n);
     }
     return renders;
 }
 
-/* Sum of a[i] b[i] in double with four running sums: one sum is a chain of
- * dependent additions that takes most of a refinement's arithmetic time. */
+/* Sum of a[i] b[i]: eight float lanes (two SSE2 registers; one dependent
+ * chain of additions was most of a refinement's arithmetic), each block of
+ * DOT_BLOCK pixels added into a double, so the float sums stay short. */
+#define DOT_BLOCK 256
 static double dot(const float *a, const float *b, long n)
 {
-    double s[4] = { 0, 0, 0, 0 };
-    long i = 0;
-    for (; i + 4 <= n; i += 4) {
-        for (int k = 0; k < 4; k++)
-            s[k] += (double)a[i + k] * b[i + k];
+    double total = 0;
+    for (long i0 = 0; i0 < n; i0 += DOT_BLOCK) {
+        long m = n - i0 < DOT_BLOCK ? n - i0 : DOT_BLOCK;
+        const float *x = a + i0, *y = b + i0;
+        float s[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
+        long i = 0;
+        for (; i + 8 <= m; i += 8) {
+            for (int k = 0; k < 8; k++)
+                s[k] += x[i + k] * y[i + k];
+        }
+        for (; i < m; i++)
+            s[0] += x[i] * y[i];
+        total += (((double)s[0] + s[1]) + ((double)s[2] + s[3])) +
+                 (((double)s[4] + s[5]) + ((double)s[6] + s[7]));
     }
-    for (; i < n; i++)
-        s[0] += (double)a[i] * b[i];
-    return (s[0] + s[1]) + (s[2] + s[3]);
+    return total;
+}
+
+/* J^T J of a measured Jacobian, pixel block by pixel block, so that the
+ * block's columns stay in the first-level cache across the np (np + 1) / 2
+ * products. */
+static void gram(ParkeRefiner *r, const Work *w)
+{
+    int np = w->np;
+    memset(r->jtj, 0, sizeof(double) * np * np);
+    for (long i0 = 0; i0 < w->n; i0 += DOT_BLOCK) {
+        long m = w->n - i0 < DOT_BLOCK ? w->n - i0 : DOT_BLOCK;
+        for (int j = 0; j < np; j++) {
+            const float *cj = r->jac + (size_t)j * w->n + i0;
+            for (int k = 0; k <= j; k++)
+                r->jtj[j * np + k] += dot(cj, r->jac + (size_t)k * w->n + i0, m);
+        }
+    }
+    for (int j = 0; j < np; j++)
+        for (int k = 0; k < j; k++)
+            r->jtj[k * np + j] = r->jtj[j * np + k];
 }
 
 /* Normal equations of the photometric term plus the prior, in the
@@ -372,11 +430,9 @@ static double dot(const float *a, const float *b, long n)
 static void normal_equations(const ParkeRefiner *r, const Work *w, double *a, double *g)
 {
     int np = w->np;
+    memcpy(a, r->jtj, sizeof(double) * np * np);
     for (int j = 0; j < np; j++) {
-        const float *cj = r->jac + (size_t)j * w->n;
-        g[j] = dot(cj, r->res0, w->n);
-        for (int k = 0; k <= j; k++)
-            a[j * np + k] = a[k * np + j] = dot(cj, r->jac + (size_t)k * w->n, w->n);
+        g[j] = dot(r->jac + (size_t)j * w->n, r->res0, w->n);
         double pw = r->s.prior * (double)w->n / (w->par[j].sigma * w->par[j].sigma);
         a[j * np + j] += pw;
         g[j] += pw * (*w->par[j].p - w->par[j].start);
@@ -421,11 +477,15 @@ static double try_steps(ParkeRefiner *r, Work *w, const double *a0, const double
 
 /* Broyden's rank-one update of the Jacobian after an accepted step from
  * `before` (the residuals moved from res1 to res0), in the parameters scaled
- * by their finite-difference steps so that no unit dominates the norm. */
+ * by their finite-difference steps so that no unit dominates the norm:
+ * J' = J + m k^T with m the residual change J did not predict.  J^T J
+ * follows without a pass per pair of columns:
+ * J'^T J' = J^T J + u k^T + k u^T + (m^T m) k k^T, u = J^T m. */
 static void broyden_update(ParkeRefiner *r, const Work *w, const int32_t *before)
 {
-    double d[MAXP], dd = 0;
-    for (int j = 0; j < w->np; j++) {
+    double d[MAXP], k[MAXP], u[MAXP], dd = 0;
+    int np = w->np;
+    for (int j = 0; j < np; j++) {
         d[j] = (double)*w->par[j].p - before[j];
         dd += (d[j] / w->par[j].h) * (d[j] / w->par[j].h);
     }
@@ -434,20 +494,19 @@ static void broyden_update(ParkeRefiner *r, const Work *w, const int32_t *before
     /* column by column, so that each loop is a plain vector operation */
     long n = w->n;
     float *miss = r->tmp;
-    for (long i = 0; i < n; i++)
-        miss[i] = r->res0[i] - r->res1[i];
-    for (int j = 0; j < w->np; j++) {
-        const float *c = r->jac + (size_t)j * n;
-        float dj = (float)d[j];
-        for (long i = 0; i < n; i++)
-            miss[i] -= c[i] * dj;
-    }
-    for (int j = 0; j < w->np; j++) {
+    scaled_difference(miss, r->res0, r->res1, 1, n);
+    for (int j = 0; j < np; j++)
+        axpy(miss, r->jac + (size_t)j * n, (float)-d[j], n);
+    double mm = dot(miss, miss, n);
+    for (int j = 0; j < np; j++) {
         float *c = r->jac + (size_t)j * n;
-        float k = (float)(d[j] / (w->par[j].h * w->par[j].h) / dd);
-        for (long i = 0; i < n; i++)
-            c[i] += miss[i] * k;
+        k[j] = d[j] / (w->par[j].h * w->par[j].h) / dd;
+        u[j] = dot(c, miss, n);
+        axpy(c, miss, (float)k[j], n);
     }
+    for (int j = 0; j < np; j++)
+        for (int l = 0; l < np; l++)
+            r->jtj[j * np + l] += u[j] * k[l] + k[j] * u[l] + mm * k[j] * k[l];
 }
 
 /* The compared pixels: mask, subsampled; camera luma into ref. */
@@ -493,6 +552,7 @@ static void iterate(ParkeRefiner *r, Work *w, double cost, ParkeRefineStats *st)
                 break;
             st->renders += n;
             st->jacobians++;
+            gram(r, w);
         }
         normal_equations(r, w, a, g);
         for (int j = 0; j < w->np; j++)
@@ -508,9 +568,12 @@ static void iterate(ParkeRefiner *r, Work *w, double cost, ParkeRefineStats *st)
         double gain = (cost - c) / cost;
         cost = c;
         if (gain < r->s.min_gain) {
-            if (fresh)
+            /* slow progress on an updated Jacobian: measure it again, when
+             * it can serve two more steps; for one (the default's second
+             * step of 3) its 10 renders gained 0.00-0.02 dB face box */
+            if (fresh || it + 2 >= r->s.iterations)
                 break;
-            fresh = 1;   /* slow progress on an updated Jacobian: measure it */
+            fresh = 1;
             continue;
         }
         if (r->s.broyden)

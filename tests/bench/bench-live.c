@@ -9,11 +9,14 @@
  *
  * Usage: bench-live [DATA_DIR] [--clip FILE --frames N --rate R] [--sheet OUT.png]
  *        [--no-refine] [--every N]
- *        [--iterations N] [--prior P] [--sigma-au S] [--no-filter] [--lm-cutoff HZ]
- * The last five set the analysis for experiments: the refinement's
- * iterations and prior weight (refine_abs.h), the landmark fit's AU prior
- * (fit.h sigma_au), the parameters' one-euro filter off, and the landmark
- * filter's cutoff at rest (landmark_filter.h min_cutoff).
+ *        [--iterations N] [--prior P] [--min-gain G] [--sigma-au S] [--no-filter]
+ *        [--lm-cutoff HZ] [--mouth] [--aus LIST] [--region S] [--no-broyden] [--subsample N]
+ * The others set the analysis for experiments: the refinement's settings
+ * (refine_abs.h), the landmark fit's AU prior (fit.h sigma_au), the
+ * parameters' one-euro filter off, the landmark filter's cutoff at rest
+ * (landmark_filter.h min_cutoff), the mouth kept in the compared region and
+ * the region's scale (live.h).  The last column counts renders and measured
+ * Jacobians per refined frame.
  * The contact sheet has one row per sampled frame: source, landmark fit,
  * refined.
  */
@@ -49,7 +52,7 @@ typedef struct Acc {
     double ssim[2];
     double mse_before, mse_after;
     int worse;
-    int64_t renders;
+    int64_t renders, jacobians;
 } Acc;
 
 typedef struct Sheet {
@@ -143,6 +146,7 @@ static int on_frame(Run *r, ParkeLive *lv, const ParkeLiveFrame *f)
         a->mse_after += f->refine.mse_after;
         a->worse += f->refine.mse_after > f->refine.mse_before;
         a->renders += f->refine.renders;
+        a->jacobians += f->refine.jacobians;
     }
     return 0;
 }
@@ -192,7 +196,7 @@ static void print_row(const char *name, int64_t limit, const Acc *a)
     double n = a->faces ? (double)a->faces : 1;
     double t = a->t_track + a->t_fit + a->t_refine;
     printf("| %s | %lld/%lld | %lld | %.0f | %.1f / %.1f / %.1f | %.2f / %.2f | %.2f / %.2f |"
-           " %.4f / %.4f | %.1f%% (%d worse), %.1f renders |\n",
+           " %.4f / %.4f | %.1f%% (%d worse), %.1f renders, %.2f Jacobians |\n",
            name, (long long)a->faces, (long long)a->frames, (long long)a->keyframes,
            t > 0 ? a->frames / t : 0, 1e3 * a->t_track / (a->frames ? a->frames : 1),
            1e3 * a->t_fit / n, 1e3 * a->t_refine / n,
@@ -200,7 +204,8 @@ static void print_row(const char *name, int64_t limit, const Acc *a)
            parke_psnr_from_sse(a->box_sse[0], a->box_px), parke_psnr_from_sse(a->box_sse[1], a->box_px),
            a->ssim[0] / n, a->ssim[1] / n,
            a->mse_before > 0 ? 100 * (1 - a->mse_after / a->mse_before) : 0, a->worse,
-           a->refined ? (double)a->renders / a->refined : 0);
+           a->refined ? (double)a->renders / a->refined : 0,
+           a->refined ? (double)a->jacobians / a->refined : 0);
     (void)limit;
 }
 
@@ -242,8 +247,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--aus") && i + 1 < argc) ls.refine.aus = argv[++i];
         else if (!strcmp(argv[i], "--region") && i + 1 < argc) ls.refine_region = atof(argv[++i]);
         else if (!strcmp(argv[i], "--no-broyden")) ls.refine.broyden = 0;
-        else if (!strcmp(argv[i], "--iter") && i + 1 < argc) ls.refine.iterations = atoi(argv[++i]);
-        else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--min-gain") && i + 1 < argc) ls.refine.min_gain = atof(argv[++i]);
         else if (!strcmp(argv[i], "--subsample") && i + 1 < argc) ls.refine.subsample = atoi(argv[++i]);
         else data = argv[i];
     }
