@@ -43,6 +43,10 @@ static const ParkeRateLevel levels[] = {
  * enough that one dear second does not swing the level, short enough that
  * a 60 s run ends close to its budget. */
 #define REPAY 10.0
+/* The part of the parameters' budget the loop keeps in hand: a second's
+ * rate swings by a third about its level's, so aiming at the budget itself
+ * ends over it about half the time. */
+#define RESERVE 0.03
 
 struct ParkeRateControl {
     ParkeRateSettings s;
@@ -50,6 +54,7 @@ struct ParkeRateControl {
     int64_t last_absolute;
     uint64_t bytes0, frames0;   /* counters at the last decision */
     double allowed;             /* bits the run may have spent by frames0 */
+    double param_allowed;       /* of which the parameters' share */
     ParkeRateStats st;
 };
 
@@ -90,14 +95,34 @@ static double level_bps(const ParkeRateControl *rc, int i)
     return levels[i].bits_per_frame * rc->s.fps;
 }
 
-/* The parameters' share of the target at time t (seconds flushed). */
+/* The setup is over its room by more than the smallest texture: the target
+ * is out of reach whatever the setup costs (a clip of a few seconds). */
+static int out_of_reach(const ParkeRateSettings *s, double setup_bytes)
+{
+    return setup_bytes - setup_room(s) > PARKE_RATE_MIN_TEXTURE;
+}
+
+/* The parameters' share of the target at time t (seconds flushed).  A setup
+ * a little over its room (the texture and patch encoders miss their byte
+ * targets by a few per cent: franck's 3764 bytes for a room of 3750) is
+ * still repaid in full; only out of reach do the parameters keep min_share. */
 static double param_bps(const ParkeRateControl *rc, double t)
 {
     double b = rc->s.bits_per_second, over = rc->s.duration > 0 ? rc->s.duration : rc->s.horizon;
     if (rc->s.duration <= 0 && t >= rc->s.horizon)
         return b;
-    double p = b - 8 * rc->st.setup_bytes / over;
-    return p > rc->s.min_share * b ? p : rc->s.min_share * b;
+    double p = b - 8 * rc->st.setup_bytes / over, least = rc->s.min_share * b;
+    if (p < least && !out_of_reach(&rc->s, rc->st.setup_bytes))
+        least = 0;
+    return p > least ? p : least;
+}
+
+/* Seconds from t to the end of the budget: the file's end, or live the
+ * horizon while it lasts; 0 when there is none ahead. */
+static double time_left(const ParkeRateControl *rc, double t)
+{
+    double end = rc->s.duration > 0 ? rc->s.duration : rc->s.horizon;
+    return rc->s.duration <= 0 && t >= rc->s.horizon ? 0 : end > t ? end - t : 0;
 }
 
 /* Whether level i may be used: of the group (any when group is 0, but no
@@ -176,7 +201,7 @@ void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes)
 int parke_rate_control_patch_bytes(const ParkeRateControl *rc, int bytes)
 {
     double left = setup_room(&rc->s) - rc->st.setup_bytes;
-    if (left >= bytes || left < -PARKE_RATE_MIN_TEXTURE)
+    if (left >= bytes || out_of_reach(&rc->s, rc->st.setup_bytes))
         return bytes;
     return left < PARKE_RATE_MIN_PATCH ? 0 : (int)floor(left);
 }
@@ -243,13 +268,26 @@ void parke_rate_control_update(ParkeRateControl *rc, uint64_t bytes, uint64_t fr
     double t0 = (double)rc->frames0 / rc->s.fps, secs = (double)(frames - rc->frames0) / rc->s.fps;
     double bps = 8.0 * (double)(bytes - rc->bytes0) / secs;
     rc->allowed += param_bps(rc, t0) * secs;
+    rc->param_allowed += param_bps(rc, t0) * secs;
     rc->bytes0 = bytes;
     rc->frames0 = frames;
     rc->st.seconds++;
     /* The share of the next second: the plan plus what this run is
-     * under (or minus what it is over) its budget so far, over REPAY. */
+     * under (or minus what it is over) its budget so far, over REPAY.  When
+     * the budget can be kept, the debt is repaid over what is left before
+     * its end when that is sooner (so that a 60 s clip ends at its target,
+     * not 5 % over it with the debt of its last seconds; not in less than
+     * the time to the next decision), and RESERVE of the parameters' budget
+     * is kept in hand.  Out of reach (a 3 s clip) the loop keeps to the
+     * share as it is. */
     rc->st.param_bps = param_bps(rc, t0 + secs);
-    double target = rc->st.param_bps + (rc->allowed - 8.0 * (double)bytes) / REPAY;
+    double left = time_left(rc, t0 + secs), repay = REPAY, reserve = RESERVE;
+    if (out_of_reach(&rc->s, rc->st.setup_bytes))
+        left = 0, reserve = 0;
+    if (left > 0 && left < repay)
+        repay = left > secs ? left : secs;
+    double target = (1 - reserve) * rc->st.param_bps +
+                    (rc->allowed - reserve * rc->param_allowed - 8.0 * (double)bytes) / repay;
     if (target < 0)
         target = 0;
     int down = neighbour(rc, -1), up = neighbour(rc, 1);

@@ -29,7 +29,12 @@
  * size; parke_rate_control_set_setup() gives the real one.  What the loop
  * has spent is compared with what it may have spent so far (the setup plus
  * the parameters' rate over the time flushed); a surplus or a debt is spread
- * over the next REPAY seconds (rate_control.c).
+ * over the next REPAY seconds, or over the time left to the end of the
+ * budget (the duration, live the horizon) when that is sooner, and a few
+ * per cent of the parameters' budget are kept in hand, so that the run ends
+ * at or under its target (rate_control.c).  A setup over its room by more
+ * than the smallest texture is out of reach: then the loop keeps to the
+ * min_share share without either.
  */
 #ifndef PARKE_RATE_CONTROL_H
 #define PARKE_RATE_CONTROL_H

@@ -165,17 +165,67 @@ static void test_setup_repaid_live(void **state)
     assert_int_equal(parke_rate_control_new(&rc, &s), 0);
     uint64_t all = run_clip(rc, 3000, 1.0, 59);
     assert_true(fabs(parke_rate_control_stats(rc)->param_bps - (1200 - 8 * 3000 / 60.0)) < 1e-6);
+    int before = parke_rate_control_stats(rc)->highest;
     uint64_t frames = 59 * 25;
     second(rc, parke_rate_control_level(rc)->bits_per_frame * 25, &all, &frames);
     double bps = 8.0 * (double)all / 60;
-    assert_true(bps <= 1200 * 1.05 && bps >= 1200 * 0.95);
-    /* past the horizon the parameters get the whole target, and the level rises */
+    assert_true(bps <= 1200 && bps >= 1200 * 0.95);
+    /* past the horizon the parameters get the whole target, and the level
+     * rises above any used while the setup was repaid */
     assert_true(parke_rate_control_stats(rc)->param_bps == 1200);
-    double low = parke_rate_control_level(rc)->bits_per_frame;
     for (int i = 0; i < 5; i++)
         second(rc, parke_rate_control_level(rc)->bits_per_frame * 25, &all, &frames);
-    assert_true(parke_rate_control_level(rc)->bits_per_frame > low);
+    assert_true(parke_rate_control_stats(rc)->highest > before);
     parke_rate_control_free(&rc);
+}
+
+/*
+ * The writer's flushes: a group of the level's size at a time (50 frames,
+ * 2 s, at 1 kbit/s), each at `factor` times the table, the factor turning
+ * by `swing` (+, -, +, ...) from group to group.  Returns all bytes.
+ */
+static uint64_t run_groups(ParkeRateControl *rc, uint64_t setup, double factor, double swing,
+                           int secs)
+{
+    uint64_t bytes = setup, frames = 0;
+    parke_rate_control_set_setup(rc, setup);
+    int g = parke_rate_control_group(rc);
+    for (int k = 0; frames < (uint64_t)secs * 25; k++) {
+        double f = factor * (1 + (k % 2 ? -swing : swing));
+        bytes += (uint64_t)(f * parke_rate_control_level(rc)->bits_per_frame * g / 8);
+        frames += (uint64_t)g;
+        parke_rate_control_update(rc, bytes, frames);
+    }
+    return bytes;
+}
+
+/*
+ * The end of the budget: a 60 s file whose parameters cost 0.85 to 1.15
+ * times the table (the clips' spread about it), flushed in 2 s groups whose rate swings by a third, ends at or
+ * under the target with all its bytes (within 4 % under it): the debt of
+ * the last seconds is repaid over the time left, and the setup, 14 bytes
+ * over its room (3750 bytes: the texture and patch encoders miss their
+ * targets by a little), is repaid in full, not only down to min_share.
+ */
+static void test_end_of_budget(void **state)
+{
+    (void)state;
+    const double factors[] = { 0.85, 1.0, 1.05, 1.15 };
+    for (size_t i = 0; i < sizeof(factors) / sizeof(factors[0]); i++) {
+        for (int swing = 0; swing < 2; swing++) {
+            ParkeRateSettings s;
+            parke_rate_default_settings(&s);
+            s.duration = 60;
+            ParkeRateControl *rc;
+            assert_int_equal(parke_rate_control_new(&rc, &s), 0);
+            uint64_t all = run_groups(rc, 3764, factors[i], swing / 3.0, 60);
+            double bps = 8.0 * (double)all / 60;
+            assert_true(bps <= 1000 && bps >= 960);
+            assert_true(fabs(parke_rate_control_stats(rc)->param_bps - (1000 - 8 * 3764 / 60.0)) <
+                        1e-6);
+            parke_rate_control_free(&rc);
+        }
+    }
 }
 
 static void test_setup_over_budget(void **state)
@@ -342,6 +392,7 @@ int main(void)
         cmocka_unit_test(test_setup_repaid_file),
         cmocka_unit_test(test_setup_repaid_live),
         cmocka_unit_test(test_setup_over_budget),
+        cmocka_unit_test(test_end_of_budget),
         cmocka_unit_test(test_setup_sizing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
