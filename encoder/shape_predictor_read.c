@@ -75,6 +75,19 @@ static inline int get_int(Cur *c, int64_t *v, const char *what)
     return 0;
 }
 
+/* The longest float: two integers of a control byte and 8 bytes. */
+#define MAX_FLOAT_BYTES 18
+
+/* m * 2^e as ldexp gives it: for e in the normal range a product with the
+ * exact power of two (one rounding, the same as ldexp's); else ldexp. */
+static inline double scale2(int64_t m, int e)
+{
+    if (e < -1022 || e > 1023)
+        return ldexp((double)m, e);
+    union { uint64_t u; double d; } p = { .u = (uint64_t)(e + 1023) << 52 };
+    return (double)m * p.d;
+}
+
 /* a.2: mantissa (int64), exponent (int16); value = m * 2^e, must be finite. */
 static inline int get_float(Cur *c, float *f, const char *what)
 {
@@ -85,7 +98,7 @@ static inline int get_float(Cur *c, float *f, const char *what)
         return bad(c, PARKE_ERR_DATA, "float exponent out of range", e);
     if (e >= 32000)
         return bad(c, PARKE_ERR_DATA, "non-finite float in the model", e);
-    double d = ldexp((double)m, (int)e);
+    double d = scale2(m, (int)e);
     if (!(fabs(d) <= 3.0e38))
         return bad(c, PARKE_ERR_DATA, "float out of range", e);
     *f = (float)d;
@@ -111,6 +124,46 @@ static int get_count(Cur *c, int64_t lo, int64_t hi, size_t elem, const char *wh
     return 0;
 }
 
+/* One integer of a.1 with the bytes known to be there (n <= 8 after the
+ * control byte); 0 or -1 for a bad control byte or a value past INT64_MAX. */
+static inline int int_inside(const uint8_t *restrict q, size_t *pos, int64_t *v)
+{
+    unsigned ctl = q[*pos], n = ctl & 0x0f;
+    if ((ctl & 0x70) || n == 0 || n > 8)
+        return -1;
+    uint64_t u = 0;
+    for (unsigned i = 0; i < n; i++)
+        u |= (uint64_t)q[*pos + 1 + i] << (8 * i);
+    if (u > INT64_MAX)
+        return -1;
+    *v = (ctl & 0x80) ? -(int64_t)u : (int64_t)u;
+    *pos += 1 + n;
+    return 0;
+}
+
+/* Up to n floats with at least n * MAX_FLOAT_BYTES bytes left: no bounds
+ * test per value (most of the model is leaf vectors of 136 floats).
+ * Returns how many were read; at the first value it refuses, c->pos is
+ * left there for the checked reader (which says what is wrong). */
+static int floats_inside(Cur *c, float *out, int n)
+{
+    size_t pos = c->pos;
+    int i = 0;
+    for (; i < n; i++) {
+        size_t at = pos;
+        int64_t m, e;
+        double d;
+        if (int_inside(c->p, &pos, &m) || int_inside(c->p, &pos, &e) || e < -32768 ||
+            e >= 32000 || !(fabs(d = scale2(m, (int)e)) <= 3.0e38)) {
+            pos = at;
+            break;
+        }
+        out[i] = (float)d;
+    }
+    c->pos = pos;
+    return i;
+}
+
 /* a.3: matrix<float,0,1> of exactly n values. */
 static int get_vector(Cur *c, float *out, int n, const char *what)
 {
@@ -126,7 +179,9 @@ static int get_vector(Cur *c, float *out, int n, const char *what)
     }
     if ((uint64_t)n * MIN_FLOAT_BYTES > c->size - c->pos)
         return truncated(c, what);
-    for (int i = 0; i < n && !c->ret; i++)
+    int i = (uint64_t)n * MAX_FLOAT_BYTES <= c->size - c->pos ? floats_inside(c, out, n) : 0;
+    /* near the end, or a bad value: the checked reader from there */
+    for (; i < n && !c->ret; i++)
         get_float(c, &out[i], what);
     return c->ret;
 }
@@ -158,6 +213,22 @@ static int read_tree(Cur *c, ParkeShapePredictor *sp, ParkeSpLevel *lv, int t)
     return c->ret;
 }
 
+/* The leaves (most of the model's 100 MB, read at random by every fit) in
+ * 2 MB pages where the kernel gives them: 512 times fewer page faults
+ * while they are filled and fewer TLB misses in the fits.  free() as any. */
+static void *alloc_huge(size_t bytes)
+{
+#ifdef MADV_HUGEPAGE
+    const size_t huge = (size_t)2 << 20;
+    void *p = NULL;
+    if (bytes >= huge && posix_memalign(&p, huge, (bytes + huge - 1) / huge * huge) == 0) {
+        madvise(p, (bytes + huge - 1) / huge * huge, MADV_HUGEPAGE);
+        return p;
+    }
+#endif
+    return malloc(bytes);
+}
+
 /* The first tree fixes the depth; then the level's arrays can be sized safely. */
 static int read_level(Cur *c, ParkeShapePredictor *sp, ParkeSpLevel *lv)
 {
@@ -182,7 +253,7 @@ static int read_level(Cur *c, ParkeShapePredictor *sp, ParkeSpLevel *lv)
         return bad(c, PARKE_ERR_DATA, "number of trees larger than the rest of the file (truncated or corrupt)",
                    lv->ntrees);
     lv->splits = malloc(sizeof(ParkeSpSplit) * (size_t)lv->ntrees * sp->nsplits);
-    lv->leaves = malloc(sizeof(float) * PARKE_SP_COORDS * (size_t)lv->ntrees * sp->nleaves);
+    lv->leaves = alloc_huge(sizeof(float) * PARKE_SP_COORDS * (size_t)lv->ntrees * sp->nleaves);
     if (!lv->splits || !lv->leaves)
         return bad(c, PARKE_ERR(ENOMEM), "out of memory", 0);
     for (int t = 0; t < lv->ntrees && !c->ret; t++)
