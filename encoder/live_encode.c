@@ -8,6 +8,13 @@
 #include "live_patch.h"
 #include "syntax.h"
 
+/* At most LID_EVENTS lid jumps in LID_WINDOW frames force coding: a blink
+ * is two (shut, open); a lid that flickers (akiyo reading, her eyes 10
+ * pixels wide) would otherwise code nearly every frame past the rate
+ * control (207 of 276 face frames, 1.4 kbit/s of parameters). */
+#define LID_EVENTS 2
+#define LID_WINDOW 50
+
 struct ParkeLiveEncoder {
     ParkeLive *lv;
     ParkeStreamWriter *w;
@@ -17,6 +24,7 @@ struct ParkeLiveEncoder {
     int64_t coded_n;            /* frames given to the writer */
     ParkeLivePatch patch;       /* the mouth's texture patch (live_patch.h) */
     int32_t lid[2];             /* AU45L/R of the last face frame given, -1: none */
+    int64_t lid_forced[LID_EVENTS];  /* coded_n of the last lid jumps that forced coding */
     int body;                   /* the stream carries a body motion (seq_flags BODY) */
     ParkeBodyTracker bt;
     int32_t body_now[3];        /* the frame's, 0 without a face */
@@ -44,6 +52,8 @@ int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const cha
     }
     e->st.key_index = -1;
     e->lid[0] = e->lid[1] = -1;
+    for (int i = 0; i < LID_EVENTS; i++)
+        e->lid_forced[i] = -LID_WINDOW;
     e->au_mask = ~(uint64_t)0;
     const ParkeMediaInfo *mi = parke_live_info(e->lv);
     parke_live_patch_init(&e->patch, PARKE_LIVE_PATCH_BYTES,
@@ -118,10 +128,11 @@ static uint64_t stream_bytes(const ParkeStreamWriter *w)
 }
 
 /* A blink lasts 3-5 frames: when a lid jumps (AU45 by a quarter or more
- * between two frames) both frames are coded, so that the decoder's
- * interpolation between coded frames neither starts nor ends it early
- * (with every 6th frame coded, grid_bbaf2n's lids went half down two frames
- * before its blink).  Returns 1 when this frame must be coded. */
+ * between two frames, across half shut) both frames are coded, so that the
+ * decoder's interpolation between coded frames neither starts nor ends it
+ * early (with every 6th frame coded, grid_bbaf2n's lids went half down two
+ * frames before its blink); within the LID_EVENTS budget.  Returns 1 when
+ * this frame must be coded. */
 static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
 {
     const ParkeModel *m = parke_live_keyframe(e->lv)->specific;
@@ -129,12 +140,17 @@ static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
     for (int k = 0; k < 2; k++) {
         int u = parke_model_find_unit(m, k ? "AU45R" : "AU45L");
         int32_t v = au && u >= 0 && u < nau ? au[u] : -1;
-        jump |= v >= 0 && e->lid[k] >= 0 && abs(v - e->lid[k]) >= 4096 / 4;
+        /* a lid that crosses half shut by a quarter or more */
+        jump |= v >= 0 && e->lid[k] >= 0 && abs(v - e->lid[k]) >= 4096 / 4 &&
+                (v >= 2048) != (e->lid[k] >= 2048);
         e->lid[k] = v;
     }
-    if (jump)
-        parke_stream_writer_unskip_last(e->w);
-    return jump;
+    if (!jump || e->coded_n - e->lid_forced[0] < LID_WINDOW)
+        return 0;
+    memmove(e->lid_forced, e->lid_forced + 1, (LID_EVENTS - 1) * sizeof(e->lid_forced[0]));
+    e->lid_forced[LID_EVENTS - 1] = e->coded_n;
+    parke_stream_writer_unskip_last(e->w);
+    return 1;
 }
 
 /* One frame to the writer: pose NULL = no face. */
