@@ -108,53 +108,66 @@ static int patch_packet(const Capture *c, int nth)
     return -1;
 }
 
+/* The test face and its two streams, with and without the patch, made once
+ * for the group (cmocka group set-up). */
+typedef struct Streams {
+    Face f;
+    Capture with, without;
+    ParkeStreamStats sw, so;
+} Streams;
+
+static int make_streams(void **state)
+{
+    Streams *t = calloc(1, sizeof(*t));
+    assert_non_null(t);
+    make_face(&t->f);
+    encode(&t->f, &t->with, 1, &t->sw);
+    encode(&t->f, &t->without, 0, &t->so);
+    *state = t;
+    return 0;
+}
+
+static int free_streams(void **state)
+{
+    Streams *t = *state;
+    free_capture(&t->with);
+    free_capture(&t->without);
+    free_face(&t->f);
+    free(t);
+    return 0;
+}
+
 static void test_decoder_agrees(void **state)
 {
-    (void)state;
-    Face f;
-    make_face(&f);
-    Capture with = { 0 }, without = { 0 };
-    ParkeStreamStats sw, so;
-    encode(&f, &with, 1, &sw);
-    encode(&f, &without, 0, &so);
-    assert_true(patch_packet(&with, 0) >= 0 && patch_packet(&with, 1) >= 0);
-    assert_true(patch_packet(&with, 2) < 0);          /* once, and once after the repeat */
-    assert_true(sw.patch_bytes > 0 && sw.patch_bytes <= 400);
-    assert_true(sw.setup_bytes >= so.setup_bytes + sw.patch_bytes);
+    Streams *t = *state;
+    Capture *with = &t->with, *without = &t->without;
+    assert_true(patch_packet(with, 0) >= 0 && patch_packet(with, 1) >= 0);
+    assert_true(patch_packet(with, 2) < 0);          /* once, and once after the repeat */
+    assert_true(t->sw.patch_bytes > 0 && t->sw.patch_bytes <= 400);
+    assert_true(t->sw.setup_bytes >= t->so.setup_bytes + t->sw.patch_bytes);
     Decoded d;
-    decode(&with, -1, &d);
+    decode(with, -1, &d);
     assert_int_equal(d.n, NFRAMES);
-    assert_int_equal(with.nrecon, NFRAMES);
+    assert_int_equal(with->nrecon, NFRAMES);
     for (int i = 0; i < NFRAMES; i++) {
-        assert_agree(&with.recon[i], &d, i);
+        assert_agree(&with->recon[i], &d, i);
         /* open frames show the patch, closed ones are the keyframe's */
-        int same = !memcmp(with.recon[i].md5, without.recon[i].md5, 16);
+        int same = !memcmp(with->recon[i].md5, without->recon[i].md5, 16);
         assert_int_equal(same, i % 2);
     }
-    free_capture(&with);
-    free_capture(&without);
-    free_face(&f);
 }
 
 /* Without the first patch the frames before the repetition are the
  * patch-less ones, the later ones again the writer's. */
 static void test_lost_patch(void **state)
 {
-    (void)state;
-    Face f;
-    make_face(&f);
-    Capture with = { 0 }, without = { 0 };
-    ParkeStreamStats sw, so;
-    encode(&f, &with, 1, &sw);
-    encode(&f, &without, 0, &so);
+    Streams *t = *state;
+    Capture *with = &t->with, *without = &t->without;
     Decoded d;
-    decode(&with, patch_packet(&with, 0), &d);
+    decode(with, patch_packet(with, 0), &d);
     assert_int_equal(d.n, NFRAMES);
     for (int i = 0; i < NFRAMES; i++)
-        assert_memory_equal(d.md5[i], i < REPEAT ? without.recon[i].md5 : with.recon[i].md5, 16);
-    free_capture(&with);
-    free_capture(&without);
-    free_face(&f);
+        assert_memory_equal(d.md5[i], i < REPEAT ? without->recon[i].md5 : with->recon[i].md5, 16);
 }
 
 /* Packet `at` sent first (before the sequence header) or with its coded
@@ -203,40 +216,31 @@ static void decode_altered(const Capture *c, int at, int damage, Decoded *d)
 
 static void test_patch_before_keyframe_or_damaged(void **state)
 {
-    (void)state;
-    Face f;
-    make_face(&f);
-    Capture with = { 0 }, without = { 0 };
-    ParkeStreamStats sw, so;
-    encode(&f, &with, 1, &sw);
-    encode(&f, &without, 0, &so);
-    int at = patch_packet(&with, 0);
+    Streams *t = *state;
+    Capture *with = &t->with, *without = &t->without;
+    int at = patch_packet(with, 0);
     assert_true(at > 0);
     for (int damage = 0; damage < 2; damage++) {
         Decoded d;
-        decode_altered(&with, at, damage, &d);
+        decode_altered(with, at, damage, &d);
         assert_int_equal(d.n, NFRAMES);
         for (int i = 0; i < NFRAMES; i++)
-            assert_memory_equal(d.md5[i], i < REPEAT ? without.recon[i].md5 : with.recon[i].md5,
+            assert_memory_equal(d.md5[i], i < REPEAT ? without->recon[i].md5 : with->recon[i].md5,
                                 16);
     }
-    free_capture(&with);
-    free_capture(&without);
-    free_face(&f);
 }
 
 static void test_bad_rectangles(void **state)
 {
-    (void)state;
-    Face f;
-    make_face(&f);
+    Face *f = &((Streams *)*state)->f;
     Capture c = { 0 };
     char err[256];
     ParkeStreamSettings s;
     parke_stream_writer_default_settings(&s);
     s.texture.codec = PARKE_TEXTURE_PNG;
-    ParkeStreamInput in = { .generic = f.generic, .specific = f.pf.specific, .keyframe = &f.photo,
-                            .key_pose = f.pf.pose, .key_au = f.pf.au, .rate_num = 25, .rate_den = 1 };
+    ParkeStreamInput in = { .generic = f->generic, .specific = f->pf.specific,
+                            .keyframe = &f->photo, .key_pose = f->pf.pose, .key_au = f->pf.au,
+                            .rate_num = 25, .rate_den = 1 };
     ParkeStreamWriter *w;
     assert_int_equal(parke_stream_writer_open(&w, &s, &in, packet_cb, &c, err, sizeof(err)), 0);
     ParkeTextureSettings ts;
@@ -244,11 +248,11 @@ static void test_bad_rectangles(void **state)
     const int bad[][4] = { { 51, 52, 28, 20 }, { 50, 52, 15, 20 }, { 110, 52, 20, 20 },
                            { 50, 80, 28, 20 }, { -2, 52, 28, 20 } };
     for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++)
-        assert_int_equal(parke_stream_writer_send_patch(w, &f.open, bad[i], &f.pf.pose, f.open_au,
-                                                        &ts, err, sizeof(err)), PARKE_ERR(EINVAL));
+        assert_int_equal(parke_stream_writer_send_patch(w, &f->open, bad[i], &f->pf.pose,
+                                                        f->open_au, &ts, err, sizeof(err)),
+                         PARKE_ERR(EINVAL));
     parke_stream_writer_close(&w);
     free_capture(&c);
-    free_face(&f);
 }
 
 int main(void)
@@ -259,5 +263,5 @@ int main(void)
         cmocka_unit_test(test_patch_before_keyframe_or_damaged),
         cmocka_unit_test(test_bad_rectangles),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return cmocka_run_group_tests(tests, make_streams, free_streams);
 }
