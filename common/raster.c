@@ -7,6 +7,8 @@
  * Horizontal edges only bound the rows: yc in [min y, max y).  n grows by
  * sign(dy) dx 2^sub per row, so the bound is stepped exactly with a remainder.
  */
+#include <string.h>
+
 #include "raster.h"
 
 #include "fixed.h"
@@ -45,12 +47,19 @@ static int edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int
     return dy < 0;
 }
 
-/* Rows [row0, row1) and clip columns of the triangle in a grid of 2^t->sub
- * units; 0 when no pixel centre of the clip is in its box. */
+/* Rows [row0, row1) and clip columns of the triangle t->x, t->y in a grid
+ * of 2^t->sub units; 0 when no pixel centre of the clip is in its box. */
 static inline __attribute__((always_inline)) int
-tri_rows(ParkeRasterTri *t, int32_t xmin, int32_t xmax, int32_t ymin, int32_t ymax, int cx0,
-         int cy0, int cx1, int cy1)
+tri_rows(ParkeRasterTri *t, int cx0, int cy0, int cx1, int cy1)
 {
+    const int32_t *x = t->x, *y = t->y;
+    int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
+    for (int i = 1; i < 3; i++) {
+        ymin = y[i] < ymin ? y[i] : ymin;
+        ymax = y[i] > ymax ? y[i] : ymax;
+        xmin = x[i] < xmin ? x[i] : xmin;
+        xmax = x[i] > xmax ? x[i] : xmax;
+    }
     int sub = t->sub;
     int64_t half = (int64_t)1 << (sub - 1);
     /* rows whose centre yc satisfies ymin <= yc < ymax, likewise columns;
@@ -78,7 +87,6 @@ int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3]
 int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
                             int sub, int cx0, int cy0, int cx1, int cy1)
 {
-    int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
     t->area2 = 0;
     for (int i = 0; i < 3; i++) {
         if (x[i] <= -PARKE_RASTER_MAX_COORD || x[i] >= PARKE_RASTER_MAX_COORD ||
@@ -86,17 +94,13 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
             return 0;
         t->x[i] = x[i];
         t->y[i] = y[i];
-        ymin = y[i] < ymin ? y[i] : ymin;
-        ymax = y[i] > ymax ? y[i] : ymax;
-        xmin = x[i] < xmin ? x[i] : xmin;
-        xmax = x[i] > xmax ? x[i] : xmax;
     }
     t->sub = sub;
     t->area2 = ((int64_t)x[1] - x[0]) * ((int64_t)y[2] - y[0]) -
                ((int64_t)x[2] - x[0]) * ((int64_t)y[1] - y[0]);
     if (t->area2 <= 0)
         return 0;
-    if (!tri_rows(t, xmin, xmax, ymin, ymax, cx0, cy0, cx1, cy1))
+    if (!tri_rows(t, cx0, cy0, cx1, cy1))
         return 0;
     /* left edges first, so that the scan needs no test per edge */
     ParkeRasterEdge right[3];
@@ -122,18 +126,11 @@ int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0
                              int cy1)
 {
     const int32_t *x = c->x, *y = c->y;
-    int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
-    for (int i = 0; i < 3; i++) {
-        t->x[i] = x[i];
-        t->y[i] = y[i];
-        ymin = y[i] < ymin ? y[i] : ymin;
-        ymax = y[i] > ymax ? y[i] : ymax;
-        xmin = x[i] < xmin ? x[i] : xmin;
-        xmax = x[i] > xmax ? x[i] : xmax;
-    }
+    memcpy(t->x, x, sizeof(t->x));
+    memcpy(t->y, y, sizeof(t->y));
     t->area2 = c->area2;
     t->sub = c->sub + 1;
-    if (!tri_rows(t, xmin, xmax, ymin, ymax, cx0, cy0, cx1, cy1))
+    if (!tri_rows(t, cx0, cy0, cx1, cy1))
         return 0;
     /* the same edges in the same order (left or right by the sign of dy
      * alone); one more sub-pixel bit doubles d and the remainder step and
