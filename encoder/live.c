@@ -213,7 +213,7 @@ static void choose_eyes(ParkeLive *lv, const LiveSlot *s, const ParkeFitResult *
                         ParkeLiveFrame *f)
 {
     const ParkeModel *m = lv->pf.specific;
-    int unit[2] = { parke_model_find_unit(m, "AU45L"), parke_model_find_unit(m, "AU45R") };
+    const int *unit = lv->key.eye_unit;
     int32_t alt[2] = { 0, 0 };
     for (int e = 0; e < 2; e++)
         if (unit[e] >= 0) {

@@ -123,6 +123,7 @@ typedef struct ParkeLiveKeyframe {
     ParkePose pose;
     const int32_t *au;           /* Q12, nau entries */
     int nau;
+    int eye_unit[2];             /* AU45L, AU45R in specific's units, -1: none */
     ParkeKeyframeScore score;
     ParkeFitResult fit;          /* the generic fit (with its SUs) */
 } ParkeLiveKeyframe;

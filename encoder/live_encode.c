@@ -135,10 +135,10 @@ static uint64_t stream_bytes(const ParkeStreamWriter *w)
  * this frame must be coded. */
 static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
 {
-    const ParkeModel *m = parke_live_keyframe(e->lv)->specific;
+    const int *unit = parke_live_keyframe(e->lv)->eye_unit;
     int jump = 0;
     for (int k = 0; k < 2; k++) {
-        int u = parke_model_find_unit(m, k ? "AU45R" : "AU45L");
+        int u = unit[k];
         int32_t v = au && u >= 0 && u < nau ? au[u] : -1;
         /* a lid that crosses half shut by a quarter or more */
         jump |= v >= 0 && e->lid[k] >= 0 && abs(v - e->lid[k]) >= 4096 / 4 &&

@@ -219,7 +219,9 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
     lv->key = (ParkeLiveKeyframe){ .index = slot->index, .reason = reason, .generic = lv->generic,
                                    .specific = m, .pic = &lv->key_pic, .pose = lv->pf.pose,
                                    .au = lv->pf.au, .nau = lv->pf.nau, .score = *score,
-                                   .fit = lv->pf.fit };
+                                   .fit = lv->pf.fit,
+                                   .eye_unit = { parke_model_find_unit(m, "AU45L"),
+                                                 parke_model_find_unit(m, "AU45R") } };
     lv->have_key = lv->key_pending = 1;
     lv->scene_count = 0;
     lv->id_left = 0;
