@@ -26,6 +26,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->refine_every = 1;
     s->refine_region = 1.15;
     s->eye_choice = 1;
+    s->body = 1;
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;
@@ -102,6 +103,7 @@ void parke_live_close(ParkeLive **plv)
     if (!lv)
         return;
     parke_live_keyframe_free(lv);
+    parke_body_free(&lv->body);
     parke_refiner_free(&lv->refiner);
     parke_renderer_free(&lv->renderer);
     parke_face_tracker_free(&lv->tracker);
@@ -263,6 +265,22 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
     return 0;
 }
 
+/* The body motion against the keyframe: the shoulders, below the nose tip
+ * and beside the landmarks' box grown by a tenth (body_motion.h). */
+static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
+{
+    double t0 = now();
+    float l = f->lm[0][0], r = l, t = f->lm[0][1], b = t;
+    for (int i = 1; i < PARKE_NUM_LANDMARKS; i++) {
+        l = f->lm[i][0] < l ? f->lm[i][0] : l, r = f->lm[i][0] > r ? f->lm[i][0] : r;
+        t = f->lm[i][1] < t ? f->lm[i][1] : t, b = f->lm[i][1] > b ? f->lm[i][1] : b;
+    }
+    float g = 0.1f * (r - l);
+    int box[5] = { (int)(l - g), (int)t, (int)(r + g), (int)b, (int)f->lm[30][1] };
+    parke_body_estimate(&lv->body, f->pic, box, f->body);
+    f->t_body = now() - t0;
+}
+
 static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
 {
     memset(f, 0, sizeof(*f));
@@ -280,6 +298,8 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
     int face = lv->have_key && s->res.found && analyse(lv, s, f) == 0;
     if (face) {
         f->flags |= PARKE_LIVE_FACE;
+        if (lv->s.body)
+            estimate_body(lv, f);
         if (!lv->face_prev && lv->ever_face && !(f->flags & PARKE_LIVE_KEYFRAME))
             f->flags |= PARKE_LIVE_FOUND;
         lv->ever_face = 1;

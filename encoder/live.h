@@ -14,7 +14,7 @@
  * Per frame: the face tracker (cascade + 68 landmarks + one-euro filter,
  * face_tracker.h), the landmark fit of the keyframe's specific model
  * (track_params.h), analysis by synthesis with the decoder's renderer
- * (refine_abs.h).  Keyframe (keyframe_select.h): the frames from the first
+ * (refine_abs.h), the body motion (body_motion.h).  Keyframe (keyframe_select.h): the frames from the first
  * face on are held back while the selector looks at up to `key.window` of
  * them; the best one is fitted (photo_fit.h) and the held frames are then
  * analysed against it, so the output starts with a keyframe and lags the
@@ -71,6 +71,9 @@ typedef struct ParkeLiveSettings {
     int eye_choice;              /* 1 (default): per eye, AU45 of the EAR or of the fit
                                   * (track_params.h), whichever renders closer to the
                                   * frame around the eye (live_eyes.c); 0: the EAR's */
+    int body;                    /* 1 (default): a body motion per face frame against the
+                                  * keyframe (body_motion.h), ParkeLiveFrame.body; 0: none
+                                  * (body is 0) */
     int camera;                  /* 1: the path is a camera device (media.h
                                   * parke_media_open_camera), default 0 */
     int camera_w, camera_h;      /* its wanted size, 0 = 640x480 */
@@ -109,9 +112,10 @@ typedef struct ParkeLiveFrame {
     int32_t au_lm[PARKE_MAX_UNITS];
     int refined;                 /* refinement ran on this frame */
     ParkeRefineStats refine;
+    int32_t body[3];             /* the body motion (body_motion.h), 0 without a face */
     float lm[PARKE_NUM_LANDMARKS][2];  /* the tracked (filtered) landmarks */
     double fit_rms_px;           /* landmark fit error */
-    double t_track, t_fit, t_refine;   /* CPU seconds of each stage */
+    double t_track, t_fit, t_refine, t_body;   /* CPU seconds of each stage */
 } ParkeLiveFrame;
 
 typedef struct ParkeLiveKeyframe {

@@ -2,7 +2,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "body_motion.h"
 #include "container.h"
 #include "live_encode.h"
 #include "live_patch.h"
@@ -26,8 +25,6 @@ struct ParkeLiveEncoder {
     int32_t lid[2];             /* AU45L/R of the last face frame given, -1: none */
     int64_t lid_forced[LID_EVENTS];  /* coded_n of the last lid jumps that forced coding */
     int body;                   /* the stream carries a body motion (seq_flags BODY) */
-    ParkeBodyTracker bt;
-    int32_t body_now[3];        /* the frame's, 0 without a face */
     const volatile sig_atomic_t *stop;
 };
 
@@ -96,10 +93,6 @@ static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, Parke
     e->st.key_score = k->score;
     count_keyframe(e);
     e->body = (ss->seq_flags & PARKE_SEQ_FLAG_BODY) != 0;
-    if (e->body && parke_body_keyframe(&e->bt, k->pic) < 0) {
-        snprintf(err, errlen, "out of memory");
-        return PARKE_ERR(ENOMEM);
-    }
     return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
 }
 
@@ -112,10 +105,6 @@ static int new_keyframe(ParkeLiveEncoder *e, char *err, size_t errlen)
     count_keyframe(e);
     parke_live_patch_restart(&e->patch);
     e->lid[0] = e->lid[1] = -1;   /* the next AUs are another model's */
-    if (e->body && parke_body_keyframe(&e->bt, parke_live_keyframe(e->lv)->pic) < 0) {
-        snprintf(err, errlen, "out of memory");
-        return PARKE_ERR(ENOMEM);
-    }
     return parke_stream_writer_new_keyframe(e->w, &in, NULL, err, errlen);
 }
 
@@ -153,8 +142,9 @@ static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
     return 1;
 }
 
-/* One frame to the writer: pose NULL = no face. */
-static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t *au_in, int nau)
+/* One frame to the writer: pose NULL = no face; body NULL = 0. */
+static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t *au_in, int nau,
+                       const int32_t *body)
 {
     int32_t au[PARKE_MAX_UNITS] = { 0 };
     for (int u = 0; u < nau && u < PARKE_MAX_UNITS; u++)
@@ -168,7 +158,8 @@ static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t
     e->coded_n++;
     if (pose) {
         sf.pose = *pose;
-        memcpy(sf.body, e->body_now, sizeof(sf.body));
+        if (body && e->body)
+            memcpy(sf.body, body, sizeof(sf.body));
     } else {
         sf.flags = PARKE_STREAM_FACE_ABSENT | (sf.flags & PARKE_STREAM_RESYNC);
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
@@ -215,34 +206,17 @@ static int offer_patch(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
     return 0;
 }
 
-/* The body motion against the keyframe: the shoulders, below the nose tip
- * and beside the landmarks' box grown by a tenth (body_motion.h). */
-static void estimate_body(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
-{
-    float l = f->lm[0][0], r = l, t = f->lm[0][1], b = t;
-    for (int i = 1; i < PARKE_NUM_LANDMARKS; i++) {
-        l = f->lm[i][0] < l ? f->lm[i][0] : l, r = f->lm[i][0] > r ? f->lm[i][0] : r;
-        t = f->lm[i][1] < t ? f->lm[i][1] : t, b = f->lm[i][1] > b ? f->lm[i][1] : b;
-    }
-    float g = 0.1f * (r - l);
-    int box[5] = { (int)(l - g), (int)t, (int)(r + g), (int)b, (int)f->lm[30][1] };
-    parke_body_estimate(&e->bt, f->pic, box, e->body_now);
-}
-
 /* One analysed frame to the writer. */
 static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
     if (!(f->flags & PARKE_LIVE_FACE)) {
         e->st.absent++;
-        return write_frame(e, NULL, f->au, 0);
+        return write_frame(e, NULL, f->au, 0, NULL);
     }
     e->st.faces++;
     e->st.refined += f->refined;
     e->st.renders += f->refined ? f->refine.renders : 0;
-    if (e->body)
-        estimate_body(e, f);
-    int ret = write_frame(e, &f->pose, f->au, f->nau);
-    memset(e->body_now, 0, sizeof(e->body_now));
+    int ret = write_frame(e, &f->pose, f->au, f->nau, f->body);
     return ret < 0 ? ret : offer_patch(e, f);
 }
 
@@ -257,7 +231,8 @@ static int code_before_face(ParkeLiveEncoder *e)
     const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
     int ret = 0;
     for (int64_t i = 0; i < e->st.before_face && ret >= 0; i++)
-        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau) : write_frame(e, NULL, k->au, 0);
+        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau, NULL)
+                     : write_frame(e, NULL, k->au, 0, NULL);
     return ret;
 }
 
@@ -269,7 +244,7 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
     while ((ret = e->stop && *e->stop ? PARKE_ERR_EOF : parke_live_next(e->lv, &f, err, errlen))
            == 0) {
         e->st.frames++;
-        e->st.analysis_s += f.t_track + f.t_fit + f.t_refine;
+        e->st.analysis_s += f.t_track + f.t_fit + f.t_refine + f.t_body;
         if (!e->w && !(f.flags & PARKE_LIVE_KEYFRAME)) {
             e->st.before_face++;
             continue;
@@ -379,7 +354,6 @@ void parke_live_encoder_close(ParkeLiveEncoder **pe)
         return;
     parke_stream_writer_close(&e->w);
     parke_live_patch_free(&e->patch);
-    parke_body_free(&e->bt);
     parke_live_close(&e->lv);
     free(e);
     *pe = NULL;

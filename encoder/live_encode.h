@@ -34,7 +34,7 @@ typedef struct ParkeLiveEncodeStats {
     int64_t keyframes;          /* keyframes sent, the first included */
     int64_t key_list[PARKE_LIVE_MAX_KEYS_LISTED];   /* input frame of each (the first ones) */
     int key_reason[PARKE_LIVE_MAX_KEYS_LISTED];     /* PARKE_LIVE_KEY_* */
-    double analysis_s;          /* tracking + fit + refinement */
+    double analysis_s;          /* tracking + fit + refinement + body motion */
     int64_t patches;            /* texture patches sent */
     int64_t patch_index;        /* input frame of the last one */
 } ParkeLiveEncodeStats;

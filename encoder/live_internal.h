@@ -3,6 +3,7 @@
 #ifndef PARKE_LIVE_INTERNAL_H
 #define PARKE_LIVE_INTERNAL_H
 
+#include "body_motion.h"
 #include "face_models.h"
 #include "live.h"
 #include "photo_fit.h"
@@ -44,6 +45,7 @@ struct ParkeLive {
     ParkeRefiner *refiner;
     ParkeRenderer *renderer;     /* identity check renders */
     ParkePicture render_pic;
+    ParkeBodyTracker body;       /* against the keyframe (s.body) */
     /* the frame loop */
     int face_prev, ever_face, scene_count;
     uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the last face frame (cut detection) */

@@ -158,7 +158,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'X': o->extras = 1; return 0;
     case 'Q': o->patch = 1; return 0;
     case 'G': o->patch_bytes = 0; return 0;
-    case 'D': o->no_body = 1; return 0;
+    case 'D': o->no_body = 1; o->ls.body = 0; return 0;
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;

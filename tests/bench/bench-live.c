@@ -1,14 +1,16 @@
 /*
  * bench-live: the live encoder's analysis (encoder/live.h) on the real
- * clips.  Per clip: analysis speed (tracking + landmark fit + refinement),
- * and how well the decoder's rendering at the analysed parameters matches
+ * clips.  Per clip: analysis speed (what parke-enc does per frame:
+ * tracking, landmark fit with the eyes' renders, refinement, body motion;
+ * live.h), and how well the decoder's rendering at the analysed parameters
+ * (with the body motion, unquantised) matches
  * the source: Y-PSNR over the frame and over the face box, and SSIM (All,
  * ffmpeg's definition) of the frame, with the landmark fit alone and after
  * analysis by synthesis.  Only frames with a face count (the others show
  * the decoder's concealment, not the analysis).  Markdown on stdout.
  *
  * Usage: bench-live [DATA_DIR] [--clip FILE --frames N --rate R] [--sheet OUT.png]
- *        [--no-refine] [--every N]
+ *        [--no-refine] [--every N] [--no-body]
  *        [--iterations N] [--prior P] [--min-gain G] [--sigma-au S] [--no-filter]
  *        [--lm-cutoff HZ] [--mouth] [--aus LIST] [--region S] [--no-broyden] [--subsample N]
  * The others set the analysis for experiments: the refinement's settings
@@ -47,7 +49,7 @@ static const Clip clips[] = {
 
 typedef struct Acc {
     int64_t frames, faces, keyframes, refined;
-    double t_track, t_fit, t_refine;
+    double t_track, t_fit, t_refine, t_body;
     uint64_t sse[2], px, box_sse[2], box_px;
     double ssim[2];
     double mse_before, mse_after;
@@ -110,6 +112,7 @@ typedef struct Run {
     Sheet sh;
     int64_t sheet_next;
     int rows;
+    int body;                   /* the renderer draws the body motion */
 } Run;
 
 static int on_frame(Run *r, ParkeLive *lv, const ParkeLiveFrame *f)
@@ -129,8 +132,11 @@ static int on_frame(Run *r, ParkeLive *lv, const ParkeLiveFrame *f)
     a->faces++;
     a->t_fit += f->t_fit;
     a->t_refine += f->t_refine;
+    a->t_body += f->t_body;
     a->px += (uint64_t)f->pic->w * f->pic->h;
     int row = f->index >= r->sheet_next && r->rows < SHEET_ROWS ? r->rows : SHEET_ROWS;
+    if (r->body && parke_renderer_set_body(r->ren, f->body) < 0)
+        return -1;
     measure(a, r->ren, &r->out, f, 0, &f->pose_lm, f->au_lm);
     sheet_put(&r->sh, row, 1, &r->out);
     measure(a, r->ren, &r->out, f, 1, &f->pose, f->au);
@@ -161,9 +167,10 @@ static int run_clip(const char *path, const char *rate, int max_frames, const Pa
         return -1;
     }
     const ParkeMediaInfo *mi = parke_live_info(lv);
-    Run r = { 0 };
+    Run r = { .body = ls->body };
     ParkeRenderSettings rs;
     parke_render_default_settings(&rs);
+    rs.body = ls->body;
     int ret = parke_renderer_create(&rs, &r.ren);
     if (ret >= 0)
         ret = parke_picture_alloc(&r.out, mi->w, mi->h);
@@ -194,12 +201,12 @@ static int run_clip(const char *path, const char *rate, int max_frames, const Pa
 static void print_row(const char *name, int64_t limit, const Acc *a)
 {
     double n = a->faces ? (double)a->faces : 1;
-    double t = a->t_track + a->t_fit + a->t_refine;
-    printf("| %s | %lld/%lld | %lld | %.0f | %.1f / %.1f / %.1f | %.2f / %.2f | %.2f / %.2f |"
+    double t = a->t_track + a->t_fit + a->t_refine + a->t_body;
+    printf("| %s | %lld/%lld | %lld | %.0f | %.1f / %.1f / %.1f / %.2f | %.2f / %.2f | %.2f / %.2f |"
            " %.4f / %.4f | %.1f%% (%d worse), %.1f renders, %.2f Jacobians |\n",
            name, (long long)a->faces, (long long)a->frames, (long long)a->keyframes,
            t > 0 ? a->frames / t : 0, 1e3 * a->t_track / (a->frames ? a->frames : 1),
-           1e3 * a->t_fit / n, 1e3 * a->t_refine / n,
+           1e3 * a->t_fit / n, 1e3 * a->t_refine / n, 1e3 * a->t_body / n,
            parke_psnr_from_sse(a->sse[0], a->px), parke_psnr_from_sse(a->sse[1], a->px),
            parke_psnr_from_sse(a->box_sse[0], a->box_px), parke_psnr_from_sse(a->box_sse[1], a->box_px),
            a->ssim[0] / n, a->ssim[1] / n,
@@ -214,10 +221,10 @@ static void header(void)
     printf("## Live analysis (bench-live)\n\n"
            "Rendered with the decoder's renderer at the analysed parameters against the source, "
            "frames with a face only. PSNR from the summed SSE (ffmpeg's average), SSIM All "
-           "(ffmpeg's ssim filter), both `landmark fit / refined`. ms: tracking per frame / "
-           "landmark fit / refinement per face frame. Last column: photometric error reduction "
+           "(ffmpeg's ssim filter), both `landmark fit / refined`. Drawn with the body motion. ms: tracking per frame / "
+           "landmark fit (with the eyes' renders) / refinement / body motion per face frame. Last column: photometric error reduction "
            "of the refinement over the face region, and renders per refined frame.\n\n"
-           "| clip | face/frames | keyframes | analysis fps | ms track / fit / refine |"
+           "| clip | face/frames | keyframes | analysis fps | ms track / fit / refine / body |"
            " Y-PSNR frame dB | Y-PSNR face box dB | SSIM | refinement |\n"
            "|---|---|---|---|---|---|---|---|---|\n");
 }
@@ -235,6 +242,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--sheet") && i + 1 < argc) sheet = argv[++i];
         else if (!strcmp(argv[i], "--every") && i + 1 < argc) ls.refine_every = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--no-refine")) ls.refine_every = 0;
+        else if (!strcmp(argv[i], "--no-body")) ls.body = 0;
         else if (!strcmp(argv[i], "--iterations") && i + 1 < argc)
             ls.refine.iterations = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);

@@ -8,8 +8,10 @@
  * lid (AU45L > 0.95: from the eye aspect ratio, track_params.h) while the
  * widest eyes stay below 0.15 and no clearly open frame (EAR > 0.32) goes
  * over 0.3,
- * refinement never raises the photometric error it measures, and the
- * refined parameters render at least as close to the source on average.
+ * refinement never raises the photometric error it measures, the
+ * refined parameters render at least as close to the source on average, and
+ * every face frame carries a body motion (live.h body) that is 0 on the
+ * keyframe's own frame and moves on others.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -28,6 +30,9 @@
 
 typedef struct Track {
     int frames, faces, refined, worse;
+    int64_t key_index;
+    int32_t key_body, body_max;   /* largest |body| component on the keyframe, all faces */
+    double t_body;
     uint64_t sse[2], px;
     double au26[80], open[80], mar[80], au45[80], ear[80];
 } Track;
@@ -73,6 +78,7 @@ static void run(const char *path, Track *tr)
             au26 = parke_model_find_unit(k->specific, "AU26");
             au27 = parke_model_find_unit(k->specific, "AU27");
             au45 = parke_model_find_unit(k->specific, "AU45L");
+            tr->key_index = k->index;
         }
         if (!(f.flags & PARKE_LIVE_FACE))
             continue;
@@ -87,6 +93,13 @@ static void run(const char *path, Track *tr)
         assert_true(au45 >= 0);
         tr->au45[tr->faces] = f.au[au45] / 4096.0;
         tr->ear[tr->faces] = parke_eye_aspect_ratio(f.lm);
+        for (int c = 0; c < 3; c++) {
+            int32_t b = f.body[c] < 0 ? -f.body[c] : f.body[c];
+            tr->body_max = b > tr->body_max ? b : tr->body_max;
+            if (f.index == tr->key_index)
+                tr->key_body = b > tr->key_body ? b : tr->key_body;
+        }
+        tr->t_body += f.t_body;
         tr->faces++;
         tr->refined += f.refined;
         tr->worse += f.refined && f.refine.mse_after > f.refine.mse_before;
@@ -145,6 +158,12 @@ static void test_grid_tracking(void **state)
         if (tr.ear[i] > 0.32)
             assert_true(tr.au45[i] < 0.3);
     assert_true(tr.refined >= 70);
+    print_message("body motion: largest component %.4f on the keyframe's frame, %.4f over the "
+                  "clip (Q16 as 1.0), %.2f ms per face frame\n", tr.key_body / 65536.0,
+                  tr.body_max / 65536.0, 1e3 * tr.t_body / tr.faces);
+    assert_true(tr.key_body < 65536 / 8);
+    assert_true(tr.body_max > 0);
+    assert_true(tr.t_body > 0);
 }
 
 int main(void)
