@@ -13,16 +13,20 @@
 #define ITERS 4
 #define SMOOTH 0.6     /* weight of the new estimate in the output */
 
-static void quarter(const ParkePicture *p, float *d, int w, int h)
+/* 4x4 box means; the four rows are summed first, so that the loops run
+ * along rows. */
+static void quarter(const ParkePicture *p, float *restrict d, int w, int h,
+                    uint16_t *restrict col)
 {
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++) {
-            const uint8_t *a = p->data[0] + 4 * y * p->stride[0] + 4 * x;
-            int s = 0;
-            for (int j = 0; j < 4; j++, a += p->stride[0])
-                s += a[0] + a[1] + a[2] + a[3];
-            d[y * w + x] = (float)s * (1.0f / 16);
-        }
+    ptrdiff_t s = p->stride[0];
+    for (int y = 0; y < h; y++) {
+        const uint8_t *restrict a = p->data[0] + 4 * y * s;
+        for (int x = 0; x < 4 * w; x++)
+            col[x] = (uint16_t)(a[x] + a[x + s] + a[x + 2 * s] + a[x + 3 * s]);
+        for (int x = 0; x < w; x++)
+            d[y * w + x] = (float)(col[4 * x] + col[4 * x + 1] + col[4 * x + 2] + col[4 * x + 3]) *
+                           (1.0f / 16);
+    }
 }
 
 int parke_body_keyframe(ParkeBodyTracker *t, const ParkePicture *key)
@@ -34,11 +38,14 @@ int parke_body_keyframe(ParkeBodyTracker *t, const ParkePicture *key)
         return 0;
     t->key = malloc(sizeof(float) * (size_t)t->w * t->h);
     t->cur = malloc(sizeof(float) * (size_t)t->w * t->h);
-    if (!t->key || !t->cur) {
+    t->col_i = malloc(sizeof(int) * (size_t)t->w);
+    t->col_f = malloc(sizeof(float) * (size_t)t->w);
+    t->col_sum = malloc(sizeof(uint16_t) * 4 * (size_t)t->w);
+    if (!t->key || !t->cur || !t->col_i || !t->col_f || !t->col_sum) {
         parke_body_free(t);
         return PARKE_ERR(ENOMEM);
     }
-    quarter(key, t->key, t->w, t->h);
+    quarter(key, t->key, t->w, t->h, t->col_sum);
     return 0;
 }
 
@@ -46,32 +53,47 @@ void parke_body_free(ParkeBodyTracker *t)
 {
     free(t->key);
     free(t->cur);
+    free(t->col_i);
+    free(t->col_f);
+    free(t->col_sum);
     *t = (ParkeBodyTracker){ .m = { 0, 0, 1 }, .out = { 0, 0, 1 } };
 }
 
-static float sample(const ParkeBodyTracker *t, float x, float y)
+/* Where the inverse map takes a row or column coordinate v of the frame in
+ * the keyframe (a = the scale's anchor, d = the shift), clamped as the
+ * bilinear sampling needs it: whole part and fraction.  The map is separable,
+ * so it is done once per row and column rather than per pixel. */
+static void axis(float v, float a, float d, float is, int n, int *i, float *f)
 {
-    x = x < 0 ? 0 : x > t->w - 1.001f ? t->w - 1.001f : x;
-    y = y < 0 ? 0 : y > t->h - 1.001f ? t->h - 1.001f : y;
-    int ix = (int)x, iy = (int)y;
-    float fx = x - ix, fy = y - iy;
-    const float *p = t->key + iy * t->w + ix;
-    return (p[0] + (p[1] - p[0]) * fx) * (1 - fy) + (p[t->w] + (p[t->w + 1] - p[t->w]) * fx) * fy;
+    float k = a + (v - d - a) * is;
+    k = k < 0 ? 0 : k > n - 1.001f ? n - 1.001f : k;
+    *i = (int)k;
+    *f = k - *i;
 }
 
 /* SAD of the region against the keyframe mapped by m (the inverse map). */
 static double cost(const ParkeBodyTracker *t, const int r[3], const double m[3])
 {
     float ax = t->w * 0.5f, ay = (float)t->h, is = (float)(1 / m[2]);
+    for (int x = 1; x < t->w - 1; x++)
+        axis((float)x, ax, (float)m[0], is, t->w, &t->col_i[x], &t->col_f[x]);
+    /* the columns left and right of the face's */
+    int e0 = r[1] < t->w - 1 ? r[1] : t->w - 1, s1 = r[2] + 1 > e0 ? r[2] + 1 : e0;
+    int span[2][2] = { { 1, e0 }, { s1 > 1 ? s1 : 1, t->w - 1 } };
     double sad = 0;
     for (int y = r[0]; y < t->h - 1; y++) {
-        float ky = ay + ((float)y - (float)m[1] - ay) * is;
-        for (int x = 1; x < t->w - 1; x++) {
-            if (x >= r[1] && x <= r[2])
-                continue;
-            float kx = ax + ((float)x - (float)m[0] - ax) * is;
-            sad += fabsf(t->cur[y * t->w + x] - sample(t, kx, ky));
-        }
+        int iy;
+        float fy;
+        axis((float)y, ay, (float)m[1], is, t->h, &iy, &fy);
+        const float *row = t->key + iy * t->w, *cur = t->cur + y * t->w;
+        for (int k = 0; k < 2; k++)
+            for (int x = span[k][0]; x < span[k][1]; x++) {
+                const float *p = row + t->col_i[x];
+                float fx = t->col_f[x];
+                float v = (p[0] + (p[1] - p[0]) * fx) * (1 - fy) +
+                          (p[t->w] + (p[t->w + 1] - p[t->w]) * fx) * fy;
+                sad += fabsf(cur[x] - v);
+            }
     }
     return sad;
 }
@@ -87,7 +109,7 @@ void parke_body_estimate(ParkeBodyTracker *t, const ParkePicture *pic, const int
     body[0] = body[1] = body[2] = 0;
     if (!t->key || pic->w / 4 != t->w || pic->h / 4 != t->h)
         return;
-    quarter(pic, t->cur, t->w, t->h);
+    quarter(pic, t->cur, t->w, t->h, t->col_sum);
     int r[3] = { box[4] / 4, box[0] / 4, (box[2] + 3) / 4 };
     if (r[0] > t->h - 4)
         r[0] = t->h - 4;

@@ -14,6 +14,9 @@
 typedef struct ParkeBodyTracker {
     int w, h;                   /* quarter resolution */
     float *key, *cur;
+    int *col_i;                 /* scratch: per column, the keyframe column and fraction */
+    float *col_f;
+    uint16_t *col_sum;          /* scratch: four rows' sums, 4 w columns */
     double m[3];                /* last estimate: x, y (quarter px), scale */
     double out[3];              /* filtered: x, y (full px), scale */
 } ParkeBodyTracker;
