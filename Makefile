@@ -13,12 +13,21 @@ PKGS = cmake make gcc clang pkg-config ffmpeg \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps build asan test demo bench fuzz clean
+.PHONY: all deps bench-deps build asan test demo bench fuzz clean
 
 all: build
 
+# make bench's optical-flow oracle (tests/bench/oracle-flow.py) also needs these.
+BENCH_PKGS = python3-numpy python3-opencv
+
 deps:
-	@missing=$$(for p in $(PKGS); do \
+	@$(call install,$(PKGS))
+
+bench-deps:
+	@$(call install,$(BENCH_PKGS))
+
+define install
+	missing=$$(for p in $(1); do \
 	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; \
 	  done); \
 	if [ -n "$$missing" ]; then \
@@ -26,6 +35,7 @@ deps:
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	fi
+endef
 
 build: deps
 	cmake -S . -B $(BUILD) -DPARKE_WERROR=ON $(CMAKE_FLAGS) >/dev/null
@@ -44,7 +54,7 @@ test: build asan
 demo: build
 	bash samples/demo.sh $(BUILD)/bin
 
-bench: build
+bench: build bench-deps
 	bash tests/bench/run.sh $(BUILD)
 
 fuzz: deps
