@@ -124,16 +124,33 @@ static int get_count(Cur *c, int64_t lo, int64_t hi, size_t elem, const char *wh
     return 0;
 }
 
-/* One integer of a.1 with the bytes known to be there (n <= 8 after the
- * control byte); 0 or -1 for a bad control byte or a value past INT64_MAX. */
+/* Eight bytes as a little-endian integer. */
+static inline uint64_t load_le64(const uint8_t *q)
+{
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    uint64_t u;
+    memcpy(&u, q, sizeof(u));
+    return u;
+#else
+    uint64_t u = 0;
+    for (int i = 0; i < 8; i++)
+        u |= (uint64_t)q[i] << (8 * i);
+    return u;
+#endif
+}
+
+/* One integer of a.1 with 9 bytes known to be there (the control byte and
+ * 8 more): all 8 read at once and the n <= 8 of the value kept, instead of a
+ * loop of n byte loads (most of the model's read time was that loop).
+ * 0 or -1 for a bad control byte or a value past INT64_MAX. */
 static inline int int_inside(const uint8_t *restrict q, size_t *pos, int64_t *v)
 {
     unsigned ctl = q[*pos], n = ctl & 0x0f;
     if ((ctl & 0x70) || n == 0 || n > 8)
         return -1;
-    uint64_t u = 0;
-    for (unsigned i = 0; i < n; i++)
-        u |= (uint64_t)q[*pos + 1 + i] << (8 * i);
+    uint64_t u = load_le64(q + *pos + 1);
+    if (n < 8)
+        u &= ((uint64_t)1 << (8 * n)) - 1;
     if (u > INT64_MAX)
         return -1;
     *v = (ctl & 0x80) ? -(int64_t)u : (int64_t)u;
@@ -142,7 +159,8 @@ static inline int int_inside(const uint8_t *restrict q, size_t *pos, int64_t *v)
 }
 
 /* Up to n floats with at least n * MAX_FLOAT_BYTES bytes left: no bounds
- * test per value (most of the model is leaf vectors of 136 floats).
+ * test per value (most of the model is leaf vectors of 136 floats), and each
+ * integer has the 9 bytes int_inside reads (a float takes at most 18).
  * Returns how many were read; at the first value it refuses, c->pos is
  * left there for the checked reader (which says what is wrong). */
 static int floats_inside(Cur *c, float *out, int n)
