@@ -297,9 +297,17 @@ static double render_residual(ParkeRefiner *r, Work *w, float *res, const int *p
         return INFINITY;
     const uint8_t *y = r->scratch.data[0];
     double sse = 0;
+    if (!part) {
+        for (long i = 0; i < w->n; i++) {
+            res[i] = (float)y[r->idx[i]] - r->ref[i];
+            sse += (double)res[i] * res[i];
+        }
+        return sse;
+    }
+    /* inside the part: unsigned x - x0 < x1 - x0, one test per axis */
+    unsigned pw = (unsigned)(part[2] - part[0]), ph = (unsigned)(part[3] - part[1]);
     for (long i = 0; i < w->n; i++) {
-        int in = !part || (r->xy[2 * i] >= part[0] && r->xy[2 * i] < part[2] &&
-                           r->xy[2 * i + 1] >= part[1] && r->xy[2 * i + 1] < part[3]);
+        int in = (unsigned)(r->xy[2 * i] - part[0]) < pw && (unsigned)(r->xy[2 * i + 1] - part[1]) < ph;
         res[i] = in ? (float)y[r->idx[i]] - r->ref[i] : r->res0[i];
         sse += (double)res[i] * res[i];
     }
