@@ -79,43 +79,6 @@ static int span_plain(const ParkeHeadSpan *c, int64_t z, int64_t gz, int64_t u, 
     return parke_span_inside(c->tex[0], u, v, gu, gv, n);
 }
 
-/* The least and the greatest value of an affine plane over the box: at
- * its corners, chosen by the gradients' signs. */
-static void plane_range(const ParkePlane *p, int x0, int y0, int x1, int y1, int64_t r[2])
-{
-    int64_t a = parke_plane_at(p, x0, y0), dx = p->gx * (x1 - x0), dy = p->gy * (y1 - y0);
-    r[0] = a + (dx < 0 ? dx : 0) + (dy < 0 ? dy : 0);
-    r[1] = a + (dx > 0 ? dx : 0) + (dy > 0 ? dy : 0);
-}
-
-/* span_plain for every row of the box at once (the same test on the
- * extremes of the planes). */
-int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1)
-{
-    int tshift = c->chroma ? 15 : 16;
-    int64_t z[2], u[2], v[2];
-    plane_range(&c->z, x0, y0, x1, y1, z);
-    if (z[0] < -PARKE_DEPTH_LIMIT || z[1] > PARKE_DEPTH_LIMIT)
-        return 0;
-    if (!c->seen_possible)
-        return 1;
-    plane_range(&c->u, x0, y0, x1, y1, u);
-    plane_range(&c->v, x0, y0, x1, y1, v);
-    if ((u[0] >> tshift) < -1 || (u[1] >> tshift) > c->dw || (v[0] >> tshift) < -1 ||
-        (v[1] >> tshift) > c->dh)
-        return 0;
-    const ParkeTexPlane *t = c->tex[0];
-    int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
-    if (u[0] < 32768 || u[1] > hu || v[0] < 32768 || v[1] > hv)
-        return 0;
-    if (c->all_seen)
-        return 1;
-    /* the depth-map test steps the keyframe depth in 32 bits */
-    int64_t k[2];
-    plane_range(&c->zk, x0, y0, x1, y1, k);
-    return k[0] >= INT32_MIN && k[1] <= INT32_MAX;
-}
-
 enum { SEEN_NONE, SEEN_ALL, SEEN_TEST };   /* the depth-map test of a triangle */
 
 /*
@@ -161,7 +124,7 @@ static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int6
  * head_span_plain in 32-bit arithmetic, for a pass without clamps
  * (c->plain).  In such a span the depth is inside [-2^30, 2^30], s = u - 1/2
  * and r = v - 1/2 inside [0, (w - 1) 2^16] (w <= 16384), and for SEEN_TEST
- * the keyframe depth inside int32 (parke_head_box_plain), at both ends and
+ * the keyframe depth inside int32 (render_head.c, pass_plain), at both ends and
  * so, the planes being affine, at every pixel; stepping modulo 2^32 then
  * gives exactly those values (the gradients themselves need not fit: only
  * the sums are used).  always_inline: one copy per scan loop.

@@ -93,11 +93,15 @@ static inline void block8(uint8_t *d0, uint8_t *d1, const uint8_t *p0, const uin
 void parke_render_warp_span_sse2(void *vc, int y, int x0, int x1)
 {
     const ParkeWarpSpan *c = vc;
+    int n = x1 - x0;
+    if (n < 4) {
+        parke_render_warp_span_c(vc, y, x0, x1);
+        return;
+    }
     int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
     int64_t gu = c->u.gx, gv = c->v.gx;
     const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
-    int n = x1 - x0;
-    if (n < 4 || !parke_span_inside(t0, u, v, gu, gv, n)) {
+    if (!parke_span_inside(t0, u, v, gu, gv, n)) {
         parke_render_warp_span_c(vc, y, x0, x1);
         return;
     }

@@ -131,11 +131,6 @@ void parke_render_dsp_init_c(ParkeRenderDSP *dsp);    /* plain C */
 void parke_render_warp_span_c(void *ctx, int y, int x0, int x1);
 void parke_render_warp_span_sse2(void *ctx, int y, int x0, int x1);
 void parke_head_fill_init(ParkeHeadSpan *c);
-/* No pixel of the box [x0, x1] x [y0, y1] (inclusive) needs a clamp in the
- * head kernel (depth, depth-map texel, bilinear taps; with the depth-map
- * test not settled, the keyframe depth inside int32 too), so neither does a
- * span inside it; the planes are affine, so the corners decide. */
-int parke_head_box_plain(const ParkeHeadSpan *c, int x0, int y0, int x1, int y1);
 
 struct ParkeRenderer {
     ParkeRenderSettings s;
@@ -153,6 +148,7 @@ struct ParkeRenderer {
     int64_t *seen_slack;         /* per triangle: [seen, unseen], Q17 mm
                                   * (parke_render_seen_slack) */
     int no_seen_slack;           /* tests: test the depth map at every pixel (set_keyframe clears it) */
+    int no_plain;                /* tests: every head pass by the clamping kernels (likewise) */
     int32_t *dmax;               /* (w + 2) x (h + 2), Q17 mm */
     /* per-frame scratch */
     ParkeVec3i *def;

@@ -342,7 +342,8 @@ static void test_plane_error_bound(void **state)
 }
 
 /* The head drawn with the per-triangle settling of the depth-map test
- * (parke_render_seen_slack) and with the test at every pixel: the same
+ * (parke_render_seen_slack) and with the test at every pixel, and with the
+ * clamp-free kernels (render_head.c, pass_plain) and without them: the same
  * bytes, at poses that turn surface the keyframe saw and did not see into
  * view, with keyframes facing and turned, orthographic and perspective. */
 static void test_seen_slack_same_pixels(void **state)
@@ -358,8 +359,10 @@ static void test_seen_slack_same_pixels(void **state)
     ParkeRenderer *r;
     assert_int_equal(parke_renderer_create(NULL, &r), 0);
     int settled = 0, unseen = 0;
-    for (int k = 0; k < 4; k++) {
+    for (int k = 0; k < 6; k++) {
         ParkePose kp = { 0, 0, 0, (w / 2) << 16, (h / 2) << 16, 39322 };
+        if (k >= 4)                                  /* the keyframe's head over its corner */
+            kp.tx = 10 << 16, kp.ty = 20 << 16;
         kp.yaw = k & 1 ? 7282 : 0;                   /* 40 degrees */
         int32_t focal = k & 2 ? 500 << 16 : 0;
         assert_int_equal(parke_renderer_set_keyframe(r, m, &key, &kp, NULL, 0, focal), 0);
@@ -377,16 +380,21 @@ static void test_seen_slack_same_pixels(void **state)
             int32_t au = 400 * i;
             r->no_seen_slack = 0;
             assert_int_equal(parke_renderer_draw(r, &p, &au, 1, &a), 0);
-            r->no_seen_slack = 1;
-            assert_int_equal(parke_renderer_draw(r, &p, &au, 1, &b), 0);
-            for (int c = 0; c < 3; c++) {
-                int pw = c ? (w + 1) / 2 : w, ph = c ? (h + 1) / 2 : h;
-                for (int y = 0; y < ph; y++)
-                    assert_memory_equal(a.data[c] + y * a.stride[c], b.data[c] + y * b.stride[c], pw);
+            for (int variant = 0; variant < 3; variant++) {
+                r->no_seen_slack = variant != 1;
+                r->no_plain = variant != 0;
+                assert_int_equal(parke_renderer_draw(r, &p, &au, 1, &b), 0);
+                for (int c = 0; c < 3; c++) {
+                    int pw = c ? (w + 1) / 2 : w, ph = c ? (h + 1) / 2 : h;
+                    for (int y = 0; y < ph; y++)
+                        assert_memory_equal(a.data[c] + y * a.stride[c],
+                                            b.data[c] + y * b.stride[c], pw);
+                }
             }
+            r->no_plain = 0;
         }
     }
-    printf("triangles settled seen %d, unseen %d (over 4 keyframes)\n", settled, unseen);
+    printf("triangles settled seen %d, unseen %d (over 6 keyframes)\n", settled, unseen);
     assert_true(settled > 0);
     parke_renderer_free(&r);
     parke_picture_free(&key);
