@@ -12,7 +12,7 @@ void parke_render_warp_span_c(void *vc, int y, int x0, int x1)
     uint8_t *d0 = c->dst[0] + y * c->dst_stride;
     uint8_t *d1 = c->nplanes > 1 ? c->dst[1] + y * c->dst_stride : NULL;
     const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
-    if (parke_span_inside(t0, u, v, gu, gv, x1 - x0)) {
+    if (c->inside || parke_span_inside(t0, u, v, gu, gv, x1 - x0)) {
         /* locals: the stores through d0 could alias *t0 for the compiler */
         int64_t s = u - 32768, r = v - 32768;
         const uint8_t *p0 = t0->data;

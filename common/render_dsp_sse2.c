@@ -101,7 +101,7 @@ void parke_render_warp_span_sse2(void *vc, int y, int x0, int x1)
     int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
     int64_t gu = c->u.gx, gv = c->v.gx;
     const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
-    if (!parke_span_inside(t0, u, v, gu, gv, n)) {
+    if (!c->inside && !parke_span_inside(t0, u, v, gu, gv, n)) {
         parke_render_warp_span_c(vc, y, x0, x1);
         return;
     }

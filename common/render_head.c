@@ -82,71 +82,43 @@ static int grad_small(const ParkeRasterTri *t, const int32_t a[3], int frac)
     return (nx >> k) < t->area2 && (ny >> k) < t->area2;
 }
 
-/* The least and the greatest of a[3]. */
-static void vertex_range(const int32_t a[3], int64_t r[2])
-{
-    r[0] = r[1] = a[0];
-    for (int k = 1; k < 3; k++) {
-        r[0] = a[k] < r[0] ? a[k] : r[0];
-        r[1] = a[k] > r[1] ? a[k] : r[1];
-    }
-}
-
-/* Every value of a plane of vertex values in range r (fraction f, at most
- * m units off the exact interpolation) is inside [lo, hi]. */
-static int range_inside(const int64_t r[2], int f, int64_t m, int64_t lo, int64_t hi)
-{
-    return r[0] * ((int64_t)1 << f) - m >= lo && r[1] * ((int64_t)1 << f) + m <= hi;
-}
-
 /* The vertex ranges of a triangle's planes, for pass_plain. */
 typedef struct PlainTest {
     int64_t z[2], u[2], v[2], zk[2];
-    int64_t wh;                  /* W + H, the extent in Q4 units */
     int grads;                   /* no plane the kernel reads has a clamped gradient */
 } PlainTest;
 
-static void plain_test(PlainTest *p, const ParkeHeadSpan *c, const ParkeRasterTri *t,
+/* g: the gradients of z, u, v, zk (those the kernels read) */
+static void plain_test(PlainTest *p, const int64_t g[4][2],
                        const int32_t z[3], const int32_t u[3], const int32_t v[3],
                        const int32_t zk[3])
 {
-    int64_t x[2], y[2];
-    vertex_range(t->x, x);
-    vertex_range(t->y, y);
-    p->wh = (x[1] - x[0]) + (y[1] - y[0]);
-    vertex_range(z, p->z);
-    vertex_range(u, p->u);
-    vertex_range(v, p->v);
-    vertex_range(zk, p->zk);
-    p->grads = grad_small(t, z, PARKE_DEPTH_FRAC);
-    /* a settled triangle has had the u, v and zk gradients checked (seen_mode) */
-    if (c->seen_possible && !c->all_seen)
-        p->grads = p->grads && grad_small(t, u, PARKE_TEX_FRAC) &&
-                   grad_small(t, v, PARKE_TEX_FRAC) && grad_small(t, zk, PARKE_DEPTH_FRAC);
+    parke_vertex_range(z, p->z);
+    parke_vertex_range(u, p->u);
+    parke_vertex_range(v, p->v);
+    parke_vertex_range(zk, p->zk);
+    p->grads = !parke_grad_clamped(g[0][0], g[0][1]) && !parke_grad_clamped(g[1][0], g[1][1]) &&
+               !parke_grad_clamped(g[2][0], g[2][1]) && !parke_grad_clamped(g[3][0], g[3][1]);
 }
 
 /* No pixel of the pass (pass 0 luma, 1 chroma) needs a clamp in the head
  * kernel: depth inside +-PARKE_DEPTH_LIMIT, the bilinear taps inside the
  * texture (so the depth-map texel is inside the map), and for the depth-map
- * test the keyframe depth inside int32.  A pixel centre the scan draws is
- * inside the triangle, where the exact interpolation lies between the
- * vertex values and the plane is less than ((W + H) >> (sub + 1)) + 2 units
- * from it (unclamped gradients; docs/renderer.md §12, test_raster); the
- * spans never leave the triangle, so the vertex values decide. */
-static int pass_plain(const PlainTest *p, const ParkeHeadSpan *c, int pass)
+ * test the keyframe depth inside int32.  The scan draws only pixel centres
+ * inside the triangle, so the vertex ranges and parke_plane_error decide. */
+static int pass_plain(const PlainTest *p, const ParkeHeadSpan *c, const ParkeRasterTri *t,
+                      int pass)
 {
-    int64_t m = (p->wh >> (PARKE_SUBPIXEL_FRAC + pass + 1)) + 2;
-    if (!p->grads || !range_inside(p->z, PARKE_DEPTH_FRAC - pass, m, -PARKE_DEPTH_LIMIT,
-                                   PARKE_DEPTH_LIMIT))
+    int64_t m = parke_plane_error(t);
+    if (!p->grads || !parke_range_inside(p->z, PARKE_DEPTH_FRAC - pass, m, -PARKE_DEPTH_LIMIT,
+                                         PARKE_DEPTH_LIMIT))
         return 0;
     if (!c->seen_possible)
         return 1;
-    const ParkeTexPlane *t = c->tex[0];
-    int f = PARKE_TEX_FRAC - pass;
-    if (!range_inside(p->u, f, m, 32768, ((int64_t)(t->w - 1) << 16) + 32768) ||
-        !range_inside(p->v, f, m, 32768, ((int64_t)(t->h - 1) << 16) + 32768))
+    if (!parke_uv_inside(c->tex[0], p->u, p->v, PARKE_TEX_FRAC - pass, m))
         return 0;
-    return c->all_seen || range_inside(p->zk, PARKE_DEPTH_FRAC - pass, m, INT32_MIN, INT32_MAX);
+    return c->all_seen ||
+           parke_range_inside(p->zk, PARKE_DEPTH_FRAC - pass, m, INT32_MIN, INT32_MAX);
 }
 
 /* Settle the depth-map test for every pixel of a triangle that takes
@@ -236,7 +208,7 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         parke_plane_grad(&rt[0], zk, PARKE_DEPTH_FRAC, &g[3][0], &g[3][1]);
     int need_uv = c.seen_possible, need_zk = c.seen_possible && !c.all_seen;
     PlainTest plain;
-    plain_test(&plain, &c, &rt[0], z, u, v, zk);
+    plain_test(&plain, (const int64_t(*)[2])g, z, u, v, zk);
     c.corner_fill = &r->corner_fill[9 * t];
     c.dmax = r->dmax;
     c.dstride = r->w + 2;
@@ -267,7 +239,7 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         c.zstride = pass ? r->cw : r->w;
         c.tex[0] = &r->tex[pass];
         c.tex[1] = &r->tex[2];
-        c.plain = !r->no_plain && pass_plain(&plain, &c, pass);
+        c.plain = !r->no_plain && pass_plain(&plain, &c, pt, pass);
         (pass ? r->dsp.head_chroma : r->dsp.head_luma)(&c, pt);
     }
 }

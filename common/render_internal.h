@@ -115,6 +115,7 @@ typedef struct ParkeWarpSpan {
     ptrdiff_t zstride;
     const int *box;
     ParkeSpanFn kernel;          /* the warp kernel for the pixels drawn */
+    int inside;                  /* every pixel of the pass samples inside the texture */
 } ParkeWarpSpan;
 
 /* Hot kernels, filled by parke_render_dsp_init: the C versions, or SIMD
@@ -131,6 +132,52 @@ void parke_render_dsp_init_c(ParkeRenderDSP *dsp);    /* plain C */
 void parke_render_warp_span_c(void *ctx, int y, int x0, int x1);
 void parke_render_warp_span_sse2(void *ctx, int y, int x0, int x1);
 void parke_head_fill_init(ParkeHeadSpan *c);
+
+/* The least and the greatest of a[3]. */
+static inline void parke_vertex_range(const int32_t a[3], int64_t r[2])
+{
+    r[0] = r[1] = a[0];
+    for (int k = 1; k < 3; k++) {
+        r[0] = a[k] < r[0] ? a[k] : r[0];
+        r[1] = a[k] > r[1] ? a[k] : r[1];
+    }
+}
+
+/* The planes of t are less than this many units from the exact
+ * interpolation at every pixel centre inside t, ((W + H) >> (sub + 1)) + 2
+ * (W, H its extent in sub-pixel units), when their gradients are not
+ * clamped (docs/renderer.md §12; test_raster checks it at every pixel). */
+static inline int64_t parke_plane_error(const ParkeRasterTri *t)
+{
+    int64_t x[2], y[2];
+    parke_vertex_range(t->x, x);
+    parke_vertex_range(t->y, y);
+    return (((x[1] - x[0]) + (y[1] - y[0])) >> (t->sub + 1)) + 2;
+}
+
+/* Every value at a pixel centre inside the triangle of a plane of vertex
+ * values in range r (fraction f, at most m units off the exact
+ * interpolation, which lies between the vertex values) is in [lo, hi]. */
+static inline int parke_range_inside(const int64_t r[2], int f, int64_t m, int64_t lo, int64_t hi)
+{
+    return r[0] * ((int64_t)1 << f) - m >= lo && r[1] * ((int64_t)1 << f) + m <= hi;
+}
+
+/* A gradient pair at the clamp of parke_plane_grad (so possibly clamped). */
+static inline int parke_grad_clamped(int64_t gx, int64_t gy)
+{
+    return gx <= -PARKE_PLANE_MAX_GRAD || gx >= PARKE_PLANE_MAX_GRAD ||
+           gy <= -PARKE_PLANE_MAX_GRAD || gy >= PARKE_PLANE_MAX_GRAD;
+}
+
+/* Texture positions in the vertex ranges u, v (fraction f, m as above)
+ * sample inside the texture at every pixel (parke_span_inside). */
+static inline int parke_uv_inside(const ParkeTexPlane *t, const int64_t u[2], const int64_t v[2],
+                                  int f, int64_t m)
+{
+    return parke_range_inside(u, f, m, 32768, ((int64_t)(t->w - 1) << 16) + 32768) &&
+           parke_range_inside(v, f, m, 32768, ((int64_t)(t->h - 1) << 16) + 32768);
+}
 
 struct ParkeRenderer {
     ParkeRenderSettings s;

@@ -337,6 +337,11 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &gvx, &gvy);
     int head = r->s.draw_head;
     c.kernel = r->dsp.warp_span;
+    /* every pixel samples inside the texture: no span needs the test */
+    int64_t ur[2], vr[2];
+    parke_vertex_range(u, ur);
+    parke_vertex_range(v, vr);
+    int grads = !parke_grad_clamped(gux, guy) && !parke_grad_clamped(gvx, gvy);
     if (luma) {
         parke_plane_base(&c.u, &rt, u[0], PARKE_TEX_FRAC, gux, guy);
         parke_plane_base(&c.v, &rt, v[0], PARKE_TEX_FRAC, gvx, gvy);
@@ -347,6 +352,7 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zbuf = head ? r->zbuf : NULL;
         c.zstride = r->w;
         c.box = r->head_box;
+        c.inside = grads && parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC, parke_plane_error(&rt));
         parke_raster_scan_inline(&rt, warp_span_around_head, &c);
     }
     if (chroma) {
@@ -361,6 +367,8 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zbuf = head ? r->zbuf_c : NULL;
         c.zstride = r->cw;
         c.box = r->head_box_c;
+        c.inside = grads &&
+                   parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC - 1, parke_plane_error(&rc));
         parke_raster_scan_inline(&rc, warp_span_around_head, &c);
     }
 }

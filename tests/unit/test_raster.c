@@ -432,13 +432,15 @@ static void check_warp_kernel(int simd)
     else
         parke_render_dsp_init_c(&dsp);
     printf("warp kernel: %s\n", dsp.warp_span == parke_render_warp_span_c ? "C" : "SIMD");
+    int inside = 0;
     for (int i = 0; i < 500; i++) {
         int32_t x[3], y[3], u[3], v[3];
         for (int k = 0; k < 3; k++) {
             x[k] = irand(&st, -100, GW * 16 + 100);
             y[k] = irand(&st, -100, GH * 16 + 100);
-            u[k] = irand(&st, -300, GW * 16 + 300);
-            v[k] = irand(&st, -300, GH * 16 + 300);
+            /* odd triangles inside the texture or at its edge */
+            u[k] = i & 1 ? irand(&st, 0, GW * 16) : irand(&st, -300, GW * 16 + 300);
+            v[k] = i & 1 ? irand(&st, 0, GH * 16) : irand(&st, -300, GH * 16 + 300);
         }
         ParkeRasterTri rt, rt2;
         if (!parke_raster_setup(&rt, x, y, 4, GW, GH))
@@ -447,6 +449,15 @@ static void check_warp_kernel(int simd)
         ParkeWarpSpan w = { .nplanes = 1, .dst = { d0 }, .dst_stride = GW, .tex = { &tp } };
         parke_plane_init(&w.u, &rt, u, PARKE_TEX_FRAC);
         parke_plane_init(&w.v, &rt, v, PARKE_TEX_FRAC);
+        /* every other triangle: the pass-wide inside test as render_warp.c
+         * makes it (the kernels then skip the one per span) */
+        int64_t ur[2], vr[2];
+        parke_vertex_range(u, ur);
+        parke_vertex_range(v, vr);
+        w.inside = (i & 1) && !parke_grad_clamped(w.u.gx, w.u.gy) &&
+                   !parke_grad_clamped(w.v.gx, w.v.gy) &&
+                   parke_uv_inside(&tp, ur, vr, PARKE_TEX_FRAC, parke_plane_error(&rt));
+        inside += w.inside;
         memset(d0, 0, sizeof(d0));
         memset(d1, 0, sizeof(d1));
         parke_raster_scan(&rt, dsp.warp_span, &w);
@@ -475,6 +486,8 @@ static void check_warp_kernel(int simd)
         assert_memory_equal(d0, e0, sizeof(d0));
         assert_memory_equal(d1, e1, sizeof(d1));
     }
+    printf("%d passes inside the texture\n", inside);
+    assert_true(inside > 50);
 }
 
 static void test_warp_kernel_matches_direct(void **state)
