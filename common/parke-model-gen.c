@@ -1371,7 +1371,11 @@ static void print_unit(const char *name, int su, int u)
             unit_disp(u, i, d[i]);
         n += nonzero(d[i]);
     }
-    printf("unit %s %s %s %s %d\n", name, su ? "su" : "au", su ? "-3" : "0", su ? "3" : "1", n);
+    /* AU45 below 0 opens the lids past the generic gap: a person's eye is up to
+     * 1.24 of it (GRID), and the encoder moves the specific model's lids so
+     * that 1 shuts them (encoder/live_eyes.c) */
+    const char *lo = su ? "-3" : u >= 15 ? "-0.5" : "0";
+    printf("unit %s %s %s %s %d\n", name, su ? "su" : "au", lo, su ? "3" : "1", n);
     for (int i = 0; i < nv; i++)
         if (nonzero(d[i]))
             printf("d %d %.4f %.4f %.4f\n", i, d[i][0], d[i][1], d[i][2]);

@@ -50,6 +50,10 @@ typedef struct ParkeFitSettings {
                             * (1.0 = the unit's full displacement; the built-in
                             * SUs are in standard deviations); default 1.0 */
     double sigma_au;       /* prior standard deviation of an AU; default 0.5 */
+    double au_min;         /* lower bound of every AU over its unit's min; default 0:
+                            * a unit's negative side (AU45's: lids opened past the
+                            * generic gap) is the encoder's, which fits the specific
+                            * model's lids (live_eyes.c), not the landmark fit's */
     int contour;           /* enum ParkeFitContour; default SLIDING */
     double contour_normal; /* jaw weight across the contour (SLIDING) or of
                             * the whole error (WEIGHTED; set it below 1 there,

@@ -15,6 +15,7 @@ void parke_fit_default_settings(ParkeFitSettings *s)
     s->sigma_lm = 0.025;
     s->sigma_su = 1.0;
     s->sigma_au = 0.5;
+    s->au_min = 0;
     s->contour = PARKE_FIT_CONTOUR_SLIDING;
     s->contour_normal = 1.0;
     s->contour_tangent = 0.1;

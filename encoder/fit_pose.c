@@ -236,9 +236,10 @@ static void setup(Problem *pb, ParkeFitLmModel *lmm, const float lm[PARKE_NUM_LA
         pb->lo[j] = lo[j], pb->hi[j] = hi[j];
     for (int u = 0; u < lmm->nunits; u++) {
         int want = lmm->kind[u] == PARKE_UNIT_SU ? set->fit_su : set->fit_au;
-        pb->unit[u] = fmin(fmax(0, lmm->lo[u]), lmm->hi[u]);
-        if (want && lmm->hi[u] > lmm->lo[u]) {
-            pb->lo[NPOSE + pb->nact] = lmm->lo[u];
+        double ulo = lmm->kind[u] == PARKE_UNIT_AU ? fmax(lmm->lo[u], set->au_min) : lmm->lo[u];
+        pb->unit[u] = fmin(fmax(0, ulo), lmm->hi[u]);
+        if (want && lmm->hi[u] > ulo) {
+            pb->lo[NPOSE + pb->nact] = ulo;
             pb->hi[NPOSE + pb->nact] = lmm->hi[u];
             pb->act[pb->nact++] = u;
         }

@@ -74,6 +74,9 @@ typedef struct ParkeLiveSettings {
     int body;                    /* 1 (default): a body motion per face frame against the
                                   * keyframe (body_motion.h), ParkeLiveFrame.body; 0: none
                                   * (body is 0) */
+    int fit_lids;                /* 1 (default): the specific model's lids fitted so that
+                                  * AU45 = 1 shuts the person's eye (live_internal.h
+                                  * parke_live_fit_lid); 0: the generic model's gap */
     int camera;                  /* 1: the path is a camera device (media.h
                                   * parke_media_open_camera), default 0 */
     int camera_w, camera_h;      /* its wanted size, 0 = 640x480 */
@@ -128,6 +131,7 @@ typedef struct ParkeLiveKeyframe {
     const int32_t *au;           /* Q12, nau entries */
     int nau;
     int eye_unit[2];             /* AU45L, AU45R in specific's units, -1: none */
+    double eye_gap[2];           /* their keyframe opening in generic gaps (fit_lids), 0 none */
     ParkeKeyframeScore score;
     ParkeFitResult fit;          /* the generic fit (with its SUs) */
 } ParkeLiveKeyframe;

@@ -9,9 +9,81 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "fixed.h"
 #include "live_internal.h"
 #include "metrics.h"
 #include "render_region.h"
+
+/* The displacement of unit un at vertex v (Q16 mm at intensity 1.0), 0 none. */
+static const ParkeDisplacement *unit_disp(const ParkeUnit *un, uint32_t v)
+{
+    for (uint32_t k = 0; k < un->count; k++)
+        if (un->d[k].vertex == v)
+            return &un->d[k];
+    return NULL;
+}
+
+/* Vertex v of m drawn at the AUs au (mm, double): what the keyframe shows. */
+static void drawn_vertex(const ParkeModel *m, uint32_t v, const int32_t *au, int nau, double p[3])
+{
+    p[0] = m->verts[v].x, p[1] = m->verts[v].y, p[2] = m->verts[v].z;
+    for (int u = 0; u < nau && (uint32_t)u < m->nunits; u++) {
+        const ParkeUnit *un = &m->units[u];
+        const ParkeDisplacement *d = un->kind == PARKE_UNIT_AU ? unit_disp(un, v) : NULL;
+        double a = parke_clamp(au[u], un->min, un->max) / 4096.0;
+        if (d)
+            p[0] += a * d->dx, p[1] += a * d->dy, p[2] += a * d->dz;
+    }
+}
+
+/* The generic vertex at generic vertex v moved by d (the lower lid under an
+ * upper-lid vertex: AU45 moves the upper lid onto it), -1 none. */
+static int peer_vertex(const ParkeModel *g, const ParkeDisplacement *d)
+{
+    const ParkeVec3i *a = &g->verts[d->vertex];
+    int64_t x = (int64_t)a->x + d->dx, y = (int64_t)a->y + d->dy, z = (int64_t)a->z + d->dz;
+    for (uint32_t i = 0; i < g->nverts; i++)   /* within 0.01 mm: the text's rounding */
+        if (i != d->vertex && llabs(g->verts[i].x - x) < 656 && llabs(g->verts[i].y - y) < 656 &&
+            llabs(g->verts[i].z - z) < 656)
+            return (int)i;
+    return -1;
+}
+
+double parke_live_fit_lid(ParkeModel *m, const ParkeModel *generic, int32_t *au, int nau, int u)
+{
+    if (u < 0 || u >= nau || (uint32_t)u >= m->nunits || m->nverts != generic->nverts)
+        return 0;
+    ParkeUnit *un = &m->units[u];
+    double num = 0, den = 0;
+    for (uint32_t k = 0; k < un->count; k++) {
+        const ParkeDisplacement *d = &un->d[k];
+        int p = d->vertex < m->nverts ? peer_vertex(generic, d) : -1;
+        if (p < 0)
+            continue;   /* lid skin, not the lid's edge */
+        double a[3], b[3];
+        drawn_vertex(m, d->vertex, au, nau, a);
+        drawn_vertex(m, (uint32_t)p, au, nau, b);
+        num += (b[0] - a[0]) * d->dx + (b[1] - a[1]) * d->dy + (b[2] - a[2]) * d->dz;
+        den += (double)d->dx * d->dx + (double)d->dy * d->dy + (double)d->dz * d->dz;
+    }
+    if (!(den > 0))
+        return 0;
+    double gap = num / den;
+    int32_t key = parke_clamp(au[u], un->min, un->max);
+    int32_t shut_at = parke_clamp((int32_t)lround((1 - gap) * 4096), un->min, un->max);
+    /* the same drawn keyframe: the neutral lid moves by what the AU gives up */
+    for (uint32_t k = 0; k < un->count; k++) {
+        const ParkeDisplacement *d = &un->d[k];
+        if (d->vertex >= m->nverts)
+            continue;
+        ParkeVec3i *v = &m->verts[d->vertex];
+        v->x += (int32_t)parke_rshift_round((int64_t)(key - shut_at) * d->dx, 12);
+        v->y += (int32_t)parke_rshift_round((int64_t)(key - shut_at) * d->dy, 12);
+        v->z += (int32_t)parke_rshift_round((int64_t)(key - shut_at) * d->dz, 12);
+    }
+    au[u] = shut_at;
+    return gap;
+}
 
 /* The box around eye e (0: points 42-47, AU45L; 1: 36-41, AU45R): the eye
  * and its lids, a quarter of its width to the sides and 0.45 widths up and

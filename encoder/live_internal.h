@@ -78,5 +78,12 @@ void parke_live_keyframe_free(ParkeLive *lv);
 int parke_live_choose_eyes(ParkeRenderer *ren, const ParkePicture *pic, ParkePicture *out,
                            const float lm[PARKE_NUM_LANDMARKS][2], const ParkePose *pose,
                            int32_t *au, int nau, const int unit[2], const int32_t alt[2]);
+/* Eyelids fitted to the person: the specific model's lid vertices of AU45
+ * unit u and the keyframe's au[u] moved together (the keyframe draws the same)
+ * so that AU45 = 1 puts the upper lid's edge onto the lower lid as the
+ * keyframe shows them (least squares over the edge's vertices) instead of
+ * closing only the generic model's gap, within the unit's range.  Returns
+ * the keyframe's opening in generic gaps (0: not found). */
+double parke_live_fit_lid(ParkeModel *m, const ParkeModel *generic, int32_t *au, int nau, int u);
 
 #endif

@@ -204,7 +204,12 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
             return ret;
     }
     parke_picture_copy(&lv->key_pic, &slot->pic);
-    const ParkeModel *m = lv->pf.specific;
+    ParkeModel *m = lv->pf.specific;
+    int eye_unit[2] = { parke_model_find_unit(m, "AU45L"), parke_model_find_unit(m, "AU45R") };
+    double gap[2] = { 0, 0 };
+    for (int e = 0; e < 2 && lv->s.fit_lids; e++)
+        if ((gap[e] = parke_live_fit_lid(m, lv->generic, lv->pf.au, lv->pf.nau, eye_unit[e])) > 0)
+            lv->pf.fit.unit[eye_unit[e]] = lv->pf.au[eye_unit[e]] / 4096.0;
     if ((ret = parke_refiner_set_keyframe(lv->refiner, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
                                           lv->pf.nau, 0)) < 0 ||
         (ret = parke_renderer_set_keyframe(lv->renderer, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
@@ -221,8 +226,8 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
                                    .specific = m, .pic = &lv->key_pic, .pose = lv->pf.pose,
                                    .au = lv->pf.au, .nau = lv->pf.nau, .score = *score,
                                    .fit = lv->pf.fit,
-                                   .eye_unit = { parke_model_find_unit(m, "AU45L"),
-                                                 parke_model_find_unit(m, "AU45R") } };
+                                   .eye_unit = { eye_unit[0], eye_unit[1] },
+                                   .eye_gap = { gap[0], gap[1] } };
     lv->have_key = lv->key_pending = 1;
     lv->scene_count = 0;
     lv->id_left = 0;

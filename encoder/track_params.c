@@ -93,6 +93,9 @@ int parke_track_params_set_eyes(ParkeTrackParams *t, const float key_lm[PARKE_NU
             t->key_au45[e] = fmin(fmax(key_fit->unit[u], t->m->units[u].min / 4096.0),
                                   t->m->units[u].max / 4096.0);
     }
+    /* the fit opens the lids as far as the keyframe's (below 0 when they
+     * were fitted to the person, live_eyes.c), not further */
+    t->s.fit.au_min = fmin(0, fmin(t->key_au45[0], t->key_au45[1]));
     return 0;
 }
 

@@ -24,10 +24,11 @@
  *
  * Usage: bench-quality [DATA_DIR] [--clip FILE --frames N] [--sheet OUT.png] [--ear-open E]
  *                      [--sheet-at F1,F2,...] [--csv OUT.csv] [--eyes-fit]
- *                      [--no-eye-choice] [--ear-shut R] [--ear-open-ratio R]
+ *                      [--no-eye-choice] [--ear-shut R] [--ear-open-ratio R] [--no-fit-lids]
  * --eyes-fit takes AU45L/R from the landmark fit as before the EAR mapping
  * (track_params.h), --no-eye-choice from the EAR alone (live.h eye_choice);
- * --ear-shut and --ear-open-ratio set the EAR mapping.
+ * --ear-shut and --ear-open-ratio set the EAR mapping; --no-fit-lids keeps the
+ * generic model's lid gap (live.h fit_lids).
  * The sheet has one row per sampled frame (evenly spread, or the frames of
  * --sheet-at): source | decoded keyframe texture rendered | error heat map
  * (|dY| x 4: black 0, red 32, yellow 64 and more).  --csv writes one line per
@@ -232,6 +233,11 @@ static int set_keyframe(Run *r, const ParkeLiveKeyframe *k)
     char err[256];
     r->key = k;
     r->a.key_index = k->index;
+    if (k->eye_gap[0] > 0 || k->eye_gap[1] > 0)
+        fprintf(stderr, "bench-quality: keyframe %lld: lid openings %.3f (left) %.3f (right) "
+                "generic gaps, keyframe AU45L/R %.3f %.3f\n", (long long)k->index, k->eye_gap[0],
+                k->eye_gap[1], k->eye_unit[0] >= 0 ? k->au[k->eye_unit[0]] / 4096.0 : 0,
+                k->eye_unit[1] >= 0 ? k->au[k->eye_unit[1]] / 4096.0 : 0);
     r->a.key_score = k->score;
     for (int t = 0; t < NTEX; t++) {
         parke_picture_free(&r->tex[t]);
@@ -418,6 +424,7 @@ static double opt_ear_open;   /* --ear-open: the keyframe's eyes-open EAR, 0 = d
 static const char *opt_csv;   /* --csv: per-frame numbers */
 static int opt_eyes_fit;      /* --eyes-fit: AU45 from the landmark fit, not the EAR */
 static int opt_no_eye_choice; /* --no-eye-choice: the EAR's AU45, not chosen by rendering */
+static int opt_no_fit_lids;   /* --no-fit-lids: AU45 = 1 closes the generic gap */
 static double opt_ear_shut, opt_ear_open_ratio;   /* --ear-shut, --ear-open-ratio */
 
 static int run_clip(const char *path, int max_frames, const char *sheet, Acc *acc)
@@ -429,6 +436,7 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
         ls.key.ear_open = opt_ear_open;
     ls.track.eyes_ear = !opt_eyes_fit;
     ls.eye_choice = !opt_no_eye_choice;
+    ls.fit_lids = !opt_no_fit_lids;
     if (opt_ear_shut > 0)
         ls.track.ear_shut = opt_ear_shut;
     if (opt_ear_open_ratio > 0)
@@ -582,6 +590,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--csv") && i + 1 < argc) opt_csv = argv[++i];
         else if (!strcmp(argv[i], "--eyes-fit")) opt_eyes_fit = 1;
         else if (!strcmp(argv[i], "--no-eye-choice")) opt_no_eye_choice = 1;
+        else if (!strcmp(argv[i], "--no-fit-lids")) opt_no_fit_lids = 1;
         else if (!strcmp(argv[i], "--ear-shut") && i + 1 < argc) opt_ear_shut = atof(argv[++i]);
         else if (!strcmp(argv[i], "--ear-open-ratio") && i + 1 < argc)
             opt_ear_open_ratio = atof(argv[++i]);

@@ -7,7 +7,7 @@
  * too), a blink (the frame with the smallest eye opening) comes out as a shut
  * lid (AU45L > 0.95: from the eye aspect ratio, track_params.h) while the
  * widest eyes stay below 0.15 and no clearly open frame (EAR > 0.32) goes
- * over 0.3,
+ * over 0.3, the keyframe's lids are fitted to the speaker's wider eyes (AU45 below 0),
  * refinement never raises the photometric error it measures, the
  * refined parameters render at least as close to the source on average, and
  * every face frame carries a body motion (live.h body) that is 0 on the
@@ -79,6 +79,15 @@ static void run(const char *path, Track *tr)
             au27 = parke_model_find_unit(k->specific, "AU27");
             au45 = parke_model_find_unit(k->specific, "AU45L");
             tr->key_index = k->index;
+            /* the lids fitted to the speaker: his eyes are wider than the
+             * model's gap (1.14, 1.15), so the open keyframe is below 0 and
+             * 1.0 shuts them (live_eyes.c) */
+            for (int e = 0; e < 2; e++) {
+                print_message("keyframe eye %d: opening %.3f generic gaps, AU45 %.3f\n", e,
+                              k->eye_gap[e], k->au[k->eye_unit[e]] / 4096.0);
+                assert_true(k->eye_gap[e] > 1.05 && k->eye_gap[e] < 1.3);
+                assert_true(fabs(k->au[k->eye_unit[e]] / 4096.0 - (1 - k->eye_gap[e])) < 0.001);
+            }
         }
         if (!(f.flags & PARKE_LIVE_FACE))
             continue;
