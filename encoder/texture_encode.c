@@ -110,7 +110,9 @@ end:
  * about a tenth of a second (most of it libaom's set-up), so the probes go
  * where the log of the size, about linear in crf, says the answer is: a
  * bracket no (crf that does not fit) < answer <= fit is narrowed from a
- * first guess at crf 40 until fit = no + 1.  With a size that never grows
+ * first guess until fit = no + 1.  The first guess is crf 34: the 2 KB
+ * keyframes of the clips take 26-35 (GRID 32-35), and a guess within one
+ * of the answer ends in 2 encodes (the answer and the crf below it).  With a size that never grows
  * with crf this is the answer a bisection of 0..63 gives, in 2-4 encodes
  * instead of 6.
  */
@@ -118,7 +120,7 @@ static int encode_to_target(const AVFrame *frame, const ParkeTextureSettings *s,
                             uint8_t **data, size_t *size, char *err, size_t errlen)
 {
     const double slope = -0.06;    /* d ln(size) / d crf about 30..40 on franck's face */
-    int no = -1, fit = 64, c = 40, ret;
+    int no = -1, fit = 64, c = 34, ret;
     double ln_t = log((double)s->target_bytes), ln_no = 0, ln_fit = 0;
     uint8_t *best = NULL;
     size_t best_size = 0;
