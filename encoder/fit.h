@@ -23,6 +23,7 @@
 #include <stdint.h>
 
 #include "model.h"
+#include "parke/common.h"
 #include "pose.h"
 #include "spring.h"
 
@@ -152,6 +153,27 @@ int parke_fit_specific_vertices(const ParkeModel *m, const float lm[PARKE_NUM_LA
 int parke_fit_specific(const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS][2],
                        const ParkeFitSettings *set, const ParkeFitResult *fit,
                        ParkeModel **out, ParkeFitSpecificStats *stats);
+
+/*
+ * The head's outline above the brows in the photo, against the model's
+ * (docs/fitting.md, "(4b) Cranium"): along the ray from the projected
+ * centroid of m's ring through each ring vertex of the crown and the dome
+ * (at pose), the strongest colour step (|dY| + |dCb| + |dCr| of the means
+ * over 0.08 of the distance each side, at least 24) between 0.9 and 1.4
+ * times the vertex's distance; *ratio = the median of those factors.
+ * Orthographic.  Returns 0; PARKE_ERR_DATA (and *ratio = 1) when fewer than
+ * 5 rays found a step; PARKE_ERR(EINVAL), PARKE_ERR(ENOMEM).
+ */
+int parke_fit_outline_ratio(const ParkeModel *m, const ParkePosef *pose,
+                            const ParkePicture *pic, double *ratio);
+/*
+ * Scale m's cranium by k in the camera plane of pose (orthographic) about
+ * the projected centroid of the ring, depth kept: by 1 at the top of the
+ * landmarks' vertices (the picture of the face at pose does not change),
+ * by k from 40 mm above it, linearly between.  In place; m is unchanged on
+ * error (PARKE_ERR(EINVAL), PARKE_ERR(ENOMEM), PARKE_ERR_LIMIT).
+ */
+int parke_fit_scale_cranium(ParkeModel *m, const ParkePosef *pose, double k);
 
 /*
  * Float -> fixed conversion for the keyframe: the pose by

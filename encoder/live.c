@@ -28,6 +28,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->eye_choice = 1;
     s->body = 1;
     s->fit_lids = 1;
+    s->cranium = 0.75;
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;

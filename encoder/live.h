@@ -77,6 +77,10 @@ typedef struct ParkeLiveSettings {
     int fit_lids;                /* 1 (default): the specific model's lids fitted so that
                                   * AU45 = 1 shuts the person's eye (live_internal.h
                                   * parke_live_fit_lid); 0: the generic model's gap */
+    double cranium;              /* share of the head's outline above the brows in the
+                                  * keyframe, against the model's, that the specific model's
+                                  * cranium is scaled to (fit.h parke_fit_outline_ratio,
+                                  * docs/fitting.md); 0 = the generic cranium; default 0.75 */
     int camera;                  /* 1: the path is a camera device (media.h
                                   * parke_media_open_camera), default 0 */
     int camera_w, camera_h;      /* its wanted size, 0 = 640x480 */

@@ -6,6 +6,8 @@
 #include "live_internal.h"
 #include "project.h"
 
+#define CRANIUM_MAX 1.15   /* franck 60 s: 1.1 and 1.15 gained, 1.2 less (docs/fitting.md) */
+
 /* Generic fit with free shape units, as the keyframe's photo fit does it. */
 static int generic_fit(const ParkeLive *lv, const float lm[68][2], const ParkeFitResult *init,
                        ParkeFitResult *fit)
@@ -186,6 +188,20 @@ void parke_live_keyframe_free(ParkeLive *lv)
     lv->have_key = 0;
 }
 
+/* The specific model's cranium towards the head's outline in the keyframe
+ * (fit.h parke_fit_outline_ratio): a share of the measured ratio, at most
+ * CRANIUM_MAX; without an outline (a face at the picture's top) it stays. */
+static void size_cranium(ParkeLive *lv, const ParkePicture *pic)
+{
+    double ratio;
+    if (!(lv->s.cranium > 0) ||
+        parke_fit_outline_ratio(lv->pf.specific, &lv->pf.fit.pose, pic, &ratio) < 0)
+        return;
+    double k = fmin(1 + lv->s.cranium * (ratio - 1), CRANIUM_MAX);
+    if (k > 1)   /* on an error the model stays as it was */
+        (void)parke_fit_scale_cranium(lv->pf.specific, &lv->pf.fit.pose, k);
+}
+
 /* Fit the chosen frame and set every part up for it. */
 static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyframeScore *score,
                           int reason, char *err, size_t errlen)
@@ -196,6 +212,7 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
                               PARKE_FIT_INTERP_SPRING, &lv->pf, why, sizeof(why));
     if (ret < 0)
         return 0;   /* not this face (too small, degenerate): no keyframe yet */
+    size_cranium(lv, &slot->pic);
     if (lv->key_pic.w != slot->pic.w || lv->key_pic.h != slot->pic.h) {
         parke_picture_free(&lv->key_pic);
         parke_picture_free(&lv->render_pic);

@@ -304,6 +304,72 @@ static void test_specific_model(void **state)
     free(s);
 }
 
+/* Even-odd test of (x, y) against the closed polygon pt[0..n-1]. */
+static int inside(const double (*pt)[2], int n, double x, double y)
+{
+    int in = 0;
+    for (int i = 0, j = n - 1; i < n; j = i++)
+        if ((pt[i][1] > y) != (pt[j][1] > y) &&
+            x < pt[j][0] + (y - pt[j][1]) * (pt[i][0] - pt[j][0]) / (pt[i][1] - pt[j][1]))
+            in = !in;
+    return in;
+}
+
+/* The built-in head at a tilted pose on a plain picture, the head's outline
+ * painted at 1.2 times the projected ring: the outline is found there, the
+ * cranium scaled to it, the landmarks' vertices do not move. */
+static void test_cranium_outline(void **state)
+{
+    const ParkeModel *g = parke_model_builtin();
+    ParkeModel *m = NULL;
+    assert_non_null(g);
+    assert_int_equal(parke_model_clone(g, &m), 0);
+    ParkePosef pose = { 0.1, -0.15, 0.08, 160, 150, 0.9 };
+    double *ring = malloc(sizeof(double) * 2 * m->nring), c[2] = { 0, 0 };
+    assert_non_null(ring);
+    for (uint32_t k = 0; k < m->nring; k++) {
+        const ParkeVec3i *v = &m->verts[m->ring[k]];
+        double p[3] = { v->x / 65536.0, v->y / 65536.0, v->z / 65536.0 };
+        assert_int_equal(parke_fit_project(&pose, 0, p, ring + 2 * k, NULL, NULL), 0);
+        c[0] += ring[2 * k] / m->nring, c[1] += ring[2 * k + 1] / m->nring;
+    }
+    for (uint32_t k = 0; k < 2 * m->nring; k++)
+        ring[k] = c[k % 2] + (ring[k] - c[k % 2]) * 1.2;
+    ParkePicture pic;
+    assert_int_equal(parke_picture_alloc(&pic, 320, 320), 0);
+    for (int y = 0; y < 320; y++)
+        for (int x = 0; x < 320; x++) {
+            int in = inside((const double (*)[2])ring, (int)m->nring, x + 0.5, y + 0.5);
+            pic.data[0][y * pic.stride[0] + x] = in ? 90 : 160;
+            pic.data[1][(y / 2) * pic.stride[1] + x / 2] = in ? 120 : 190;
+            pic.data[2][(y / 2) * pic.stride[2] + x / 2] = 128;
+        }
+    double ratio = 0;
+    assert_int_equal(parke_fit_outline_ratio(m, &pose, &pic, &ratio), 0);
+    print_message("outline ratio %.3f (painted 1.2)\n", ratio);
+    assert_true(fabs(ratio - 1.2) < 0.02);
+    assert_int_equal(parke_fit_scale_cranium(m, &pose, ratio), 0);
+    for (int k = 0; k < PARKE_NUM_LANDMARKS; k++)
+        for (int j = 0; j < 3; j++) {
+            int v = m->landmarks[k].v[j];
+            assert_int_equal(m->verts[v].x, g->verts[v].x);
+            assert_int_equal(m->verts[v].y, g->verts[v].y);
+            assert_int_equal(m->verts[v].z, g->verts[v].z);
+        }
+    assert_int_equal(parke_fit_outline_ratio(m, &pose, &pic, &ratio), 0);
+    print_message("after the scale %.3f\n", ratio);
+    assert_true(fabs(ratio - 1.0) < 0.02);
+    /* a plain picture has no outline: ratio 1 */
+    memset(pic.data[0], 100, (size_t)pic.stride[0] * 320);
+    memset(pic.data[1], 128, (size_t)pic.stride[1] * 160);
+    assert_int_equal(parke_fit_outline_ratio(m, &pose, &pic, &ratio), PARKE_ERR_DATA);
+    assert_true(ratio == 1);
+    assert_int_equal(parke_fit_scale_cranium(m, &pose, 3), PARKE_ERR(EINVAL));
+    parke_picture_free(&pic);
+    free(ring);
+    parke_model_free(&m);
+}
+
 static void test_to_fixed(void **state)
 {
     Synth *s = malloc(sizeof(*s));
@@ -454,6 +520,7 @@ int main(void)
         cmocka_unit_test(test_fit_builtin_synthetic),
         cmocka_unit_test(test_fit_warm_start_and_perspective),
         cmocka_unit_test(test_specific_model),
+        cmocka_unit_test(test_cranium_outline),
         cmocka_unit_test(test_to_fixed),
         cmocka_unit_test(test_degenerate_landmarks),
         cmocka_unit_test(test_random_landmarks),
