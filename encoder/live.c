@@ -29,6 +29,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->body = 1;
     s->fit_lids = 1;
     s->cranium = 0.75;
+    s->eye_stay = 0.1;
     s->identity_check = 1;
     s->scene_diff = 28;
     s->scene_frames = 5;
@@ -227,7 +228,10 @@ static void choose_eyes(ParkeLive *lv, const LiveSlot *s, const ParkeFitResult *
         }
     /* on a renderer error the EAR's stay */
     (void)parke_live_choose_eyes(lv->renderer, &s->pic, &lv->render_pic, s->res.pts, &f->pose,
-                                 f->au, f->nau, unit, alt);
+                                 f->au, f->nau, unit, alt, lv->face_prev ? lv->eye_prev : NULL,
+                                 lv->s.eye_stay);
+    for (int e = 0; e < 2; e++)
+        lv->eye_prev[e] = unit[e] >= 0 ? f->au[unit[e]] : 0;
 }
 
 /* Pose and AUs of a face frame: landmark fit, then (every refine_every-th

@@ -74,6 +74,9 @@ typedef struct ParkeLiveSettings {
     int body;                    /* 1 (default): a body motion per face frame against the
                                   * keyframe (body_motion.h), ParkeLiveFrame.body; 0: none
                                   * (body is 0) */
+    double eye_stay;             /* the eye choice keeps the candidate nearer the last
+                                  * frame's lids unless the other's error is lower by this
+                                  * fraction; default 0.1 (akiyo's flickering lids) */
     int fit_lids;                /* 1 (default): the specific model's lids fitted so that
                                   * AU45 = 1 shuts the person's eye (live_internal.h
                                   * parke_live_fit_lid); 0: the generic model's gap */

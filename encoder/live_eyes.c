@@ -113,9 +113,22 @@ static uint64_t box_sse(const ParkePicture *a, const ParkePicture *b, const int 
                            x[3] - x[1]);
 }
 
+int parke_live_eye_pick(uint64_t sse_a, uint64_t sse_b, int32_t a, int32_t b, const int32_t *prev,
+                        double stay)
+{
+    /* the candidate nearer the last frame's lid stays unless the other
+     * draws closer by the margin: on akiyo's 10-pixel eyes the two
+     * candidates' errors are within a few percent of each other and the
+     * choice flipped her lids from frame to frame */
+    int k = prev && abs(b - *prev) < abs(a - *prev);
+    double w = prev ? 1 + stay : 1;
+    return k ? (double)sse_a * w >= (double)sse_b : (double)sse_b * w < (double)sse_a;
+}
+
 int parke_live_choose_eyes(ParkeRenderer *ren, const ParkePicture *pic, ParkePicture *out,
                            const float lm[PARKE_NUM_LANDMARKS][2], const ParkePose *pose,
-                           int32_t *au, int nau, const int unit[2], const int32_t alt[2])
+                           int32_t *au, int nau, const int unit[2], const int32_t alt[2],
+                           const int32_t *prev, double stay)
 {
     int box[2][4], all[4], differ = 0;
     int32_t cand[2][PARKE_MAX_UNITS];
@@ -142,7 +155,9 @@ int parke_live_choose_eyes(ParkeRenderer *ren, const ParkePicture *pic, ParkePic
             sse[c][e] = box_sse(pic, out, box[e]);
     }
     for (int e = 0; e < 2; e++)
-        if (unit[e] >= 0 && unit[e] < nau && sse[1][e] < sse[0][e])
+        if (unit[e] >= 0 && unit[e] < nau &&
+            parke_live_eye_pick(sse[0][e], sse[1][e], au[unit[e]], alt[e], prev ? &prev[e] : NULL,
+                                stay))
             au[unit[e]] = alt[e];
     return 0;
 }

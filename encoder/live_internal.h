@@ -53,6 +53,7 @@ struct ParkeLive {
     int id_reason, id_left;      /* the identity vote: why it started (a return or a cut),
                                   * face frames it may still take, 0 none */
     int id_same, id_other;       /* its verdicts so far */
+    int32_t eye_prev[2];         /* AU45L/R chosen on the last frame (valid when face_prev) */
     int have_corr;               /* corr: refined - landmark pose of the last refined frame */
     ParkePose corr;
     int ever_found, haar_on;     /* the tracker found a face once; Haar cascade loaded */
@@ -71,13 +72,22 @@ int parke_live_select_keyframe(ParkeLive *lv, int reason, char *err, size_t errl
  * from the keyframe's for scene_frames frames), -1 no. */
 int parke_live_keyframe_reason(ParkeLive *lv, const LiveSlot *slot);
 void parke_live_keyframe_free(ParkeLive *lv);
+/* 1 when candidate b (error sse_b) is to be taken over a (sse_a): with
+ * the last frame's value prev (NULL: none) the candidate nearer to it is
+ * kept unless the other's error is lower by the fraction stay; else the
+ * lower error, a on a tie. */
+int parke_live_eye_pick(uint64_t sse_a, uint64_t sse_b, int32_t a, int32_t b, const int32_t *prev,
+                        double stay);
 /* Per eye (unit[0] AU45L on points 42-47, unit[1] AU45R on 36-41; -1 none)
- * au[unit] or alt, whichever draws closer to pic around that eye; out is a
- * picture of pic's size to draw into.  Returns 0 or the renderer's error
- * (au unchanged). */
+ * au[unit] or alt, whichever draws closer to pic around that eye; with the
+ * last face frame's lids prev (NULL: none) the one nearer to them is kept
+ * unless the other's error is lower by the fraction stay.  out is a picture
+ * of pic's size to draw into.  Returns 0 or the renderer's error (au
+ * unchanged). */
 int parke_live_choose_eyes(ParkeRenderer *ren, const ParkePicture *pic, ParkePicture *out,
                            const float lm[PARKE_NUM_LANDMARKS][2], const ParkePose *pose,
-                           int32_t *au, int nau, const int unit[2], const int32_t alt[2]);
+                           int32_t *au, int nau, const int unit[2], const int32_t alt[2],
+                           const int32_t *prev, double stay);
 /* Eyelids fitted to the person: the specific model's lid vertices of AU45
  * unit u and the keyframe's au[u] moved together (the keyframe draws the same)
  * so that AU45 = 1 puts the upper lid's edge onto the lower lid as the

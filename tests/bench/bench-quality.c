@@ -25,10 +25,11 @@
  * Usage: bench-quality [DATA_DIR] [--clip FILE --frames N] [--sheet OUT.png] [--ear-open E]
  *                      [--sheet-at F1,F2,...] [--csv OUT.csv] [--eyes-fit]
  *                      [--no-eye-choice] [--ear-shut R] [--ear-open-ratio R] [--no-fit-lids]
+ *                      [--eye-stay F]
  * --eyes-fit takes AU45L/R from the landmark fit as before the EAR mapping
  * (track_params.h), --no-eye-choice from the EAR alone (live.h eye_choice);
  * --ear-shut and --ear-open-ratio set the EAR mapping; --no-fit-lids keeps the
- * generic model's lid gap (live.h fit_lids).
+ * generic model's lid gap (live.h fit_lids); --eye-stay sets live.h eye_stay.
  * The sheet has one row per sampled frame (evenly spread, or the frames of
  * --sheet-at): source | decoded keyframe texture rendered | error heat map
  * (|dY| x 4: black 0, red 32, yellow 64 and more).  --csv writes one line per
@@ -425,6 +426,7 @@ static const char *opt_csv;   /* --csv: per-frame numbers */
 static int opt_eyes_fit;      /* --eyes-fit: AU45 from the landmark fit, not the EAR */
 static int opt_no_eye_choice; /* --no-eye-choice: the EAR's AU45, not chosen by rendering */
 static int opt_no_fit_lids;   /* --no-fit-lids: AU45 = 1 closes the generic gap */
+static double opt_eye_stay = -1;   /* --eye-stay: live.h eye_stay, < 0 = default */
 static double opt_ear_shut, opt_ear_open_ratio;   /* --ear-shut, --ear-open-ratio */
 
 static int run_clip(const char *path, int max_frames, const char *sheet, Acc *acc)
@@ -437,6 +439,8 @@ static int run_clip(const char *path, int max_frames, const char *sheet, Acc *ac
     ls.track.eyes_ear = !opt_eyes_fit;
     ls.eye_choice = !opt_no_eye_choice;
     ls.fit_lids = !opt_no_fit_lids;
+    if (opt_eye_stay >= 0)
+        ls.eye_stay = opt_eye_stay;
     if (opt_ear_shut > 0)
         ls.track.ear_shut = opt_ear_shut;
     if (opt_ear_open_ratio > 0)
@@ -591,6 +595,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--eyes-fit")) opt_eyes_fit = 1;
         else if (!strcmp(argv[i], "--no-eye-choice")) opt_no_eye_choice = 1;
         else if (!strcmp(argv[i], "--no-fit-lids")) opt_no_fit_lids = 1;
+        else if (!strcmp(argv[i], "--eye-stay") && i + 1 < argc) opt_eye_stay = atof(argv[++i]);
         else if (!strcmp(argv[i], "--ear-shut") && i + 1 < argc) opt_ear_shut = atof(argv[++i]);
         else if (!strcmp(argv[i], "--ear-open-ratio") && i + 1 < argc)
             opt_ear_open_ratio = atof(argv[++i]);

@@ -4,6 +4,8 @@
  * model's gap gets its lid vertices and the keyframe's AU45 moved together,
  * so that the keyframe draws the same lids and AU45 = 1 puts the upper lid's
  * edge onto the lower lid; past the unit's range the AU stops at its end.
+ * The eye choice keeps the candidate nearer the last frame's lids unless the
+ * other draws closer by a margin.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -139,6 +141,29 @@ static void test_no_unit(void **state)
     parke_model_free(&m);
 }
 
+/* The eye choice's hysteresis (parke_live_eye_pick): a = the EAR's AU45,
+ * b = the fit's, errors of their renders around the eye. */
+static void test_eye_pick(void **state)
+{
+    (void)state;
+    const int32_t near_a = 1900, near_b = 0;
+    /* no last frame: the lower error, a on a tie */
+    assert_int_equal(parke_live_eye_pick(100, 99, 2048, 0, NULL, 0.1), 1);
+    assert_int_equal(parke_live_eye_pick(100, 100, 2048, 0, NULL, 0.1), 0);
+    assert_int_equal(parke_live_eye_pick(99, 100, 2048, 0, NULL, 0.1), 0);
+    /* last frame near a: b must be better by a tenth */
+    assert_int_equal(parke_live_eye_pick(100, 95, 2048, 0, &near_a, 0.1), 0);
+    assert_int_equal(parke_live_eye_pick(100, 90, 2048, 0, &near_a, 0.1), 1);
+    /* last frame near b: b stays unless a is better by a tenth */
+    assert_int_equal(parke_live_eye_pick(95, 100, 2048, 0, &near_b, 0.1), 1);
+    assert_int_equal(parke_live_eye_pick(90, 100, 2048, 0, &near_b, 0.1), 0);
+    /* a blink (the shut lid's render far closer) goes through */
+    assert_int_equal(parke_live_eye_pick(300, 1000, 4096, 0, &near_b, 0.1), 0);
+    /* stay 0: the lower error whatever the last frame */
+    assert_int_equal(parke_live_eye_pick(100, 99, 2048, 0, &near_a, 0), 1);
+    assert_int_equal(parke_live_eye_pick(99, 100, 2048, 0, &near_b, 0), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -147,6 +172,7 @@ int main(void)
         cmocka_unit_test(test_narrow_eye),
         cmocka_unit_test(test_past_the_range),
         cmocka_unit_test(test_no_unit),
+        cmocka_unit_test(test_eye_pick),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
