@@ -71,12 +71,22 @@ void parke_rate_default_settings(ParkeRateSettings *s)
     s->max_group = 0;
 }
 
-/* Bytes of setup the budget repays with min_share of the target left to
- * the parameters. */
+/* The parameters' share of the target that the setup must leave them:
+ * min_share of it, but never more than the dearest level spends (with the
+ * clips' +-15 % about the table).  Reserving half of 16 kbit/s for
+ * parameters that cannot use 2 shrank a 3 s clip's texture to 1 KB and
+ * dropped its patch, so a higher target gave fewer bytes and less quality. */
+static double param_keep(const ParkeRateSettings *s)
+{
+    double dearest = levels[NLEVELS - 1].bits_per_frame * s->fps * 1.15;
+    return fmin(s->min_share * s->bits_per_second, dearest);
+}
+
+/* Bytes of setup the budget repays with param_keep left to the parameters. */
 static double setup_room(const ParkeRateSettings *s)
 {
     double over = s->duration > 0 ? s->duration : s->horizon;
-    return (1 - s->min_share) * s->bits_per_second * over / 8;
+    return (s->bits_per_second - param_keep(s)) * over / 8;
 }
 
 int parke_rate_texture_bytes(ParkeRateSettings *s, int texture_bytes, int patch_bytes)
@@ -105,13 +115,13 @@ static int out_of_reach(const ParkeRateSettings *s, double setup_bytes)
 /* The parameters' share of the target at time t (seconds flushed).  A setup
  * a little over its room (the texture and patch encoders miss their byte
  * targets by a few per cent: franck's 3764 bytes for a room of 3750) is
- * still repaid in full; only out of reach do the parameters keep min_share. */
+ * still repaid in full; only out of reach do the parameters keep param_keep. */
 static double param_bps(const ParkeRateControl *rc, double t)
 {
     double b = rc->s.bits_per_second, over = rc->s.duration > 0 ? rc->s.duration : rc->s.horizon;
     if (rc->s.duration <= 0 && t >= rc->s.horizon)
         return b;
-    double p = b - 8 * rc->st.setup_bytes / over, least = rc->s.min_share * b;
+    double p = b - 8 * rc->st.setup_bytes / over, least = param_keep(&rc->s);
     if (p < least && !out_of_reach(&rc->s, rc->st.setup_bytes))
         least = 0;
     return p > least ? p : least;

@@ -80,8 +80,9 @@ void parke_rate_default_settings(ParkeRateSettings *s);
 
 /*
  * The setup sized to the budget.  The parameters keep min_share of the
- * target, so the setup may take (1 - min_share) * B over the duration
- * (live: the horizon): its room.
+ * target, or what the dearest level spends when that is less (a high
+ * target), so the setup may take the rest of B over the duration (live:
+ * the horizon): its room.
  *
  * parke_rate_texture_bytes: the keyframe texture target for a setup
  * estimated at s->setup_bytes with a texture of texture_bytes, leaving

@@ -352,16 +352,24 @@ static void test_frame_flags(void **state)
 static void test_setup_sizing(void **state)
 {
     (void)state;
-    const struct { double duration; int texture; } cases[] = {
-        { 60, 3750 - (3700 - 2048) - 500 },    /* over: shrinks to fit */
-        { 120, 2048 },                          /* fits */
-        { 50, 1024 },                           /* over: not under 1 KB */
-        { 3, 2048 },                            /* out of reach: stays */
+    const struct { double duration; int bps, texture; } cases[] = {
+        { 60, 1000, 3750 - (3700 - 2048) - 500 },  /* over: shrinks to fit */
+        { 120, 1000, 2048 },                        /* fits */
+        { 50, 1000, 1024 },                         /* over: not under 1 KB */
+        { 3, 1000, 2048 },                          /* out of reach: stays */
+        /* 3 s at 16 kbit/s: half of it would leave a room of 3000 bytes and
+         * a 1 KB texture, but the parameters spend at most about 2 kbit/s */
+        { 3, 16000, 2048 },
+        /* 4 s at 8 kbit/s: a room of (8000 - 2061) * 4 / 8 = 2969 bytes, so
+         * the target is in reach with a 1 KB texture (half of it: 2000, out
+         * of reach, the texture stayed) */
+        { 4, 8000, 1024 },
     };
     for (size_t i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
         ParkeRateSettings s;
         parke_rate_default_settings(&s);
         s.duration = cases[i].duration;
+        s.bits_per_second = cases[i].bps;
         assert_int_equal(parke_rate_texture_bytes(&s, 2048, 500), cases[i].texture);
         assert_true(fabs(s.setup_bytes - (3700 - 2048 + cases[i].texture)) < 1e-9);
     }
