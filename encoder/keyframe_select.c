@@ -82,8 +82,7 @@ double parke_laplacian_variance(const ParkePicture *pic, const float box[4])
     return sum2 / n - mean * mean;
 }
 
-/* The central half of the landmark box: the face without background. */
-static void inner_box(const float lm[][2], float box[4])
+void parke_landmark_bounds(const float lm[PARKE_NUM_LANDMARKS][2], float box[4])
 {
     float l = lm[0][0], r = l, t = lm[0][1], b = t;
     for (int i = 1; i < PARKE_NUM_LANDMARKS; i++) {
@@ -92,11 +91,18 @@ static void inner_box(const float lm[][2], float box[4])
         t = fminf(t, lm[i][1]);
         b = fmaxf(b, lm[i][1]);
     }
-    float dx = (r - l) / 4, dy = (b - t) / 4;
-    box[0] = l + dx;
-    box[1] = t + dy;
-    box[2] = r - dx;
-    box[3] = b - dy;
+    box[0] = l, box[1] = t, box[2] = r, box[3] = b;
+}
+
+/* The central half of the landmark box: the face without background. */
+static void inner_box(const float lm[PARKE_NUM_LANDMARKS][2], float box[4])
+{
+    parke_landmark_bounds(lm, box);
+    float dx = (box[2] - box[0]) / 4, dy = (box[3] - box[1]) / 4;
+    box[0] += dx;
+    box[1] += dy;
+    box[2] -= dx;
+    box[3] -= dy;
 }
 
 void parke_keyframe_score(const ParkeKeyframeSettings *s, const ParkePicture *pic,

@@ -82,6 +82,8 @@ void parke_keyframe_default_settings(ParkeKeyframeSettings *s);
 double parke_eye_aspect_ratio(const float lm[PARKE_NUM_LANDMARKS][2]);
 void parke_eye_aspect_ratios(const float lm[PARKE_NUM_LANDMARKS][2], double ear[2]);
 double parke_mouth_aspect_ratio(const float lm[PARKE_NUM_LANDMARKS][2]);
+/* The landmarks' bounding box: box = left, top, right, bottom (pixels). */
+void parke_landmark_bounds(const float lm[PARKE_NUM_LANDMARKS][2], float box[4]);
 
 /* Variance of the Laplacian of the luma inside the box (l, t, r, b pixels,
  * clipped to the picture); 0 for a box of fewer than 3x3 pixels. */

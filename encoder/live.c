@@ -276,13 +276,10 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
 static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
 {
     double t0 = now();
-    float l = f->lm[0][0], r = l, t = f->lm[0][1], b = t;
-    for (int i = 1; i < PARKE_NUM_LANDMARKS; i++) {
-        l = f->lm[i][0] < l ? f->lm[i][0] : l, r = f->lm[i][0] > r ? f->lm[i][0] : r;
-        t = f->lm[i][1] < t ? f->lm[i][1] : t, b = f->lm[i][1] > b ? f->lm[i][1] : b;
-    }
-    float g = 0.1f * (r - l);
-    int box[5] = { (int)(l - g), (int)t, (int)(r + g), (int)b, (int)f->lm[30][1] };
+    float lb[4];
+    parke_landmark_bounds(f->lm, lb);
+    float g = 0.1f * (lb[2] - lb[0]);
+    int box[5] = { (int)(lb[0] - g), (int)lb[1], (int)(lb[2] + g), (int)lb[3], (int)f->lm[30][1] };
     parke_body_estimate(&lv->body, f->pic, box, f->body);
     f->t_body = now() - t0;
 }
