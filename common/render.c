@@ -157,6 +157,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
     r->key_scale = pose->scale;
     r->body_d[0] = r->body_d[1] = 0;
     r->body_s = 65536;
+    r->neck_d[0] = r->neck_d[1] = 0;
     r->w = keyframe->w;
     r->h = keyframe->h;
     r->cw = (r->w + 1) / 2;
@@ -226,5 +227,15 @@ int parke_renderer_set_body(ParkeRenderer *r, const int32_t body[3])
     r->body_d[0] = (int32_t)parke_rshift_round(body[0], 12);
     r->body_d[1] = (int32_t)parke_rshift_round(body[1], 12);
     r->body_s = 65536 + body[2];
+    return 0;
+}
+
+int parke_renderer_set_neck(ParkeRenderer *r, const int32_t neck[2])
+{
+    if (!r || !neck || !r->s.body || neck[0] < -(1 << 22) || neck[0] > (1 << 22) ||
+        neck[1] < -(1 << 22) || neck[1] > (1 << 22))
+        return PARKE_ERR(EINVAL);
+    r->neck_d[0] = (int32_t)parke_rshift_round(neck[0], 12);
+    r->neck_d[1] = (int32_t)parke_rshift_round(neck[1], 12);
     return 0;
 }

@@ -96,6 +96,14 @@ int parke_renderer_head_mask(const ParkeRenderer *r, uint8_t *mask, ptrdiff_t st
  */
 int parke_renderer_set_body(ParkeRenderer *r, const int32_t body[3]);
 
+/*
+ * The offset of the head's neck base in the following draws (settings.body =
+ * 1; docs/renderer.md §8.5): neck[0], neck[1] Q16 pixels, |.| <= 2^22, added
+ * to the body's motion of the neck base.  set_keyframe resets it to 0.
+ * Returns 0 or PARKE_ERR(EINVAL) (out of range, settings.body = 0).
+ */
+int parke_renderer_set_neck(ParkeRenderer *r, const int32_t neck[2]);
+
 /* 4:2:0 -> packed RGB24 (w*3 bytes per row at rgb_stride): integer BT.601
  * limited range, nearest chroma sample (docs/renderer.md §9). */
 void parke_picture_to_rgb24(const ParkePicture *pic, uint8_t *rgb, ptrdiff_t rgb_stride);

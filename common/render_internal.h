@@ -210,6 +210,7 @@ struct ParkeRenderer {
     int32_t *wkey, *wcur;        /* 2 per point, Q4 luma */
     uint16_t *wtri;
     int32_t body_d[2], body_s;   /* body motion: translation Q4, scale Q16 (65536 = 1) */
+    int32_t neck_d[2];           /* the neck base's offset, Q4 (§8.5) */
     /* texture patch (render_patch.c) */
     int have_patch, patch_on;    /* patch_on: the frame drawn samples it */
     int patch_x, patch_y;        /* its rectangle's corner in the frame */

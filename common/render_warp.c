@@ -235,8 +235,9 @@ int parke_render_warp_setup(ParkeRenderer *r)
 }
 
 /* Body mode: the §8.1 neck rule on every head vertex below the chin, the
- * neck's base carried by the body's motion of the ring's centroid, so that
- * the head's own neck and collar stay on the body (docs/renderer.md §8.5). */
+ * neck's base carried by the body's motion of the ring's centroid and the
+ * neck offset, so that the head's own neck and collar stay on the body
+ * (docs/renderer.md §8.5). */
 void parke_render_body_neck(ParkeRenderer *r)
 {
     const ParkeModel *m = r->model;
@@ -246,7 +247,9 @@ void parke_render_body_neck(ParkeRenderer *r)
     ring_base(r, r->cur, 0, &b);
     if (b.ymax <= NECK_TOP)
         return;
-    int64_t tx = body_map(r, b.kx, 0) - b.kx, ty = body_map(r, b.ky, 1) - b.ky;
+    /* the base's motion: the body's at the centroid, plus the neck's own offset */
+    int64_t tx = body_map(r, b.kx, 0) - b.kx + r->neck_d[0];
+    int64_t ty = body_map(r, b.ky, 1) - b.ky + r->neck_d[1];
     for (uint32_t v = 0; v < m->nverts; v++) {
         int64_t vy = m->verts[v].y;
         if (vy <= NECK_TOP)

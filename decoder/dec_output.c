@@ -39,9 +39,11 @@ static int draw(ParkeDecoder *d, const ParkeDecSlot *s)
         if (d->sh.au_unit[j] < nau)
             au_model[d->sh.au_unit[j]] = au[j];
     if (d->renderer_body) {
-        int32_t body[PARKE_BODY_COMPONENTS];
-        parke_dequantise_body(&d->sh, &s->q, body);
+        int32_t body[PARKE_BODY_PARAMS];
+        parke_dequantise_body(&d->sh, &s->q, body);   /* the neck offset 0 without NECK */
         int ret = parke_renderer_set_body(d->renderer, body);
+        if (ret >= 0)
+            ret = parke_renderer_set_neck(d->renderer, body + PARKE_BODY_COMPONENTS);
         if (ret < 0)
             return ret;
     }

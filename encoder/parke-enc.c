@@ -523,6 +523,8 @@ static int run_script(ParkeStreamWriter *w, Source *src, const Options *o)
         f.body[0] = (int32_t)lrint(sf->body_dx * 65536);
         f.body[1] = (int32_t)lrint(sf->body_dy * 65536);
         f.body[2] = (int32_t)lrint((sf->body_zoom - 1) * 65536);
+        f.body[3] = (int32_t)lrint(sf->neck_dx * 65536);
+        f.body[4] = (int32_t)lrint(sf->neck_dy * 65536);
         ret = parke_stream_writer_frame(w, &f);
     }
     return ret < 0 ? ret : parke_stream_writer_finish(w);
@@ -568,6 +570,8 @@ static int encode(const Options *o, Source *src, Output *out)
         const ParkeScriptFrame *sf = &src->script.frames[i];
         if (sf->body_dx != 0 || sf->body_dy != 0 || sf->body_zoom != 1)
             ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
+        if (sf->neck_dx != 0 || sf->neck_dy != 0)   /* one that moves the neck base */
+            ss.seq_flags |= PARKE_SEQ_FLAG_BODY | PARKE_SEQ_FLAG_NECK;
     }
     ParkeStreamWriter *w;
     int ret = parke_stream_writer_open(&w, &ss, &in, packet_cb, out, err, sizeof(err));

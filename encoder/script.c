@@ -46,6 +46,7 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
         { "dy", &f->dy, -16384, 16384 }, { "zoom", &f->zoom, 0.1, 10 },
         { "body_dx", &f->body_dx, -64, 64 }, { "body_dy", &f->body_dy, -64, 64 },
         { "body_zoom", &f->body_zoom, 0.75, 1.25 },
+        { "neck_dx", &f->neck_dx, -64, 64 }, { "neck_dy", &f->neck_dy, -64, 64 },
     };
     for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
         if (strcmp(key, keys[i].name))
@@ -59,7 +60,7 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
     }
     int u = parke_model_find_unit(model, key);
     if (u < 0 || model->units[u].kind != PARKE_UNIT_AU) {
-        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom or an AU name)", key);
+        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom, neck_dx, neck_dy or an AU name)", key);
         return PARKE_ERR_DATA;
     }
     double lo = model->units[u].min / 4096.0, hi = model->units[u].max / 4096.0;

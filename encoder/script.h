@@ -20,6 +20,7 @@ typedef struct ParkeScriptFrame {
     double zoom;                 /* head size relative to the keyframe, 1 = same */
     double body_dx, body_dy;     /* pixels: the body motion (docs/renderer.md §8.5) */
     double body_zoom;            /* its scale about the picture's bottom centre, 1 = none */
+    double neck_dx, neck_dy;     /* pixels: the offset of the head's neck base (§8.5) */
     double au[PARKE_MAX_UNITS];  /* intensity per model unit (AUs only are used) */
     int event;                   /* 0, or a PARKE_SCRIPT_EVENT_* */
 } ParkeScriptFrame;

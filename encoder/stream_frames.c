@@ -33,9 +33,11 @@ static int show_group(ParkeStreamWriter *w, uint32_t start, const ParkeMsgFrames
             for (int j = 0; j < w->sh.num_aus; j++)
                 au_model[w->sh.au_unit[j]] = au[j];
             if (w->sh.flags & PARKE_SEQ_FLAG_BODY) {
-                int32_t body[PARKE_BODY_COMPONENTS];
+                int32_t body[PARKE_BODY_PARAMS];
                 parke_dequantise_body(&w->sh, &g->frame[k], body);
                 ret = parke_renderer_set_body(w->renderer, body);
+                if (ret >= 0)
+                    ret = parke_renderer_set_neck(w->renderer, body + PARKE_BODY_COMPONENTS);
             }
             if (ret >= 0)
                 ret = parke_renderer_draw(w->renderer, &pose, au_model, w->nau_model, &w->recon);

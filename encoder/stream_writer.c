@@ -100,6 +100,8 @@ static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
         sh->body_step[0] = sh->body_step[1] = 1 << 15;   /* 0.5 px */
         sh->body_step[2] = 256;                          /* 1/256 */
     }
+    if (sh->flags & PARKE_SEQ_FLAG_NECK)
+        sh->body_step[3] = sh->body_step[4] = 1 << 16;   /* 1 px */
     if (w->s.crop_w) {
         if ((w->s.crop_x | w->s.crop_y) & 1 || w->s.crop_x < 0 || w->s.crop_y < 0 ||
             w->s.crop_w > 65535 || w->s.crop_h > 65535 || w->s.crop_x > 65535 || w->s.crop_y > 65535)

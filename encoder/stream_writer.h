@@ -93,8 +93,9 @@ typedef struct ParkeStreamFrame {
     const int32_t *au;          /* Q12 by model unit, as key_au */
     unsigned flags;             /* PARKE_STREAM_* */
     int lost_reason;            /* with FACE_ABSENT: enum ParkeFaceLostReason */
-    int32_t body[3];            /* with seq_flags BODY: the body motion (docs/renderer.md
-                                 * §8.5): Q16 px, Q16 px, scale - 1 in Q16 */
+    int32_t body[PARKE_BODY_PARAMS]; /* with seq_flags BODY: the body motion (docs/renderer.md
+                                 * §8.5): Q16 px, Q16 px, scale - 1 in Q16; with NECK
+                                 * too: 3, 4 the neck base's offset, Q16 px */
 } ParkeStreamFrame;
 
 typedef struct ParkeStreamStats {

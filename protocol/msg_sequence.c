@@ -71,6 +71,13 @@ int parke_sequence_header_check(const ParkeSequenceHeader *sh)
          sh->body_step[1] < 1 || sh->body_step[1] > PARKE_MAX_BODY_POS_STEP ||
          sh->body_step[2] < 1 || sh->body_step[2] > PARKE_MAX_BODY_SCALE_STEP))
         return PARKE_ERR_LIMIT;
+    if (sh->flags & PARKE_SEQ_FLAG_NECK) {
+        if (!(sh->flags & PARKE_SEQ_FLAG_BODY))
+            return PARKE_ERR_DATA;   /* the neck offset moves the body's neck base */
+        for (int i = PARKE_BODY_COMPONENTS; i < PARKE_BODY_PARAMS; i++)
+            if (sh->body_step[i] < 1 || sh->body_step[i] > PARKE_MAX_BODY_POS_STEP)
+                return PARKE_ERR_LIMIT;
+    }
     return 0;
 }
 
@@ -135,9 +142,8 @@ int parke_msg_sequence_header_write(ParkeBitWriter *bw, const ParkeSequenceHeade
     parke_bw_put_u(bw, 16, sh->crop_w);
     parke_bw_put_u(bw, 16, sh->crop_h);
     parke_bw_put_u(bw, 8, sh->flags);
-    if (sh->flags & PARKE_SEQ_FLAG_BODY)
-        for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
-            parke_bw_put_u(bw, 24, sh->body_step[i]);
+    for (int i = 0; i < parke_num_body_params(sh); i++)
+        parke_bw_put_u(bw, 24, sh->body_step[i]);
     return parke_bw_finish(bw);
 }
 
@@ -173,18 +179,23 @@ int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh)
     sh->crop_w = (uint16_t)parke_br_get_u(br, 16);
     sh->crop_h = (uint16_t)parke_br_get_u(br, 16);
     sh->flags = (uint8_t)parke_br_get_u(br, 8);
-    if (sh->flags & PARKE_SEQ_FLAG_BODY)
-        for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
-            sh->body_step[i] = parke_br_get_u(br, 24);
+    for (int i = 0; i < parke_num_body_params(sh); i++)
+        sh->body_step[i] = parke_br_get_u(br, 24);
     if (parke_br_status(br) < 0)
         return PARKE_ERR_DATA;
     return parke_sequence_header_check(sh);
 }
 
+int parke_num_body_params(const ParkeSequenceHeader *sh)
+{
+    if (!(sh->flags & PARKE_SEQ_FLAG_BODY))
+        return 0;
+    return sh->flags & PARKE_SEQ_FLAG_NECK ? PARKE_BODY_PARAMS : PARKE_BODY_COMPONENTS;
+}
+
 int parke_num_params(const ParkeSequenceHeader *sh)
 {
-    return PARKE_POSE_COMPONENTS + sh->num_aus +
-           (sh->flags & PARKE_SEQ_FLAG_BODY ? PARKE_BODY_COMPONENTS : 0);
+    return PARKE_POSE_COMPONENTS + sh->num_aus + parke_num_body_params(sh);
 }
 
 int32_t *parke_param_ptr(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int i)
@@ -201,8 +212,8 @@ void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_
     uint32_t step;
     int b = i - PARKE_POSE_COMPONENTS - sh->num_aus;   /* body component, when >= 0 */
     if (b >= 0) {
-        step = sh->body_step[b < PARKE_BODY_COMPONENTS ? b : 0];
-        max = b < 2 ? PARKE_MAX_BODY_POS : PARKE_MAX_BODY_SCALE;
+        step = sh->body_step[b < PARKE_BODY_PARAMS ? b : 0];
+        max = b == 2 ? PARKE_MAX_BODY_SCALE : PARKE_MAX_BODY_POS;   /* scale, else x or y */
         min = -max;
     } else if (i >= PARKE_POSE_COMPONENTS) {
         step = sh->au_step;
@@ -272,19 +283,19 @@ void parke_quantise(const ParkeSequenceHeader *sh, const ParkePose *pose,
 }
 
 void parke_dequantise_body(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
-                           int32_t body[PARKE_BODY_COMPONENTS])
+                           int32_t body[PARKE_BODY_PARAMS])
 {
-    int on = (sh->flags & PARKE_SEQ_FLAG_BODY) != 0;
-    for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
-        body[i] = on ? q->body[i] * (int32_t)sh->body_step[i] : 0;
+    int on = parke_num_body_params(sh);
+    for (int i = 0; i < PARKE_BODY_PARAMS; i++)
+        body[i] = i < on ? q->body[i] * (int32_t)sh->body_step[i] : 0;
 }
 
-void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_COMPONENTS],
+void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_PARAMS],
                          ParkeQuantParams *q)
 {
-    int on = (sh->flags & PARKE_SEQ_FLAG_BODY) != 0;
-    for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
-        q->body[i] = on ? quant1(sh, PARKE_POSE_COMPONENTS + sh->num_aus + i, body[i]) : 0;
+    int on = parke_num_body_params(sh);
+    for (int i = 0; i < PARKE_BODY_PARAMS; i++)
+        q->body[i] = i < on ? quant1(sh, PARKE_POSE_COMPONENTS + sh->num_aus + i, body[i]) : 0;
 }
 
 void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
@@ -299,7 +310,7 @@ void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
             ((int64_t)b->pose[i] - a->pose[i]) * k, n);
     for (int i = 0; i < sh->num_aus; i++)
         r.au[i] = a->au[i] + (int32_t)parke_round_div(((int64_t)b->au[i] - a->au[i]) * k, n);
-    for (int i = 0; i < PARKE_BODY_COMPONENTS; i++)
+    for (int i = 0; i < PARKE_BODY_PARAMS; i++)
         r.body[i] = a->body[i] + (int32_t)parke_round_div(((int64_t)b->body[i] - a->body[i]) * k, n);
     *out = r;
 }

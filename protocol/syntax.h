@@ -66,13 +66,18 @@ enum ParkePoseComponent {
 #define PARKE_MAX_BODY_SCALE (1 << 14)      /* |body scale - 1| in Q16 (0.25) */
 #define PARKE_MAX_BODY_POS_STEP (1 << 20)   /* Q16 pixels (16 px) */
 #define PARKE_MAX_BODY_SCALE_STEP 4096      /* Q16 (1/16) */
-#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS + PARKE_BODY_COMPONENTS)
+/* With NECK (only with BODY) two more after them: the offset x, y of the
+ * head's neck base (Q16 pixels, the ranges of body x, y). */
+#define PARKE_NECK_COMPONENTS 2
+#define PARKE_BODY_PARAMS (PARKE_BODY_COMPONENTS + PARKE_NECK_COMPONENTS)
+#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS + PARKE_BODY_PARAMS)
 
 /* sequence_header flags */
 #define PARKE_SEQ_FLAG_PRED2_POSE 0x01   /* second-order prediction of pose (and body) */
 #define PARKE_SEQ_FLAG_PRED2_AU 0x02     /* second-order prediction of AUs */
 #define PARKE_SEQ_FLAG_BODY 0x04         /* frames carry a body motion; body_step follows */
-#define PARKE_SEQ_FLAGS_KNOWN 0x07
+#define PARKE_SEQ_FLAG_NECK 0x08         /* with BODY: and a neck-base offset; neck_step follows */
+#define PARKE_SEQ_FLAGS_KNOWN 0x0F
 
 typedef struct ParkeSequenceHeader {
     uint16_t frame_width, frame_height;         /* 16..4096 */
@@ -87,7 +92,8 @@ typedef struct ParkeSequenceHeader {
     uint32_t vertex_step;                       /* Q16 mm, specific-model residuals */
     uint16_t crop_x, crop_y, crop_w, crop_h;    /* keyframe crop inside the frame */
     uint8_t flags;                              /* PARKE_SEQ_FLAG_* */
-    uint32_t body_step[PARKE_BODY_COMPONENTS];  /* with BODY: Q16 px, Q16 px, Q16 */
+    uint32_t body_step[PARKE_BODY_PARAMS];      /* with BODY: Q16 px, Q16 px, Q16; with NECK
+                                                 * 3, 4 the neck_step x, y (Q16 px) */
 } ParkeSequenceHeader;
 
 /* Quantised parameters of one frame: pose[] and au[] are integers q; the
@@ -95,7 +101,8 @@ typedef struct ParkeSequenceHeader {
 typedef struct ParkeQuantParams {
     int32_t pose[PARKE_POSE_COMPONENTS];
     int32_t au[PARKE_MAX_AUS];
-    int32_t body[PARKE_BODY_COMPONENTS];        /* coded only with BODY; else 0 */
+    int32_t body[PARKE_BODY_PARAMS];            /* 0-2 coded only with BODY, 3-4 (the neck
+                                                 * offset) only with NECK; else 0 */
 } ParkeQuantParams;
 
 /* Large (about 48 KiB): allocate it rather than putting it on the stack. */
@@ -168,13 +175,16 @@ int parke_sequence_header_check_model(const ParkeSequenceHeader *sh, const Parke
 /* Valid range [*lo, *hi] of the quantised value of parameter i (pose
  * components, then AUs) under the header's steps. */
 void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi);
-/* Coded parameters per frame: 6 + num_aus (+ 3 with BODY); i-th of q. */
+/* Coded parameters per frame: 6 + num_aus (+ 3 with BODY, + 2 with NECK); i-th of q. */
 int parke_num_params(const ParkeSequenceHeader *sh);
+/* Of them after the AUs: 0, 3 (BODY) or 5 (BODY and NECK). */
+int parke_num_body_params(const ParkeSequenceHeader *sh);
 int32_t *parke_param_ptr(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int i);
-/* Body motion of q (0 without BODY): Q16 px, Q16 px, Q16 (renderer units). */
+/* Body motion of q (0 without BODY): Q16 px, Q16 px, Q16, then the neck
+ * offset (0 without NECK): Q16 px, Q16 px (renderer units). */
 void parke_dequantise_body(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
-                           int32_t body[PARKE_BODY_COMPONENTS]);
-void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_COMPONENTS],
+                           int32_t body[PARKE_BODY_PARAMS]);
+void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_PARAMS],
                          ParkeQuantParams *q);
 /* PARKE_ERR_LIMIT when a value is out of its range. */
 int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q);

@@ -33,6 +33,7 @@ vectors=(
   "new_keyframe|--size 128x96 --group 8"
   "mouth_patch|--size 160x128 --group 10 --patch"
   "body|--size 160x128 --group 10"
+  "neck|--size 160x128 --group 10"
   "wide_lids|--size 128x96 --group 6"
 )
 

@@ -5,7 +5,8 @@
 # (model, keyframe, poses, parke_delaunay's warp triangulation to compare
 # with its own, and the C renderer's output; tests/unit/test_render.c writes
 # one) and reports how many samples differ.  Exit status 0 when none does.
-# Usage: renderer_ref.py DUMP.json ...   (default settings; "body" in the dump: body mode, §8.5)
+# Usage: renderer_ref.py DUMP.json ...   (default settings; "body" in the dump: body mode, §8.5,
+# its 4th and 5th numbers the neck offset)
 import json, sys
 
 def rsr(x, s): return (x + (1 << (s - 1))) >> s
@@ -268,10 +269,12 @@ def main(fn):
     # frame
     cur = project(deform(d, d['au']), d['p'], focal)
     if body:
-        # the head's neck follows the body: §8.1's rule on every vertex, the base moved by the body
+        # the head's neck follows the body: §8.1's rule on every vertex, the base moved by the
+        # body and the neck offset
         (Cx, Cy), (Kx, Ky) = centroid(cur), centroid(key)
         sc, sk = d['p'][5], d['kp'][5]
-        tx, ty = M(Kx, 0) - Kx, M(Ky, 1) - Ky
+        nd = body[3:5] if len(body) > 3 else (0, 0)   # the neck offset
+        tx, ty = M(Kx, 0) - Kx + rsr(nd[0], 12), M(Ky, 1) - Ky + rsr(nd[1], 12)
         SL = 1 << 19
         for v in range(len(cur)):
             vy = d['verts'][v][1]

@@ -343,6 +343,24 @@ static void test_body_points(void **state)
     const ParkeScreenVertex *lc = &r->cur[m->ring[low]], *lk = &r->key[m->ring[low]];
     assert_int_equal(lc->x - lk->x, 128);   /* the neck cut sits on the body */
     assert_int_equal(lc->y - lk->y, -48);
+    /* the neck offset moves the cut off the body by itself, and only the
+     * neck: a vertex above it keeps its place */
+    int32_t noff[2] = { -5 * 65536, 2 << 16 }, nbad[2] = { 0, (1 << 22) + 1 };
+    assert_int_equal(parke_renderer_set_neck(f->r, noff), PARKE_ERR(EINVAL));
+    assert_int_equal(parke_renderer_set_neck(r, nbad), PARKE_ERR(EINVAL));
+    int top = 0;
+    for (uint32_t v = 1; v < m->nverts; v++)
+        if (m->verts[v].y < m->verts[top].y)
+            top = (int)v;
+    ParkeScreenVertex top0 = r->cur[top];
+    assert_int_equal(parke_renderer_set_neck(r, noff), 0);
+    assert_int_equal(parke_renderer_draw(r, &f->kp, NULL, 0, &f->out), 0);
+    assert_int_equal(lc->x - lk->x, 128 - 80);
+    assert_int_equal(lc->y - lk->y, -48 + 32);
+    assert_int_equal(r->cur[top].x, top0.x);
+    assert_int_equal(r->cur[top].y, top0.y);
+    int32_t zero[2] = { 0, 0 };
+    assert_int_equal(parke_renderer_set_neck(r, zero), 0);
     /* a scale of 1.25 about the bottom centre: the bottom edge spreads, and
      * a translation far to the left pins its points 1 px inside the corner */
     int32_t wide[3] = { 0, 0, 1 << 14 }, left[3] = { -64 * 65536, 0, 1 << 14 };
@@ -521,7 +539,7 @@ static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, con
     fprintf(f, "{\"W\": %d, \"H\": %d, \"focal\": %d, \"kau\": %d, \"au\": %d,\n",
             key->w, key->h, focal, kau, au);
     if (body)
-        fprintf(f, "\"body\": [%d,%d,%d],\n", body[0], body[1], body[2]);
+        fprintf(f, "\"body\": [%d,%d,%d,%d,%d],\n", body[0], body[1], body[2], body[3], body[4]);
     fprintf(f, "\"kp\": [%d,%d,%d,%d,%d,%d], \"p\": [%d,%d,%d,%d,%d,%d],\n", kp->yaw, kp->pitch,
             kp->roll, kp->tx, kp->ty, kp->scale, p->yaw, p->pitch, p->roll, p->tx, p->ty, p->scale);
     fprintf(f, "\"verts\": [");
@@ -613,9 +631,12 @@ static void test_matches_doc_reference(void **state)
     bs.body = 1;
     ParkeRenderer *br;
     assert_int_equal(parke_renderer_create(&bs, &br), 0);
-    static const int32_t body[7][3] = { [5] = { 5 << 16, -4 * 65536, 4000 },
-                                        [6] = { -60 * 65536, 9 << 16, -16000 } };
-    for (int i = 0; i < 7; i++) {
+    /* the 8th: body mode with a neck offset (§8.5) */
+    static const int32_t body[8][5] = { [5] = { 5 << 16, -4 * 65536, 4000 },
+                                        [6] = { -60 * 65536, 9 << 16, -16000 },
+                                        [7] = { 3 << 16, -2 * 65536, 2000, -(7 << 16) - 999,
+                                                (11 << 16) + 2048 } };
+    for (int i = 0; i < 8; i++) {
         int32_t kau = 700, au = 3000;
         const ParkeModel *m = i == 3 || i > 4 ? neck : i == 4 ? lips : f->m;
         ParkeRenderer *rr = i > 4 ? br : f->r;
@@ -626,8 +647,10 @@ static void test_matches_doc_reference(void **state)
         if (i == 4)
             assert_int_equal(parke_renderer_set_patch(rr, &ppic, pt.px, pt.py, &pt.pose, &pt.au, 1),
                              0);
-        if (i > 4)
+        if (i > 4) {
             assert_int_equal(parke_renderer_set_body(rr, body[i]), 0);
+            assert_int_equal(parke_renderer_set_neck(rr, body[i] + 3), 0);
+        }
         assert_int_equal(parke_renderer_draw(rr, &p, &au, 1, &out), 0);
         FILE *df = fopen(path, "w");
         assert_non_null(df);

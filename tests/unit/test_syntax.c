@@ -466,7 +466,7 @@ static void test_frames_round_trip(void **state)
     static ParkeQuantParams track[NF];
     static ParkeMsgFrames m, back;
     static uint8_t buf[16384];
-    for (int variant = 0; variant < 6; variant++) {
+    for (int variant = 0; variant < 8; variant++) {
         ParkeSequenceHeader sh;
         make_header(&sh, variant == 3 ? PARKE_MAX_AUS : (int)(rnd() % 20));
         sh.flags = (uint8_t)(variant & 3);
@@ -474,6 +474,10 @@ static void test_frames_round_trip(void **state)
             sh.flags |= PARKE_SEQ_FLAG_BODY;
             sh.body_step[0] = sh.body_step[1] = 1 << 15;
             sh.body_step[2] = 256;
+        }
+        if (variant >= 6) {         /* and the neck offset */
+            sh.flags |= PARKE_SEQ_FLAG_NECK;
+            sh.body_step[3] = 1 << 16, sh.body_step[4] = 3 << 14;
         }
         random_track(&sh, track, NF);
         ParkeFrameCoder enc, dec;
@@ -557,7 +561,7 @@ static void test_body_parameters(void **state)
     back.body_step[2] = PARKE_MAX_BODY_SCALE_STEP + 1;
     assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
     back.body_step[2] = 256;
-    back.flags |= 0x08;
+    back.flags |= 0x80;
     assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_UNSUPPORTED);
     assert_int_equal(parke_num_params(&sh), PARKE_POSE_COMPONENTS + 3 + 3);
     int32_t lo, hi;
@@ -570,11 +574,13 @@ static void test_body_parameters(void **state)
     ParkeQuantParams q;
     memset(&q, 0, sizeof(q));
     q.pose[PARKE_POSE_SCALE] = 10;
-    int32_t body[3] = { 5 << 16, -(3 << 15), 4000 }, out[3];
+    int32_t body[PARKE_BODY_PARAMS] = { 5 << 16, -(3 << 15), 4000, 7 << 16, 7 << 16 };
+    int32_t out[PARKE_BODY_PARAMS];
     parke_quantise_body(&sh, body, &q);
     assert_int_equal(q.body[0], 20);
     assert_int_equal(q.body[1], -3);
     assert_int_equal(q.body[2], 16);             /* 4000 / 256 = 15.6 */
+    assert_int_equal(q.body[3], 0);              /* no neck offset without NECK */
     parke_dequantise_body(&sh, &q, out);
     assert_int_equal(out[0], 5 << 16);
     assert_int_equal(out[2], 16 * 256);
@@ -606,6 +612,96 @@ static void test_body_parameters(void **state)
     key.body[1] = 5;
     assert_int_equal(parke_frame_coder_init(&enc, &sh, &key), 0);
     assert_int_equal(enc.key.body[1], 0);
+}
+
+/* NECK (docs/bitstream.md 5.2, 5.8): only with BODY; two neck steps after
+ * the body's, two parameters after the body's with the body x, y ranges; a
+ * neck step out of range or a neck value out of range is refused, the
+ * keyframe's neck offset is 0. */
+static void test_neck_parameters(void **state)
+{
+    (void)state;
+    ParkeSequenceHeader sh, back;
+    make_header(&sh, 3);
+    sh.flags = PARKE_SEQ_FLAG_BODY;
+    sh.body_step[0] = 1 << 14, sh.body_step[1] = 1 << 15, sh.body_step[2] = 256;
+    uint8_t buf[256];
+    ParkeBitWriter bw;
+    ParkeBitReader br;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int nbody = parke_msg_sequence_header_write(&bw, &sh);
+    assert_true(nbody > 0);
+    sh.flags |= PARKE_SEQ_FLAG_NECK;
+    sh.body_step[3] = 1 << 16, sh.body_step[4] = 1 << 15;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int n = parke_msg_sequence_header_write(&bw, &sh);
+    assert_int_equal(n, nbody + 6);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    assert_memory_equal(back.body_step, sh.body_step, sizeof(sh.body_step));
+    parke_br_init(&br, buf, (size_t)n - 1);     /* a neck step cut short */
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
+    /* NECK without BODY is invalid: refused by the writer and the parser */
+    back = sh;
+    back.flags = PARKE_SEQ_FLAG_NECK;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_DATA);
+    parke_bw_init(&bw, buf, sizeof(buf));
+    assert_int_equal(parke_msg_sequence_header_write(&bw, &back), PARKE_ERR(EINVAL));
+    parke_bw_init(&bw, buf, sizeof(buf));
+    n = parke_msg_sequence_header_write(&bw, &sh);
+    buf[n - 16] &= (uint8_t)~PARKE_SEQ_FLAG_BODY;   /* flags, then 5 steps of 3 bytes */
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
+    for (int i = 3; i < 5; i++) {
+        back = sh;
+        back.body_step[i] = 0;
+        assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+        back.body_step[i] = PARKE_MAX_BODY_POS_STEP + 1;
+        assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    }
+    assert_int_equal(parke_num_params(&sh), PARKE_POSE_COMPONENTS + 3 + 5);
+    assert_int_equal(parke_num_body_params(&sh), 5);
+    int32_t lo, hi;
+    parke_param_range(&sh, PARKE_POSE_COMPONENTS + 3 + 3, &lo, &hi);
+    assert_int_equal(hi, PARKE_MAX_BODY_POS >> 16);
+    assert_int_equal(lo, -hi);
+    parke_param_range(&sh, PARKE_POSE_COMPONENTS + 3 + 4, &lo, &hi);
+    assert_int_equal(hi, PARKE_MAX_BODY_POS >> 15);
+    ParkeQuantParams q;
+    memset(&q, 0, sizeof(q));
+    assert_ptr_equal(parke_param_ptr(&sh, &q, PARKE_POSE_COMPONENTS + 3 + 4), &q.body[4]);
+    int32_t body[PARKE_BODY_PARAMS] = { 0, 0, 0, -(5 << 16), 3 << 16 }, out[PARKE_BODY_PARAMS];
+    parke_quantise_body(&sh, body, &q);
+    assert_int_equal(q.body[3], -5);
+    assert_int_equal(q.body[4], 6);
+    parke_dequantise_body(&sh, &q, out);
+    assert_int_equal(out[3], -(5 << 16));
+    assert_int_equal(out[4], 3 << 16);
+    /* a neck y out of the decoder's range: malformed data */
+    ParkeSequenceHeader wide = sh;
+    wide.body_step[4] = 1 << 13;
+    ParkeFrameCoder enc, dec;
+    ParkeQuantParams key;
+    memset(&key, 0, sizeof(key));
+    key.pose[PARKE_POSE_SCALE] = 10;
+    key.body[3] = 9;                             /* the keyframe's neck offset is 0 */
+    assert_int_equal(parke_frame_coder_init(&enc, &wide, &key), 0);
+    assert_int_equal(parke_frame_coder_init(&dec, &sh, &key), 0);
+    assert_int_equal(dec.key.body[3], 0);
+    assert_int_equal(dec.nparams, PARKE_POSE_COMPONENTS + 3 + 5);
+    static ParkeMsgFrames m, got;
+    memset(&m, 0, sizeof(m));
+    m.count = 1;
+    m.absolute = 1;
+    m.frame[0] = key;
+    m.frame[0].body[3] = 0;
+    m.frame[0].body[4] = (PARKE_MAX_BODY_POS >> 15) + 1;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
+    assert_true(n > 0);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), PARKE_ERR_DATA);
+    assert_int_equal(parke_msg_frames_check(&m, &sh), PARKE_ERR_LIMIT);
 }
 
 static void test_fill_skipped(void **state)
@@ -788,6 +884,7 @@ int main(void)
         cmocka_unit_test(test_texture_patch),
         cmocka_unit_test(test_frames_round_trip),
         cmocka_unit_test(test_body_parameters),
+        cmocka_unit_test(test_neck_parameters),
         cmocka_unit_test(test_fill_skipped),
         cmocka_unit_test(test_frames_loss_and_resync),
         cmocka_unit_test(test_frames_validator_and_garbage),
