@@ -41,22 +41,21 @@ static double weight(double y, double y0)
     return w < 0 ? 0 : w > 1 ? 1 : w;
 }
 
-static void project(const double r[9], const ParkePosef *pose, const ParkeModel *m, int v,
-                    double uv[2])
+/* Vertex v at pose, orthographic (the outline and the cranium's scale are
+ * measured in the camera plane). */
+static void project(const ParkePosef *pose, const ParkeModel *m, int v, double uv[2])
 {
     double p[3] = { m->verts[v].x / 65536.0, m->verts[v].y / 65536.0, m->verts[v].z / 65536.0 };
-    uv[0] = pose->tx + pose->scale * (r[0] * p[0] + r[1] * p[1] + r[2] * p[2]);
-    uv[1] = pose->ty + pose->scale * (r[3] * p[0] + r[4] * p[1] + r[5] * p[2]);
+    (void)parke_fit_project(pose, 0, p, uv, NULL, NULL);   /* orthographic: never fails */
 }
 
 /* The projected centroid of the ring: the centre of the scale. */
-static void ring_centre(const double r[9], const ParkePosef *pose, const ParkeModel *m,
-                        double c[2])
+static void ring_centre(const ParkePosef *pose, const ParkeModel *m, double c[2])
 {
     c[0] = c[1] = 0;
     for (uint32_t k = 0; k < m->nring; k++) {
         double uv[2];
-        project(r, pose, m, m->ring[k], uv);
+        project(pose, m, m->ring[k], uv);
         c[0] += uv[0] / m->nring, c[1] += uv[1] / m->nring;
     }
 }
@@ -113,11 +112,10 @@ int parke_fit_outline_ratio(const ParkeModel *m, const ParkePosef *pose,
     if (!m || !pose || !pic || !ratio || !m->nring || !(pose->scale > 0))
         return PARKE_ERR(EINVAL);
     *ratio = 1;
-    double r[9], c[2], *t = malloc(sizeof(double) * m->nring);
+    double c[2], *t = malloc(sizeof(double) * m->nring);
     if (!t)
         return PARKE_ERR(ENOMEM);
-    parke_fit_rotation(pose->yaw, pose->pitch, pose->roll, r, NULL);
-    ring_centre(r, pose, m, c);
+    ring_centre(pose, m, c);
     double y0 = ramp_start(m);
     int n = 0;
     for (uint32_t k = 0; k < m->nring; k++) {
@@ -125,7 +123,7 @@ int parke_fit_outline_ratio(const ParkeModel *m, const ParkePosef *pose,
         double uv[2];
         if (weight(vy(m, v), y0) < 1)   /* the crown and the dome only */
             continue;
-        project(r, pose, m, v, uv);
+        project(pose, m, v, uv);
         double tk = outline_along(pic, c, uv);
         if (tk > 0)
             t[n++] = tk;
@@ -147,7 +145,7 @@ int parke_fit_scale_cranium(ParkeModel *m, const ParkePosef *pose, double k)
         return PARKE_ERR(ENOMEM);
     double r[9], c[2];
     parke_fit_rotation(pose->yaw, pose->pitch, pose->roll, r, NULL);
-    ring_centre(r, pose, m, c);
+    ring_centre(pose, m, c);
     /* the centre in the camera plane, mm from the projected origin */
     double cx = (c[0] - pose->tx) / pose->scale, cy = (c[1] - pose->ty) / pose->scale;
     double y0 = ramp_start(m);

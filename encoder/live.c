@@ -52,6 +52,7 @@ static int open_parts(ParkeLive *lv, const char *path, const char *rate, char *e
     double fps = (double)mi->rate_num / mi->rate_den;
     lv->s.tracker.filter_settings.rate = fps;
     lv->s.track.rate = fps;
+    lv->s.track.fit.focal = lv->s.focal_q16 / 65536.0;
     lv->cap = lv->s.key.window + 1;
     size_t px = (size_t)mi->w * mi->h;
     lv->grey = malloc(px);

@@ -54,6 +54,9 @@ typedef struct ParkeLiveSettings {
                                   * (LBP misses small soft faces such as akiyo's); 0 = never;
                                   * default 25 */
     const ParkeModel *generic;   /* NULL: parke_model_builtin() */
+    int32_t focal_q16;           /* the stream's camera focal length (Q16 px); 0 (default)
+                                  * orthographic. Fits, refiner and eye renders use it, so the
+                                  * analysis sees the camera the decoder draws with */
     ParkeFaceTrackerSettings tracker;  /* defaults; rate set from the input */
     ParkeKeyframeSettings key;
     ParkeTrackSettings track;    /* defaults; rate set from the input */

@@ -15,6 +15,7 @@ static int generic_fit(const ParkeLive *lv, const float lm[68][2], const ParkeFi
     ParkeFitSettings fs;
     parke_fit_default_settings(&fs);
     fs.init = init;
+    fs.focal = lv->s.focal_q16 / 65536.0;
     return parke_fit_landmarks(lv->generic, lm, &fs, fit);
 }
 
@@ -101,6 +102,7 @@ static int identity_verdict(ParkeLive *lv, const LiveSlot *slot)
     ParkeFitSettings fs;
     parke_fit_default_settings(&fs);
     fs.fit_su = 0;
+    fs.focal = lv->s.focal_q16 / 65536.0;
     ParkePose pose;
     int32_t au[PARKE_MAX_UNITS];
     if (parke_fit_landmarks(lv->pf.specific, lm, &fs, &sfit) < 0 ||
@@ -209,7 +211,8 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
     parke_live_keyframe_free(lv);
     char why[256];
     int ret = parke_photo_fit(lv->generic, slot->pic.w, slot->pic.h, slot->res.pts,
-                              PARKE_FIT_INTERP_SPRING, &lv->pf, why, sizeof(why));
+                              PARKE_FIT_INTERP_SPRING, lv->s.focal_q16 / 65536.0, &lv->pf, why,
+                              sizeof(why));
     if (ret < 0)
         return 0;   /* not this face (too small, degenerate): no keyframe yet */
     size_cranium(lv, &slot->pic);
@@ -228,9 +231,9 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
         if ((gap[e] = parke_live_fit_lid(m, lv->generic, lv->pf.au, lv->pf.nau, eye_unit[e])) > 0)
             lv->pf.fit.unit[eye_unit[e]] = lv->pf.au[eye_unit[e]] / 4096.0;
     if ((ret = parke_refiner_set_keyframe(lv->refiner, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
-                                          lv->pf.nau, 0)) < 0 ||
+                                          lv->pf.nau, lv->s.focal_q16)) < 0 ||
         (ret = parke_renderer_set_keyframe(lv->renderer, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
-                                           lv->pf.nau, 0)) < 0 ||
+                                           lv->pf.nau, lv->s.focal_q16)) < 0 ||
         (ret = parke_track_params_new(&lv->track, m, &lv->s.track)) < 0 ||
         (ret = parke_track_params_set_eyes(lv->track, slot->res.raw, &lv->pf.fit)) < 0 ||
         (lv->s.body && (ret = parke_body_keyframe(&lv->body, &lv->key_pic)) < 0)) {

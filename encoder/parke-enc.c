@@ -179,7 +179,7 @@ static int parse_option(Options *o, int c, const char *arg)
         int px;
         if (parse_int("--focal", arg, 0, 32767, &px) < 0)
             return -1;
-        ss->focal_q16 = px << 16;
+        ss->focal_q16 = o->ls.focal_q16 = px << 16;
         return 0;
     }
     case 'x':
@@ -381,7 +381,7 @@ static int source_open(Source *src, const Options *o)
         return ret;
     }
     if ((ret = parke_photo_fit(src->generic, src->photo.w, src->photo.h, lm, PARKE_FIT_INTERP_SPRING,
-                               &src->pf, err, sizeof(err))) < 0) {
+                               o->ss.focal_q16 / 65536.0, &src->pf, err, sizeof(err))) < 0) {
         fprintf(stderr, "parke-enc: %s: %s\n", o->testface ? "test face" : o->landmarks, err);
         return ret;
     }
@@ -430,8 +430,8 @@ static int script_keyframe(ParkeStreamWriter *w, Source *src, const Options *o)
         ParkePosef pose = { .yaw = 0.15, .pitch = 0.05, .roll = 0.04, .tx = pw * 0.55,
                             .ty = ph * 0.47, .scale = 0.25 * pw / 90.0 };
         if ((ret = parke_testface_draw(src->generic, pw, ph, &pose, &src->photo2, lm)) < 0 ||
-            (ret = parke_photo_fit(src->generic, pw, ph, lm, PARKE_FIT_INTERP_SPRING, &src->pf2,
-                                   err, sizeof(err))) < 0) {
+            (ret = parke_photo_fit(src->generic, pw, ph, lm, PARKE_FIT_INTERP_SPRING,
+                                   o->ss.focal_q16 / 65536.0, &src->pf2, err, sizeof(err))) < 0) {
             fprintf(stderr, "parke-enc: the second test face: %s\n", parke_strerror(ret));
             return ret;
         }

@@ -185,7 +185,7 @@ static int prepare(const Options *o, Job *job)
                 o->photo, job->photo.w, job->photo.h);
         return PARKE_ERR_LIMIT;
     }
-    if ((ret = parke_photo_fit(job->generic, job->photo.w, job->photo.h, lm, o->interp,
+    if ((ret = parke_photo_fit(job->generic, job->photo.w, job->photo.h, lm, o->interp, 0,
                                &job->pf, err, sizeof(err))) < 0) {
         fprintf(stderr, "parke-render: %s: %s\n", o->landmarks ? o->landmarks : o->photo, err);
         return ret;

@@ -25,7 +25,7 @@ static int check_landmarks(const float lm[68][2], int w, int h, char *err, size_
 }
 
 int parke_photo_fit(const ParkeModel *generic, int w, int h,
-                    const float lm[PARKE_NUM_LANDMARKS][2], int interp,
+                    const float lm[PARKE_NUM_LANDMARKS][2], int interp, double focal,
                     ParkePhotoFit *out, char *err, size_t errlen)
 {
     memset(out, 0, sizeof(*out));
@@ -35,6 +35,7 @@ int parke_photo_fit(const ParkeModel *generic, int w, int h,
     ParkeFitSettings fs;
     parke_fit_default_settings(&fs);
     fs.interp = interp;
+    fs.focal = focal;
     if ((ret = parke_fit_landmarks(generic, lm, &fs, &out->fit)) < 0 ||
         (ret = parke_fit_specific(generic, lm, &fs, &out->fit, &out->specific, NULL)) < 0) {
         snprintf(err, errlen, "the model does not fit these landmarks: %s", parke_strerror(ret));

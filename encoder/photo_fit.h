@@ -26,10 +26,11 @@ typedef struct ParkePhotoFit {
  * Fit `generic` to landmarks lm of a w x h photo (interp: enum
  * ParkeFitInterp).  Refuses landmarks outside the photo, faces whose outer
  * eye corners are less than 8 px apart, and degenerate landmarks, with a
- * one-line reason in err.
+ * one-line reason in err.  focal: the camera's focal length in pixels, 0 =
+ * orthographic (the fit projects as the stream will).
  */
 int parke_photo_fit(const ParkeModel *generic, int w, int h,
-                    const float lm[PARKE_NUM_LANDMARKS][2], int interp,
+                    const float lm[PARKE_NUM_LANDMARKS][2], int interp, double focal,
                     ParkePhotoFit *out, char *err, size_t errlen);
 void parke_photo_fit_free(ParkePhotoFit *f);
 

@@ -104,7 +104,7 @@ static int script_open(Source *src, const Options *o, char *err, size_t errlen)
         return ret;
     }
     if ((ret = parke_photo_fit(src->generic, src->photo.w, src->photo.h, lm,
-                               PARKE_FIT_INTERP_SPRING, &src->pf, err, errlen)) < 0)
+                               PARKE_FIT_INTERP_SPRING, 0, &src->pf, err, errlen)) < 0)
         return ret;
     src->have_pf = 1;
     ParkeScriptFrame start;

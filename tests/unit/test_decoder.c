@@ -50,7 +50,7 @@ static int make_stream(void **state)
     char err[256];
     if (!generic || parke_testface_draw(generic, 64, 64, NULL, &photo, lm) < 0)
         return -1;
-    if (parke_photo_fit(generic, 64, 64, lm, PARKE_FIT_INTERP_SPRING, &pf, err, sizeof(err)) < 0)
+    if (parke_photo_fit(generic, 64, 64, lm, PARKE_FIT_INTERP_SPRING, 0, &pf, err, sizeof(err)) < 0)
         return -1;
     ParkeStreamSettings s;
     parke_stream_writer_default_settings(&s);

@@ -14,6 +14,7 @@
 
 #include "fit.h"
 #include "model.h"
+#include "photo_fit.h"
 #include "parke/common.h"
 #include "project.h"
 #include "pts.h"
@@ -240,6 +241,45 @@ static void test_fit_warm_start_and_perspective(void **state)
     assert_int_equal(parke_fit_specific_vertices(&s->m, lm, &set, &fit, v, NULL), 0);
     free(v);
     free(s);
+}
+
+/* The photo fit projects as the stream's camera does: landmarks of the
+ * built-in model seen by a near perspective camera (f = 300 px, 300 mm away)
+ * fit with that focal length, and not orthographically (which the live
+ * encoder did under parke-enc --focal before it passed the focal on). */
+static void test_photo_fit_perspective(void **state)
+{
+    const ParkeModel *m = parke_model_builtin();
+    const ParkePosef pose = {0.15, -0.1, 0.05, 180.0, 150.0, 1.0};
+    float lm[68][2];
+    assert_non_null(m);
+    for (int k = 0; k < 68; k++) {
+        const ParkeBinding *b = &m->landmarks[k];
+        double p[3] = {0, 0, 0}, out[3];
+        for (int j = 0; j < 3; j++) {
+            const ParkeVec3i *v = &m->verts[b->v[j]];
+            p[0] += b->w[j] / 65536.0 * v->x / 65536.0;
+            p[1] += b->w[j] / 65536.0 * v->y / 65536.0;
+            p[2] += b->w[j] / 65536.0 * v->z / 65536.0;
+        }
+        parke_project_point_ref(p, &pose, 300, out);
+        lm[k][0] = (float)out[0], lm[k][1] = (float)out[1];
+    }
+    ParkePhotoFit persp, ortho;
+    char err[256];
+    assert_int_equal(parke_photo_fit(m, 360, 288, lm, PARKE_FIT_INTERP_SPRING, 300, &persp, err,
+                                     sizeof(err)), 0);
+    assert_int_equal(parke_photo_fit(m, 360, 288, lm, PARKE_FIT_INTERP_SPRING, 0, &ortho, err,
+                                     sizeof(err)), 0);
+    print_message("photo fit rms: focal 300 %.3f px, orthographic %.3f px; yaw %.3f / %.3f\n",
+                  persp.fit.rms_px, ortho.fit.rms_px, persp.fit.pose.yaw, ortho.fit.pose.yaw);
+    /* the jaw line's silhouette march leaves ~2 px; orthographic ~6.5 */
+    assert_true(persp.fit.rms_px < 2.5);
+    assert_true(persp.fit.rms_px < 0.5 * ortho.fit.rms_px);
+    assert_true(fabs(persp.fit.pose.yaw - pose.yaw) < 0.03);
+    parke_photo_fit_free(&persp);
+    parke_photo_fit_free(&ortho);
+    (void)state;
 }
 
 /* The specific model puts the landmarks on the photo at the fitted pose and
@@ -519,6 +559,7 @@ int main(void)
         cmocka_unit_test(test_fit_synthetic),
         cmocka_unit_test(test_fit_builtin_synthetic),
         cmocka_unit_test(test_fit_warm_start_and_perspective),
+        cmocka_unit_test(test_photo_fit_perspective),
         cmocka_unit_test(test_specific_model),
         cmocka_unit_test(test_cranium_outline),
         cmocka_unit_test(test_to_fixed),

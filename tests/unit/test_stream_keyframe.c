@@ -36,7 +36,7 @@ static void second_face(const ParkeModel *generic, ParkePicture *photo, ParkePho
     ParkePosef pose = { .yaw = 0.15, .pitch = 0.05, .roll = 0.04, .tx = 70, .ty = 45,
                         .scale = 0.32 };
     assert_int_equal(parke_testface_draw(generic, 128, 96, &pose, photo, lm), 0);
-    assert_int_equal(parke_photo_fit(generic, photo->w, photo->h, lm, PARKE_FIT_INTERP_SPRING, pf,
+    assert_int_equal(parke_photo_fit(generic, photo->w, photo->h, lm, PARKE_FIT_INTERP_SPRING, 0, pf,
                                      err, sizeof(err)), 0);
 }
 

@@ -16,7 +16,7 @@ static inline const ParkeModel *testface_fit(ParkePicture *photo, ParkePhotoFit 
     float lm[PARKE_NUM_LANDMARKS][2];
     char err[256];
     assert_int_equal(parke_testface_draw(generic, 128, 96, NULL, photo, lm), 0);
-    assert_int_equal(parke_photo_fit(generic, photo->w, photo->h, lm, PARKE_FIT_INTERP_SPRING, pf,
+    assert_int_equal(parke_photo_fit(generic, photo->w, photo->h, lm, PARKE_FIT_INTERP_SPRING, 0, pf,
                                      err, sizeof(err)), 0);
     return generic;
 }
