@@ -25,7 +25,10 @@ int parke_face_cascade_open(ParkeCascade **out, const char *cascade_path, int ha
 int parke_face_landmarks_open(ParkeShapePredictor **out, const char *path, char *err,
                               size_t errlen)
 {
-    int ret = parke_shape_predictor_load(out, path ? path : PARKE_SHAPE_PREDICTOR_PATH, err, errlen);
+    char dir[4096];
+    int ret = parke_shape_predictor_load_cached(out, path ? path : PARKE_SHAPE_PREDICTOR_PATH,
+                                                parke_cache_dir(dir, sizeof(dir)) ? NULL : dir,
+                                                NULL, err, errlen);
     if (!path)
         hint(ret, PARKE_SHAPE_PREDICTOR_PACKAGE, err, errlen);
     return ret;

@@ -15,7 +15,7 @@
 /* cascade_path NULL: the Debian LBP file, or the Haar one when haar != 0. */
 int parke_face_cascade_open(ParkeCascade **out, const char *cascade_path, int haar, char *err,
                             size_t errlen);
-/* path NULL: the Debian file. */
+/* path NULL: the Debian file.  Through the cache in parke_cache_dir(). */
 int parke_face_landmarks_open(ParkeShapePredictor **out, const char *path, char *err,
                               size_t errlen);
 

@@ -38,6 +38,22 @@ int parke_shape_predictor_load_memory(ParkeShapePredictor **out, const uint8_t *
                                       size_t size, char *err, size_t errlen);
 void parke_shape_predictor_free(ParkeShapePredictor **sp);
 
+/*
+ * parke_shape_predictor_load through a cache of the parsed arrays in
+ * cache_dir (created if missing; NULL or "": no cache), about ten times
+ * faster than parsing dlib's file.  The cache file is used only when the
+ * source's size, mtime, inode and first and last 64 KB match and its
+ * checksums are right; otherwise the source is parsed and the cache written
+ * again (temporary file + rename).  A cache that cannot be written is not an
+ * error.  *from_cache (may be NULL): 1 when the model came from the cache.
+ */
+int parke_shape_predictor_load_cached(ParkeShapePredictor **out, const char *path,
+                                      const char *cache_dir, int *from_cache, char *err,
+                                      size_t errlen);
+/* parke's cache directory: $XDG_CACHE_HOME/parke, else $HOME/.cache/parke
+ * (absolute paths only); PARKE_ERR(ENOENT) when neither is set. */
+int parke_cache_dir(char *buf, size_t len);
+
 /* Cascade levels, trees per level, tree depth, feature pixels per level. */
 void parke_shape_predictor_layout(const ParkeShapePredictor *sp, int *levels, int *trees,
                                   int *depth, int *pixels);

@@ -5,6 +5,7 @@
 #ifndef PARKE_SHAPE_PREDICTOR_INTERNAL_H
 #define PARKE_SHAPE_PREDICTOR_INTERNAL_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "shape_predictor.h"
@@ -35,5 +36,10 @@ struct ParkeShapePredictor {
     float init_mean[2], init_norm;      /* mean and sum of squares of init_centred */
     ParkeSpLevel level[PARKE_SP_MAX_LEVELS];
 };
+
+/* Memory for the leaves (2 MB pages where the kernel gives them; free()). */
+void *parke_sp_alloc_huge(size_t bytes);
+/* The mean shape's centred copy, mean and norm from sp->initial. */
+void parke_sp_prepare(ParkeShapePredictor *sp);
 
 #endif

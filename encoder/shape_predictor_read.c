@@ -234,7 +234,7 @@ static int read_tree(Cur *c, ParkeShapePredictor *sp, ParkeSpLevel *lv, int t)
 /* The leaves (most of the model's 100 MB, read at random by every fit) in
  * 2 MB pages where the kernel gives them: 512 times fewer page faults
  * while they are filled and fewer TLB misses in the fits.  free() as any. */
-static void *alloc_huge(size_t bytes)
+void *parke_sp_alloc_huge(size_t bytes)
 {
 #ifdef MADV_HUGEPAGE
     const size_t huge = (size_t)2 << 20;
@@ -271,7 +271,7 @@ static int read_level(Cur *c, ParkeShapePredictor *sp, ParkeSpLevel *lv)
         return bad(c, PARKE_ERR_DATA, "number of trees larger than the rest of the file (truncated or corrupt)",
                    lv->ntrees);
     lv->splits = malloc(sizeof(ParkeSpSplit) * (size_t)lv->ntrees * sp->nsplits);
-    lv->leaves = alloc_huge(sizeof(float) * PARKE_SP_COORDS * (size_t)lv->ntrees * sp->nleaves);
+    lv->leaves = parke_sp_alloc_huge(sizeof(float) * PARKE_SP_COORDS * (size_t)lv->ntrees * sp->nleaves);
     if (!lv->splits || !lv->leaves)
         return bad(c, PARKE_ERR(ENOMEM), "out of memory", 0);
     for (int t = 0; t < lv->ntrees && !c->ret; t++)
@@ -329,7 +329,7 @@ static int read_deltas(Cur *c, ParkeShapePredictor *sp)
     return 0;
 }
 
-static void prepare(ParkeShapePredictor *sp)
+void parke_sp_prepare(ParkeShapePredictor *sp)
 {
     double mx = 0, my = 0, ss = 0;
     for (int i = 0; i < PARKE_SHAPE_POINTS; i++)
@@ -373,7 +373,7 @@ static int parse(Cur *c, ParkeShapePredictor *sp)
         return c->ret;
     if (c->pos != c->size)
         return bad(c, PARKE_ERR_DATA, "trailing bytes after the model", (int64_t)(c->size - c->pos));
-    prepare(sp);
+    parke_sp_prepare(sp);
     return 0;
 }
 

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -17,6 +18,7 @@
 #include "media.h"
 #include "pts.h"
 #include "shape_predictor.h"
+#include "shape_predictor_internal.h"
 #include "face_test_util.h"
 
 /* ---- a writer for dlib's serialization (FACE-DATA-FORMATS.md a.1, a.2) ---- */
@@ -316,6 +318,194 @@ static void test_bad_arguments(void **state)
     assert_null(sp);
 }
 
+/* ---- the cache of the parsed model (shape_predictor_cache.c) ---- */
+
+/* Every array and field the fit reads, equal. */
+static void assert_same_model(const ParkeShapePredictor *a, const ParkeShapePredictor *b)
+{
+    assert_true(a->nlevels == b->nlevels && a->depth == b->depth && a->nsplits == b->nsplits &&
+                a->nleaves == b->nleaves);
+    assert_memory_equal(a->initial, b->initial, sizeof(a->initial));
+    assert_memory_equal(a->init_centred, b->init_centred, sizeof(a->init_centred));
+    assert_memory_equal(a->init_mean, b->init_mean, sizeof(a->init_mean));
+    assert_true(a->init_norm == b->init_norm);
+    for (int l = 0; l < a->nlevels; l++) {
+        const ParkeSpLevel *x = &a->level[l], *y = &b->level[l];
+        assert_true(x->ntrees == y->ntrees && x->npixels == y->npixels);
+        size_t nt = (size_t)x->ntrees;
+        assert_memory_equal(x->splits, y->splits, sizeof(ParkeSpSplit) * nt * a->nsplits);
+        assert_memory_equal(x->leaves, y->leaves, sizeof(float) * 136 * nt * a->nleaves);
+        assert_memory_equal(x->anchor, y->anchor, sizeof(uint16_t) * (size_t)x->npixels);
+        assert_memory_equal(x->delta, y->delta, sizeof(float) * 2 * (size_t)x->npixels);
+    }
+}
+
+/* The one *.cache file in dir (path into out), or 0 when there is none. */
+static int find_cache(const char *dir, char *out, size_t len)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    while (d && (e = readdir(d)))
+        if (strlen(e->d_name) > 6 && !strcmp(e->d_name + strlen(e->d_name) - 6, ".cache")) {
+            snprintf(out, len, "%s/%s", dir, e->d_name);
+            n++;
+        }
+    if (d)
+        closedir(d);
+    assert_true(n <= 1);
+    return n;
+}
+
+static void write_file(const char *path, const uint8_t *d, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(d, 1, n, f), n);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* Load path through the cache in dir; returns from_cache. */
+static int load_cached(const char *path, const char *dir, ParkeShapePredictor **sp)
+{
+    char err[256];
+    int from = -1;
+    parke_shape_predictor_free(sp);
+    if (parke_shape_predictor_load_cached(sp, path, dir, &from, err, sizeof(err)))
+        fail_msg("%s", err);
+    assert_non_null(*sp);
+    return from;
+}
+
+static void remove_tree(const char *root, const char *model, const char *dir)
+{
+    char cache[1200];
+    while (find_cache(dir, cache, sizeof(cache)))
+        unlink(cache);
+    rmdir(dir);
+    unlink(model);
+    rmdir(root);
+}
+
+/*
+ * A missing cache is written (its directory made), a good one read back as the
+ * same model; a corrupt, truncated or stale one is ignored, the source parsed
+ * and the cache written again; a cache that cannot be written is no error.
+ */
+static void test_cache(void **state)
+{
+    Layout lay;
+    char root[256], model[300], dir[300], cache[1200], err[256];
+    snprintf(root, sizeof(root), "%s/parke_sp_cache_XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    assert_non_null(mkdtemp(root));
+    snprintf(model, sizeof(model), "%s/model.dat", root);
+    snprintf(dir, sizeof(dir), "%s/cache/parke", root); /* two levels missing */
+    synth_model(&buf, 1e6f, &lay);
+    write_file(model, buf.d, buf.n);
+    ParkeShapePredictor *ref = NULL, *sp = NULL;
+    assert_int_equal(parke_shape_predictor_load(&ref, model, err, sizeof(err)), 0);
+
+    assert_int_equal(load_cached(model, dir, &sp), 0);
+    assert_int_equal(find_cache(dir, cache, sizeof(cache)), 1);
+    assert_int_equal(load_cached(model, dir, &sp), 1);
+    assert_same_model(ref, sp);
+
+    /* a flipped bit anywhere (header, a leaf, the last delta), then the file cut */
+    struct stat st;
+    assert_int_equal(stat(cache, &st), 0);
+    off_t size = st.st_size, at[] = { 3, 100, size / 2, size - 1 };
+    for (int i = 0; i < 5; i++) {
+        int fd = open(cache, O_RDWR);
+        assert_true(fd >= 0);
+        if (i < 4) {
+            uint8_t c;
+            assert_int_equal(pread(fd, &c, 1, at[i]), 1);
+            c ^= 0x10;
+            assert_int_equal(pwrite(fd, &c, 1, at[i]), 1);
+        } else {
+            assert_int_equal(ftruncate(fd, size - 8), 0);
+        }
+        close(fd);
+        assert_int_equal(load_cached(model, dir, &sp), 0);
+        assert_same_model(ref, sp);
+        assert_int_equal(load_cached(model, dir, &sp), 1); /* written again */
+        assert_same_model(ref, sp);
+    }
+
+    /* stale: a new mtime; then other bytes of the same size under the old mtime */
+    assert_int_equal(stat(model, &st), 0);
+    struct timespec t[2] = { st.st_atim, st.st_mtim };
+    t[1].tv_sec += 10;
+    assert_int_equal(utimensat(AT_FDCWD, model, t, 0), 0);
+    assert_int_equal(load_cached(model, dir, &sp), 0);
+    assert_int_equal(load_cached(model, dir, &sp), 1);
+    synth_model(&buf2, -1e6f, &lay);
+    assert_int_equal(buf2.n, buf.n);
+    int fd = open(model, O_WRONLY);
+    assert_true(fd >= 0);
+    assert_int_equal(pwrite(fd, buf2.d, buf2.n, 0), (ssize_t)buf2.n);
+    close(fd);
+    assert_int_equal(utimensat(AT_FDCWD, model, t, 0), 0);
+    assert_int_equal(load_cached(model, dir, &sp), 0);
+    assert_true(sp->level[0].splits[0].thresh == -1e6f);
+    assert_int_equal(load_cached(model, dir, &sp), 1);
+    assert_true(sp->level[0].splits[0].thresh == -1e6f);
+
+    /* a cache directory that cannot exist (below a regular file), and none */
+    char bad[400];
+    snprintf(bad, sizeof(bad), "%s/sub", model);
+    assert_int_equal(load_cached(model, bad, &sp), 0);
+    assert_int_equal(load_cached(model, bad, &sp), 0);
+    assert_int_equal(load_cached(model, NULL, &sp), 0);
+    assert_int_equal(load_cached(model, "", &sp), 0);
+    /* a missing source is the parser's error, cache or not */
+    int from = -1;
+    parke_shape_predictor_free(&sp);
+    assert_int_equal(parke_shape_predictor_load_cached(&sp, "/nonexistent/x.dat", dir, &from, err,
+                                                       sizeof(err)),
+                     PARKE_ERR(ENOENT));
+    assert_null(sp);
+    assert_int_equal(from, 0);
+
+    parke_shape_predictor_free(&ref);
+    remove_tree(root, model, dir);
+    snprintf(cache, sizeof(cache), "%s/cache", root);
+    rmdir(cache);
+    rmdir(root);
+    assert_int_equal(access(root, F_OK), -1);
+}
+
+/* parke_cache_dir: XDG_CACHE_HOME if absolute, else HOME/.cache. */
+static void test_cache_dir(void **state)
+{
+    char d[64], *xdg = getenv("XDG_CACHE_HOME"), *home = getenv("HOME");
+    char keep_xdg[1024] = "", keep_home[1024] = "";
+    if (xdg)
+        snprintf(keep_xdg, sizeof(keep_xdg), "%s", xdg);
+    if (home)
+        snprintf(keep_home, sizeof(keep_home), "%s", home);
+    setenv("XDG_CACHE_HOME", "/x/y", 1);
+    setenv("HOME", "/h", 1);
+    assert_int_equal(parke_cache_dir(d, sizeof(d)), 0);
+    assert_string_equal(d, "/x/y/parke");
+    setenv("XDG_CACHE_HOME", "relative", 1);
+    assert_int_equal(parke_cache_dir(d, sizeof(d)), 0);
+    assert_string_equal(d, "/h/.cache/parke");
+    unsetenv("XDG_CACHE_HOME");
+    assert_int_equal(parke_cache_dir(d, sizeof(d)), 0);
+    assert_string_equal(d, "/h/.cache/parke");
+    unsetenv("HOME");
+    assert_int_equal(parke_cache_dir(d, sizeof(d)), PARKE_ERR(ENOENT));
+    setenv("HOME", "/a-long-home-directory-name-that-does-not-fit-the-buffer", 1);
+    assert_int_equal(parke_cache_dir(d, sizeof(d)), PARKE_ERR(ENAMETOOLONG));
+    if (xdg)
+        setenv("XDG_CACHE_HOME", keep_xdg, 1);
+    if (home)
+        setenv("HOME", keep_home, 1);
+    else
+        unsetenv("HOME");
+}
+
 /* The real model: load, layout, and truncations at a few offsets. */
 static const uint8_t *map_model(size_t *size)
 {
@@ -364,6 +554,31 @@ static void test_real_model_truncated(void **state)
 }
 
 static ParkeShapePredictor *real_model;
+
+/* The Debian model through a cache: the same arrays as parsed. */
+static void test_real_model_cache(void **state)
+{
+    char root[256], dir[300], cache[1200], err[256];
+    if (!file_exists(PARKE_SHAPE_PREDICTOR_PATH)) {
+        print_message("skipped: %s missing (install the Debian package libdlib-data)\n",
+                      PARKE_SHAPE_PREDICTOR_PATH);
+        skip();
+    }
+    snprintf(root, sizeof(root), "%s/parke_sp_cache_XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    assert_non_null(mkdtemp(root));
+    snprintf(dir, sizeof(dir), "%s/c", root);
+    ParkeShapePredictor *ref = NULL, *sp = NULL;
+    assert_int_equal(parke_shape_predictor_load(&ref, PARKE_SHAPE_PREDICTOR_PATH, err, sizeof(err)), 0);
+    assert_int_equal(load_cached(PARKE_SHAPE_PREDICTOR_PATH, dir, &sp), 0);
+    assert_int_equal(load_cached(PARKE_SHAPE_PREDICTOR_PATH, dir, &sp), 1);
+    assert_same_model(ref, sp);
+    parke_shape_predictor_free(&sp);
+    parke_shape_predictor_free(&ref);
+    while (find_cache(dir, cache, sizeof(cache)))
+        unlink(cache);
+    rmdir(dir);
+    rmdir(root);
+}
 
 static ParkeShapePredictor *model_or_skip(void)
 {
@@ -495,6 +710,9 @@ int main(void)
         cmocka_unit_test(test_random_corruptions),
         cmocka_unit_test(test_bad_arguments),
         cmocka_unit_test(test_real_model_truncated),
+        cmocka_unit_test(test_cache),
+        cmocka_unit_test(test_cache_dir),
+        cmocka_unit_test(test_real_model_cache),
         cmocka_unit_test(test_reference_fits),
         cmocka_unit_test(test_nme_photos),
     };
