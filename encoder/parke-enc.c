@@ -633,9 +633,11 @@ static void print_rate(const ParkeRateControl *rc, const ParkeStreamWriter *w, c
         const ParkeRateStats *rs = parke_rate_control_stats(rc);
         const ParkeRateLevel *l = parke_rate_control_level(rc);
         fprintf(stderr, "parke-enc: --bitrate %d (all bytes; setup %.0f bytes repaid, parameters' "
-                "share now %.0f bit/s)%s: group %d, levels %d..%d, %lld down / %lld up in %lld s; "
+                "share now %.0f bit/s)%s%s: group %d, levels %d..%d, %lld down / %lld up in %lld s; "
                 "last: code-every %d, resync %d, AU step %d/4096\n", o->bitrate, rs->setup_bytes,
                 rs->param_bps, rs->below_table ? ", below the cheapest level" : "",
+                parke_rate_control_out_of_reach(rc) ? ", out of reach for this length (least "
+                "texture, no patch)" : "",
                 parke_rate_control_group(rc), rs->lowest, rs->highest, (long long)rs->moves_down,
                 (long long)rs->moves_up, (long long)rs->seconds, l->code_every,
                 l->absolute_interval, l->au_step);

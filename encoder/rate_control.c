@@ -93,8 +93,12 @@ int parke_rate_texture_bytes(ParkeRateSettings *s, int texture_bytes, int patch_
 {
     double room = setup_room(s) - (s->setup_bytes - texture_bytes) - patch_bytes;
     int least = texture_bytes < PARKE_RATE_MIN_TEXTURE ? texture_bytes : PARKE_RATE_MIN_TEXTURE;
-    if (texture_bytes <= room || room + patch_bytes < least)
-        return texture_bytes;   /* fits, or out of reach whatever the setup costs */
+    if (texture_bytes <= room)
+        return texture_bytes;
+    /* over: as much as fits, not under the least; out of reach whatever the
+     * setup costs (a 3 s clip), the least, so that the stream comes as near
+     * the target as it can (the whole setup at 1 kbit/s gave grid_bbaf2n
+     * 12.3 kbit/s, more than a 12 kbit/s target's 11.3) */
     int tex = room > least ? (int)floor(room) : least;
     s->setup_bytes += tex - texture_bytes;
     return tex;
@@ -211,7 +215,9 @@ void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes)
 int parke_rate_control_patch_bytes(const ParkeRateControl *rc, int bytes)
 {
     double left = setup_room(&rc->s) - rc->st.setup_bytes;
-    if (left >= bytes || out_of_reach(&rc->s, rc->st.setup_bytes))
+    if (out_of_reach(&rc->s, rc->st.setup_bytes))
+        return 0;   /* as near the target as the stream can come */
+    if (left >= bytes)
         return bytes;
     return left < PARKE_RATE_MIN_PATCH ? 0 : (int)floor(left);
 }
@@ -315,4 +321,9 @@ void parke_rate_control_update(ParkeRateControl *rc, uint64_t bytes, uint64_t fr
 const ParkeRateStats *parke_rate_control_stats(const ParkeRateControl *rc)
 {
     return &rc->st;
+}
+
+int parke_rate_control_out_of_reach(const ParkeRateControl *rc)
+{
+    return out_of_reach(&rc->s, rc->st.setup_bytes);
 }

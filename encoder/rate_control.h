@@ -88,9 +88,10 @@ void parke_rate_default_settings(ParkeRateSettings *s);
  * estimated at s->setup_bytes with a texture of texture_bytes, leaving
  * patch_bytes for the mouth patch.  Over the room the texture shrinks, not
  * under PARKE_RATE_MIN_TEXTURE (on franck 1 KB is as good as 2 KB); when
- * even that texture does not fit (a 3 s clip) it stays: the target is out
- * of reach whatever the setup costs, and a smaller texture would only cost
- * quality.  s->setup_bytes follows the texture's change.
+ * even that texture does not fit (a 3 s clip) the target is out of reach
+ * whatever the setup costs, and the texture is that least one, so that the
+ * stream comes as near the target as it can (and a lower target never gives
+ * more bytes than a higher one).  s->setup_bytes follows the texture's change.
  */
 #define PARKE_RATE_MIN_TEXTURE 1024
 int parke_rate_texture_bytes(ParkeRateSettings *s, int texture_bytes, int patch_bytes);
@@ -113,9 +114,9 @@ int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au);
 void parke_rate_control_set_setup(ParkeRateControl *rc, uint64_t bytes);
 /*
  * The mouth patch's size (at most bytes) that the room still has after the
- * setup coded so far; 0 (no patch) when under PARKE_RATE_MIN_PATCH.  The
- * whole size when the setup is over its room by more than the smallest
- * texture (a clip too short to repay it: out of reach anyway).
+ * setup coded so far; 0 (no patch) when under PARKE_RATE_MIN_PATCH, and
+ * when the setup is over its room by more than the smallest texture (a clip
+ * too short to repay it: out of reach, the stream as small as it can be).
  */
 #define PARKE_RATE_MIN_PATCH 250
 int parke_rate_control_patch_bytes(const ParkeRateControl *rc, int bytes);
@@ -138,5 +139,8 @@ typedef struct ParkeRateStats {
     double param_bps;           /* the parameters' share of the target now */
 } ParkeRateStats;
 const ParkeRateStats *parke_rate_control_stats(const ParkeRateControl *rc);
+/* 1 when the setup alone (so far) is over the target's room by more than the
+ * smallest texture: the target is out of reach for this duration. */
+int parke_rate_control_out_of_reach(const ParkeRateControl *rc);
 
 #endif

@@ -347,8 +347,9 @@ static void test_frame_flags(void **state)
 
 /* The setup sized to its room, (1 - min_share) * B * T / 8 = 3750 bytes for
  * 1000 bit/s over 60 s: the texture shrinks to leave the patch its bytes,
- * not under 1 KB, and stays when even 1 KB cannot fit; the patch takes
- * what the coded setup has left. */
+ * not under 1 KB, and is 1 KB when even that cannot fit (out of reach: as
+ * near the target as it can); the patch takes what the coded setup has
+ * left, none out of reach. */
 static void test_setup_sizing(void **state)
 {
     (void)state;
@@ -356,7 +357,7 @@ static void test_setup_sizing(void **state)
         { 60, 1000, 3750 - (3700 - 2048) - 500 },  /* over: shrinks to fit */
         { 120, 1000, 2048 },                        /* fits */
         { 50, 1000, 1024 },                         /* over: not under 1 KB */
-        { 3, 1000, 2048 },                          /* out of reach: stays */
+        { 3, 1000, 1024 },                          /* out of reach: the least */
         /* 3 s at 16 kbit/s: half of it would leave a room of 3000 bytes and
          * a 1 KB texture, but the parameters spend at most about 2 kbit/s */
         { 3, 16000, 2048 },
@@ -379,7 +380,7 @@ static void test_setup_sizing(void **state)
     ParkeRateControl *rc;
     assert_int_equal(parke_rate_control_new(&rc, &s), 0);
     const struct { uint64_t setup; int patch; } coded[] = {
-        { 3000, 500 }, { 3400, 350 }, { 3600, 0 }, { 3750 + 1025, 500 },
+        { 3000, 500 }, { 3400, 350 }, { 3600, 0 }, { 3750 + 1025, 0 },
     };
     for (size_t i = 0; i < sizeof(coded) / sizeof(coded[0]); i++) {
         parke_rate_control_set_setup(rc, coded[i].setup);
