@@ -25,6 +25,8 @@ struct ParkeFaceTracker {
     float last_follow;      /* the last measured one */
     unsigned shifts;        /* box-following measurements (their shift direction) */
     int idle;               /* frames since the last search while no face is tracked */
+    float lost_size;        /* detection size of the face last lost, 0 before any loss */
+    int searches;           /* searches since that loss */
 };
 
 void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
@@ -39,6 +41,8 @@ void parke_face_tracker_default_settings(ParkeFaceTrackerSettings *s)
     s->verify_interval = 25;
     s->verify_misses = 4;
     s->search_interval = 2;
+    s->search_scale = 0.7f;
+    s->search_full = 4;
     s->filter = 1;
     parke_landmark_filter_default_settings(&s->filter_settings);
 }
@@ -54,7 +58,8 @@ int parke_face_tracker_new(ParkeFaceTracker **out, const ParkeCascade *c,
     if (!c || !sp || s->rebox < 0 || s->rebox > 8 || !(s->rebox_drift > 0) ||
         !(s->loss_drift >= s->rebox_drift) || !(s->loss_follow >= 0) ||
         !(s->follow_skip >= 0) || !(s->min_face >= 1) ||
-        s->verify_interval < 0 || s->verify_misses < 1 || s->search_interval < 1)
+        s->verify_interval < 0 || s->verify_misses < 1 || s->search_interval < 1 ||
+        !(s->search_scale >= 0 && s->search_scale <= 1) || s->search_full < 1)
         return PARKE_ERR(EINVAL);
     ParkeFaceTracker *t = calloc(1, sizeof(*t));
     if (!t)
@@ -84,6 +89,7 @@ void parke_face_tracker_reset(ParkeFaceTracker *t)
 {
     t->tracking = 0;
     t->idle = 0;
+    t->lost_size = 0; /* a new start looks for every size */
     if (t->filter)
         parke_landmark_filter_reset(t->filter);
 }
@@ -103,8 +109,13 @@ static int start(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff
                  ParkeFaceResult *res)
 {
     ParkeRect faces[MAX_FACES];
-    int n, ret = parke_cascade_detect(t->cascade, grey, w, h, stride, &t->s.detect, faces,
-                                      MAX_FACES, &n);
+    ParkeDetectSettings ds = t->s.detect;
+    /* after a loss the face comes back at about its size (foreman's turn and pan):
+     * most searches skip the small scales, which hold most of the windows */
+    int coarse = (int)(t->s.search_scale * t->lost_size);
+    if (t->searches++ % t->s.search_full && coarse > ds.min_size)
+        ds.min_size = coarse;
+    int n, ret = parke_cascade_detect(t->cascade, grey, w, h, stride, &ds, faces, MAX_FACES, &n);
     if (ret)
         return ret;
     res->detected = 1;
@@ -126,10 +137,16 @@ static int start(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff
     return 0;
 }
 
+/* Box size / detection size: the a.6 box maps of the two cascades. */
+static float box_map(const ParkeFaceTracker *t)
+{
+    return t->is_lbp ? 1.31f : 0.92f;
+}
+
 /* Is there a detection in a window around the tracked box? */
 static int verify(ParkeFaceTracker *t, const uint8_t *grey, int w, int h, ptrdiff_t stride)
 {
-    float size = t->box[2] - t->box[0], map = t->is_lbp ? 1.31f : 0.92f;
+    float size = t->box[2] - t->box[0], map = box_map(t);
     int x0 = (int)floorf(t->box[0] - 0.5f * size), y0 = (int)floorf(t->box[1] - 0.5f * size);
     int x1 = (int)ceilf(t->box[2] + 0.5f * size), y1 = (int)ceilf(t->box[3] + 0.5f * size);
     x0 = x0 > 0 ? x0 : 0, y0 = y0 > 0 ? y0 : 0;
@@ -236,6 +253,10 @@ int parke_face_tracker_process(ParkeFaceTracker *t, const uint8_t *grey, int w, 
         return ret;
     if (ret > 0) {
         int lost = t->tracking;
+        if (lost) {
+            t->lost_size = (t->box[2] - t->box[0]) / box_map(t);
+            t->searches = 0;
+        }
         memset(res, 0, sizeof(*res));
         res->lost = lost;
         res->faces = t->faces;

@@ -54,6 +54,12 @@ typedef struct ParkeFaceTrackerSettings {
     int verify_misses;          /* misses in a row that drop the track; default 4 */
     int search_interval;        /* without a face, run the detector on every n-th frame
                                    (and right after a loss); default 2 */
+    float search_scale;         /* after a loss, searches look for faces of at least this
+                                   fraction of the lost one's size (the detector's
+                                   coarser scales, 40-60 % of its cost)... */
+    int search_full;            /* ...except every n-th search (the first one included),
+                                   which looks for every size; defaults 0.7 and 4;
+                                   search_scale 0 = every search looks for every size */
     int filter;                 /* 1 (default): temporally filter the points */
     ParkeLandmarkFilterSettings filter_settings; /* landmark_filter.h defaults */
 } ParkeFaceTrackerSettings;

@@ -194,6 +194,73 @@ static void test_follow_every_second_frame(void **state)
     free(flat);
 }
 
+/* After a loss most searches look only for faces near the lost one's size
+ * (search_scale); a face half that size is found on the next full search
+ * (every search_full-th), the lost size on the first search after the loss. */
+static void test_search_after_loss(void **state)
+{
+    char dir[1024], path[1200];
+    need_models();
+    if (!reference_dir(dir, sizeof(dir))) {
+        print_message("skipped: ../shared/formats/reference not found\n");
+        skip();
+    }
+    int w, h;
+    snprintf(path, sizeof(path), "%s/franck_t30.pgm", dir);
+    uint8_t *face = read_pgm(path, &w, &h), *flat = malloc((size_t)w * h),
+            *small = malloc((size_t)w * h);
+    assert_non_null(face);
+    assert_non_null(flat);
+    assert_non_null(small);
+    for (int i = 0; i < w * h; i++)
+        flat[i] = (uint8_t)(100 + (i % w) / 8);
+    /* the photo at half size (2x2 means) in the flat frame's top-left quarter */
+    memcpy(small, flat, (size_t)w * h);
+    for (int y = 0; y < h / 2; y++)
+        for (int x = 0; x < w / 2; x++) {
+            const uint8_t *p = face + 2 * y * w + 2 * x;
+            small[y * w + x] = (uint8_t)((p[0] + p[1] + p[w] + p[w + 1] + 2) / 4);
+        }
+    for (int scale = 0; scale < 2; scale++) {
+        ParkeFaceTrackerSettings s;
+        parke_face_tracker_default_settings(&s);
+        if (!scale)
+            s.search_scale = 0;
+        ParkeFaceTracker *t;
+        ParkeFaceResult r;
+        assert_int_equal(parke_face_tracker_new(&t, cascade, model, &s), 0);
+        for (int k = 0; k < 3; k++)
+            assert_int_equal(parke_face_tracker_process(t, face, w, h, w, &r), 0);
+        assert_true(r.found);
+        int lost = 0;
+        for (int k = 0; k < 10 && !lost; k++) {
+            assert_int_equal(parke_face_tracker_process(t, flat, w, h, w, &r), 0);
+            lost = r.lost;
+        }
+        assert_true(lost && r.detected && !r.found); /* search 0 (full) on the loss frame */
+        int searches = 0;
+        for (int k = 0; k < 20 && !r.found; k++) {
+            assert_int_equal(parke_face_tracker_process(t, small, w, h, w, &r), 0);
+            searches += r.detected;
+        }
+        print_message("search_scale %g: the half-size face on search %d after the loss\n",
+                      s.search_scale, searches);
+        assert_true(r.found);
+        assert_int_equal(searches, scale ? s.search_full : 1);
+        /* the face at its own size again: lost on flat frames, found on search 0 */
+        for (int k = 0; k < 10 && !r.lost; k++)
+            assert_int_equal(parke_face_tracker_process(t, flat, w, h, w, &r), 0);
+        assert_true(r.lost);
+        for (int k = 0; k < 2 && !r.found; k++)
+            assert_int_equal(parke_face_tracker_process(t, face, w, h, w, &r), 0);
+        assert_true(r.found);
+        parke_face_tracker_free(&t);
+    }
+    free(face);
+    free(flat);
+    free(small);
+}
+
 static void test_tiny_frames_and_arguments(void **state)
 {
     need_models();
@@ -231,6 +298,7 @@ int main(void)
         cmocka_unit_test(test_tracks_grid_clip),
         cmocka_unit_test(test_loss_when_face_goes),
         cmocka_unit_test(test_follow_every_second_frame),
+        cmocka_unit_test(test_search_after_loss),
         cmocka_unit_test(test_tiny_frames_and_arguments),
         cmocka_unit_test(test_grey_from_luma),
     };
