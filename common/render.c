@@ -158,6 +158,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
     r->body_d[0] = r->body_d[1] = 0;
     r->body_s = 65536;
     r->neck_d[0] = r->neck_d[1] = 0;
+    memset(r->shade, 0, sizeof(r->shade));
     r->w = keyframe->w;
     r->h = keyframe->h;
     r->cw = (r->w + 1) / 2;
@@ -204,6 +205,7 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     if (err < 0)
         return err;
     r->cur_scale = pose->scale;
+    parke_render_shade_centre(r, pose);
     if (r->s.body)
         parke_render_body_neck(r);
     parke_render_patch_select(r, au_q12, nau);
@@ -214,6 +216,11 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
         parke_render_head_draw(r, out);
     if (r->s.draw_warp)
         parke_render_warp_draw(r, out);
+    if (r->s.draw_head) {
+        const int *b = r->head_box;
+        const int box[4] = { b[0], b[1], b[2] + 1, b[3] + 1 };
+        parke_render_shade(r, out, box);
+    }
     r->drawn = 1;
     return 0;
 }

@@ -104,6 +104,22 @@ int parke_renderer_set_body(ParkeRenderer *r, const int32_t body[3]);
  */
 int parke_renderer_set_neck(ParkeRenderer *r, const int32_t neck[2]);
 
+/*
+ * The head's shading of the following draws (docs/renderer.md §8.6; the
+ * sequence header's SHADE flag): on every luma pixel the head covers, the
+ * gain 1 + (shade[0] + shade[1] (x - cx) + shade[2] (y - cy)) / 65536 about
+ * the pose's translation (cx, cy) in whole pixels, then the offset shade[3]
+ * (Q4 luma).  shade[0] Q16 gain - 1, |.| <= PARKE_SHADE_MAX_GAIN; shade[1],
+ * shade[2] Q16 gain per pixel, |.| <= PARKE_SHADE_MAX_SLOPE; |shade[3]| <=
+ * PARKE_SHADE_MAX_OFFSET.  set_keyframe resets it to 0 (no shading).
+ * Returns 0 or PARKE_ERR(EINVAL) (out of range).
+ */
+#define PARKE_SHADE_COMPONENTS 4
+#define PARKE_SHADE_MAX_GAIN (1 << 15)      /* Q16: 0.5 */
+#define PARKE_SHADE_MAX_SLOPE (1 << 11)     /* Q16 per pixel: 1/32 */
+#define PARKE_SHADE_MAX_OFFSET (1 << 12)    /* Q4 luma: 256 */
+int parke_renderer_set_shade(ParkeRenderer *r, const int32_t shade[PARKE_SHADE_COMPONENTS]);
+
 /* 4:2:0 -> packed RGB24 (w*3 bytes per row at rgb_stride): integer BT.601
  * limited range, nearest chroma sample (docs/renderer.md §9). */
 void parke_picture_to_rgb24(const ParkePicture *pic, uint8_t *rgb, ptrdiff_t rgb_stride);

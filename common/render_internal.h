@@ -211,6 +211,8 @@ struct ParkeRenderer {
     uint16_t *wtri;
     int32_t body_d[2], body_s;   /* body motion: translation Q4, scale Q16 (65536 = 1) */
     int32_t neck_d[2];           /* the neck base's offset, Q4 (§8.5) */
+    int32_t shade[PARKE_SHADE_COMPONENTS];  /* the head's shading (render_shade.c) */
+    int shade_cx, shade_cy;      /* its centre: the pose's translation, whole pixels */
     /* texture patch (render_patch.c) */
     int have_patch, patch_on;    /* patch_on: the frame drawn samples it */
     int patch_x, patch_y;        /* its rectangle's corner in the frame */
@@ -242,6 +244,16 @@ void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *s
 void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out);
 /* Body mode: the head's neck vertices in r->cur follow the body (§8.5). */
 void parke_render_body_neck(ParkeRenderer *r);
+/* render_shade.c: r->shade on the luma of out the head covers inside box
+ * (columns [box[0], box[2]), rows [box[1], box[3]), clipped), whose z-buffer
+ * the last draw cleared. */
+void parke_render_shade(ParkeRenderer *r, ParkePicture *out, const int box[4]);
+/* The shading's centre for a frame at pose. */
+static inline void parke_render_shade_centre(ParkeRenderer *r, const ParkePose *pose)
+{
+    r->shade_cx = (int)(pose->tx >> 16);   /* floor */
+    r->shade_cy = (int)(pose->ty >> 16);
+}
 /* render_patch.c */
 void parke_render_patch_free(ParkeRenderer *r);
 void parke_render_patch_keyframe(ParkeRenderer *r, const int32_t *au_q12, int nau);

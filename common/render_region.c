@@ -37,6 +37,7 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
     if (err < 0)
         return err;
     r->cur_scale = pose->scale;
+    parke_render_shade_centre(r, pose);
     if (r->s.body)
         parke_render_body_neck(r);
     parke_render_patch_select(r, au_q12, nau);
@@ -59,6 +60,24 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
         const uint16_t *v = r->model->tris[t].v;
         if (!(side[v[0]] & side[v[1]] & side[v[2]]))
             parke_render_head_tri(r, t, out, clip, 0);
+    }
+    parke_render_shade(r, out, clip);
+    return 0;
+}
+
+int parke_renderer_box_mask(const ParkeRenderer *r, const int box[4], uint8_t *mask,
+                            ptrdiff_t stride)
+{
+    if (!r || !box || !mask || !r->have_key || stride < r->w)
+        return PARKE_ERR(EINVAL);
+    int x0 = box[0] < 0 ? 0 : box[0], x1 = box[2] > r->w ? r->w : box[2];
+    for (int y = box[1] < 0 ? 0 : box[1]; y < box[3] && y < r->h; y++) {
+        const int32_t *zb = r->zbuf + (size_t)y * r->w;
+        uint8_t *m = mask + (ptrdiff_t)y * stride;
+        for (int x = x0; x < x1; x++)
+            m[x] = zb[x] != INT32_MAX;
+        if (!r->s.draw_head && x1 > x0)
+            memset(m + x0, 0, (size_t)(x1 - x0));
     }
     return 0;
 }

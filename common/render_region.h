@@ -19,4 +19,10 @@
 int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
                                  int nau, const int box[4], ParkePicture *out);
 
+/* After draw_luma_box with this box: mask[y * stride + x] = 1 for the
+ * pixels of the box (clipped) the head covers, else 0; the rest of mask is
+ * left alone.  PARKE_ERR(EINVAL) without a keyframe. */
+int parke_renderer_box_mask(const ParkeRenderer *r, const int box[4], uint8_t *mask,
+                            ptrdiff_t stride);
+
 #endif

@@ -47,6 +47,11 @@ static int draw(ParkeDecoder *d, const ParkeDecSlot *s)
         if (ret < 0)
             return ret;
     }
+    int32_t shade[PARKE_SHADE_PARAMS];
+    parke_dequantise_shade(&d->sh, &s->q, shade);
+    int ret = parke_renderer_set_shade(d->renderer, shade);
+    if (ret < 0)
+        return ret;
     return parke_renderer_draw(d->renderer, &pose, au_model, nau, &d->out);
 }
 

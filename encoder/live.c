@@ -6,6 +6,8 @@
 
 #include "live_internal.h"
 #include "project.h"
+#include "render_region.h"
+#include "shade_fit.h"
 
 /* CPU time of this thread: the stages run on it alone, and on a loaded
  * machine wall time measures the other processes too. */
@@ -57,8 +59,9 @@ static int open_parts(ParkeLive *lv, const char *path, const char *rate, char *e
     size_t px = (size_t)mi->w * mi->h;
     lv->grey = malloc(px);
     lv->mask = malloc(px);
+    lv->cover = malloc(px);
     lv->slots = calloc((size_t)lv->cap, sizeof(*lv->slots));
-    if (!lv->grey || !lv->mask || !lv->slots) {
+    if (!lv->grey || !lv->mask || !lv->cover || !lv->slots) {
         snprintf(err, errlen, "out of memory");
         return PARKE_ERR(ENOMEM);
     }
@@ -119,6 +122,7 @@ void parke_live_close(ParkeLive **plv)
     free(lv->slots);
     free(lv->grey);
     free(lv->mask);
+    free(lv->cover);
     parke_picture_free(&lv->key_pic);
     parke_picture_free(&lv->render_pic);
     free(lv);
@@ -285,6 +289,42 @@ static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
     f->t_body = now() - t0;
 }
 
+/* The head's shading of the frame as the analysis renderer draws it (no
+ * shading), over the whole picture, on every SHADE_EVERY-th face frame (the
+ * others keep it); each estimate moves the running one by SHADE_ALPHA (a
+ * time constant of about half a second at 25 frames/s: the light changes
+ * slowly, and a steady shading costs no bits). */
+#define SHADE_EVERY 3
+#define SHADE_ALPHA (1.0 / 4)
+static void estimate_shade(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
+{
+    double t0 = now(), e[4];
+    if (lv->have_shade && lv->face_frames % SHADE_EVERY) {
+        memcpy(f->shade, lv->shade_q, sizeof(f->shade));
+        f->t_shade = now() - t0;
+        return;
+    }
+    const int box[4] = { 0, 0, s->pic.w, s->pic.h };
+    int cx = (int)(f->pose.tx >> 16), cy = (int)(f->pose.ty >> 16);
+    if (parke_renderer_draw_luma_box(lv->renderer, &f->pose, f->au, f->nau, box,
+                                     &lv->render_pic) < 0 ||
+        parke_renderer_box_mask(lv->renderer, box, lv->cover, s->pic.w) < 0 ||
+        parke_shade_fit(&s->pic, &lv->render_pic, lv->cover, s->pic.w, box, cx, cy, e))
+        memcpy(e, lv->shade, sizeof(e));   /* keep the last */
+    for (int i = 0; i < 4; i++)
+        lv->shade[i] = lv->have_shade ? lv->shade[i] + SHADE_ALPHA * (e[i] - lv->shade[i]) : e[i];
+    lv->have_shade = 1;
+    static const double unit[4] = { 65536, 65536, 65536, 16 };
+    static const int32_t max[4] = { PARKE_SHADE_MAX_GAIN, PARKE_SHADE_MAX_SLOPE,
+                                    PARKE_SHADE_MAX_SLOPE, PARKE_SHADE_MAX_OFFSET };
+    for (int i = 0; i < 4; i++) {
+        double v = round(lv->shade[i] * unit[i]);
+        f->shade[i] = (int32_t)(v < -max[i] ? -max[i] : v > max[i] ? max[i] : v);
+    }
+    memcpy(lv->shade_q, f->shade, sizeof(lv->shade_q));
+    f->t_shade = now() - t0;
+}
+
 static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
 {
     memset(f, 0, sizeof(*f));
@@ -297,6 +337,7 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         lv->key_pending = 0;
         lv->face_prev = 0;
         lv->have_corr = 0;
+        lv->have_shade = 0;
         parke_track_params_reset(lv->track);
     }
     int face = lv->have_key && s->res.found && analyse(lv, s, f) == 0;
@@ -304,6 +345,8 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         f->flags |= PARKE_LIVE_FACE;
         if (lv->s.body)
             estimate_body(lv, f);
+        if (lv->s.shade)
+            estimate_shade(lv, s, f);
         if (!lv->face_prev && lv->ever_face && !(f->flags & PARKE_LIVE_KEYFRAME))
             f->flags |= PARKE_LIVE_FOUND;
         lv->ever_face = 1;
@@ -313,6 +356,7 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         if (lv->track)
             parke_track_params_reset(lv->track);
         lv->have_corr = 0;
+        lv->have_shade = 0;
     }
     lv->face_prev = face;
 }

@@ -77,6 +77,9 @@ typedef struct ParkeLiveSettings {
     int body;                    /* 1 (default): a body motion per face frame against the
                                   * keyframe (body_motion.h), ParkeLiveFrame.body; 0: none
                                   * (body is 0) */
+    int shade;                   /* 1: the head's shading per face frame (shade_fit.h,
+                                  * docs/live-encoder.md "Shading"), ParkeLiveFrame.shade;
+                                  * 0 (default): none (shade is 0) */
     double eye_stay;             /* the eye choice keeps the candidate nearer the last
                                   * frame's lids unless the other's error is lower by this
                                   * fraction; default 0.1 (akiyo's flickering lids) */
@@ -126,9 +129,11 @@ typedef struct ParkeLiveFrame {
     int refined;                 /* refinement ran on this frame */
     ParkeRefineStats refine;
     int32_t body[3];             /* the body motion (body_motion.h), 0 without a face */
+    int32_t shade[4];            /* the head's shading, parke_renderer_set_shade's units,
+                                  * smoothed over time; 0 without a face */
     float lm[PARKE_NUM_LANDMARKS][2];  /* the tracked (filtered) landmarks */
     double fit_rms_px;           /* landmark fit error */
-    double t_track, t_fit, t_refine, t_body;   /* CPU seconds of each stage */
+    double t_track, t_fit, t_refine, t_body, t_shade;   /* CPU seconds of each stage */
 } ParkeLiveFrame;
 
 typedef struct ParkeLiveKeyframe {

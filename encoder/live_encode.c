@@ -25,6 +25,7 @@ struct ParkeLiveEncoder {
     int32_t lid[2];             /* AU45L/R of the last face frame given, -1: none */
     int64_t lid_forced[LID_EVENTS];  /* coded_n of the last lid jumps that forced coding */
     int body;                   /* the stream carries a body motion (seq_flags BODY) */
+    int shade;                  /* and the head's shading (seq_flags SHADE) */
     const volatile sig_atomic_t *stop;
 };
 
@@ -93,6 +94,7 @@ static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, Parke
     e->st.key_score = k->score;
     count_keyframe(e);
     e->body = (ss->seq_flags & PARKE_SEQ_FLAG_BODY) != 0;
+    e->shade = (ss->seq_flags & PARKE_SEQ_FLAG_SHADE) != 0;
     return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
 }
 
@@ -142,9 +144,9 @@ static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
     return 1;
 }
 
-/* One frame to the writer: pose NULL = no face; body NULL = 0. */
+/* One frame to the writer: pose NULL = no face; body, shade NULL = 0. */
 static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t *au_in, int nau,
-                       const int32_t *body)
+                       const int32_t *body, const int32_t *shade)
 {
     int32_t au[PARKE_MAX_UNITS] = { 0 };
     for (int u = 0; u < nau && u < PARKE_MAX_UNITS; u++)
@@ -159,7 +161,9 @@ static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t
     if (pose) {
         sf.pose = *pose;
         if (body && e->body)
-            memcpy(sf.body, body, sizeof(sf.body));
+            memcpy(sf.body, body, 3 * sizeof(*body));
+        if (shade && e->shade)
+            memcpy(sf.shade, shade, sizeof(sf.shade));
     } else {
         sf.flags = PARKE_STREAM_FACE_ABSENT | (sf.flags & PARKE_STREAM_RESYNC);
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
@@ -211,12 +215,12 @@ static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
     if (!(f->flags & PARKE_LIVE_FACE)) {
         e->st.absent++;
-        return write_frame(e, NULL, f->au, 0, NULL);
+        return write_frame(e, NULL, f->au, 0, NULL, NULL);
     }
     e->st.faces++;
     e->st.refined += f->refined;
     e->st.renders += f->refined ? f->refine.renders : 0;
-    int ret = write_frame(e, &f->pose, f->au, f->nau, f->body);
+    int ret = write_frame(e, &f->pose, f->au, f->nau, f->body, f->shade);
     return ret < 0 ? ret : offer_patch(e, f);
 }
 
@@ -231,8 +235,8 @@ static int code_before_face(ParkeLiveEncoder *e)
     const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
     int ret = 0;
     for (int64_t i = 0; i < e->st.before_face && ret >= 0; i++)
-        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau, NULL)
-                     : write_frame(e, NULL, k->au, 0, NULL);
+        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau, NULL, NULL)
+                     : write_frame(e, NULL, k->au, 0, NULL, NULL);
     return ret;
 }
 
@@ -244,7 +248,7 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
     while ((ret = e->stop && *e->stop ? PARKE_ERR_EOF : parke_live_next(e->lv, &f, err, errlen))
            == 0) {
         e->st.frames++;
-        e->st.analysis_s += f.t_track + f.t_fit + f.t_refine + f.t_body;
+        e->st.analysis_s += f.t_track + f.t_fit + f.t_refine + f.t_body + f.t_shade;
         if (!e->w && !(f.flags & PARKE_LIVE_KEYFRAME)) {
             e->st.before_face++;
             continue;

@@ -30,6 +30,7 @@ struct ParkeLive {
     ParkeFaceTracker *tracker;
     const ParkeModel *generic;
     uint8_t *grey, *mask;
+    uint8_t *cover;              /* the head's coverage (estimate_shade) */
     LiveSlot *slots;
     int cap, nbuf, pos;          /* held frames; the next one to emit */
     int eof;
@@ -46,6 +47,9 @@ struct ParkeLive {
     ParkeRenderer *renderer;     /* identity check renders */
     ParkePicture render_pic;
     ParkeBodyTracker body;       /* against the keyframe (s.body) */
+    double shade[4];             /* the smoothed shading (s.shade), frame units */
+    int32_t shade_q[4];          /* and in the renderer's units */
+    int have_shade;              /* shade holds an estimate since the keyframe or a loss */
     /* the frame loop */
     int face_prev, ever_face, scene_count;
     uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the last face frame (cut detection) */

@@ -44,6 +44,7 @@ typedef struct Options {
     int patch;                      /* --patch: the test face's open mouth as a texture patch */
     int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
     int no_body;                    /* video: --no-body */
+    int shade;                      /* video: --shade */
     ParkeStreamSettings ss;
 } Options;
 
@@ -120,6 +121,8 @@ static void usage(FILE *f)
         "                        unknown (default 60)\n"
         "  --no-body             no body motion (the shoulders are warped with the head\n"
         "                        only; docs/renderer.md 8.5)\n"
+        "  --shade               code the head's shading (a planar gain and offset per\n"
+        "                        frame, docs/renderer.md 8.6; docs/live-encoder.md)\n"
         "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
         "  --patch-bytes N       largest size of that patch (default %d; --bitrate takes\n"
         "                        what the setup's room has left, under 250 bytes none)\n"
@@ -159,6 +162,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'Q': o->patch = 1; return 0;
     case 'G': o->patch_bytes = 0; return 0;
     case 'D': o->no_body = 1; o->ls.body = 0; return 0;
+    case 'W': o->shade = 1; o->ls.shade = 1; return 0;
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
@@ -229,6 +233,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
         { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' }, { "no-body", 0, 0, 'D' },
+        { "shade", 0, 0, 'W' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -420,6 +425,15 @@ static int send_reserved(ParkeStreamWriter *w)
 /* A script's `keyframe` line: with --testface the test face drawn turned,
  * smaller and off-centre (another "person", whose keyframe scale also makes
  * a new sequence header), with --photo the photo again. */
+/* A script line's shading in the renderer's units (common/render.h, §8.6). */
+static void script_shade(const ParkeScriptFrame *sf, int32_t shade[4])
+{
+    shade[0] = (int32_t)lrint((sf->shade_gain - 1) * 65536);
+    shade[1] = (int32_t)lrint(sf->shade_gx / 100 * 65536);
+    shade[2] = (int32_t)lrint(sf->shade_gy / 100 * 65536);
+    shade[3] = (int32_t)lrint(sf->shade_offset * 16);   /* the script's ranges fit (script.c) */
+}
+
 static int script_keyframe(ParkeStreamWriter *w, Source *src, const Options *o)
 {
     char err[512];
@@ -525,6 +539,7 @@ static int run_script(ParkeStreamWriter *w, Source *src, const Options *o)
         f.body[2] = (int32_t)lrint((sf->body_zoom - 1) * 65536);
         f.body[3] = (int32_t)lrint(sf->neck_dx * 65536);
         f.body[4] = (int32_t)lrint(sf->neck_dy * 65536);
+        script_shade(sf, f.shade);
         ret = parke_stream_writer_frame(w, &f);
     }
     return ret < 0 ? ret : parke_stream_writer_finish(w);
@@ -572,6 +587,8 @@ static int encode(const Options *o, Source *src, Output *out)
             ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
         if (sf->neck_dx != 0 || sf->neck_dy != 0)   /* one that moves the neck base */
             ss.seq_flags |= PARKE_SEQ_FLAG_BODY | PARKE_SEQ_FLAG_NECK;
+        if (sf->shade_gain != 1 || sf->shade_gx != 0 || sf->shade_gy != 0 || sf->shade_offset != 0)
+            ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
     }
     ParkeStreamWriter *w;
     int ret = parke_stream_writer_open(&w, &ss, &in, packet_cb, out, err, sizeof(err));
@@ -688,6 +705,8 @@ static int encode_video(Options *o, Output *out)
     ParkeStreamSettings ss = o->ss;
     if (!o->no_body)
         ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
+    if (o->shade)
+        ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
     ParkeRateControl *rc;
     parke_live_encoder_set_patch(e, o->patch_bytes);
     if ((ret = rate_open(o, mi, &ss, &rc)) < 0) {

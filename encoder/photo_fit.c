@@ -63,6 +63,7 @@ void parke_photo_fit_start(const ParkePhotoFit *f, ParkeScriptFrame *sf)
     sf->roll = f->fit.pose.roll * 180 / M_PI;
     sf->zoom = 1.0;
     sf->body_zoom = 1.0;
+    sf->shade_gain = 1.0;
     for (int u = 0; u < f->nau; u++)
         sf->au[u] = f->fit.unit[u];
 }

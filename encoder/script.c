@@ -47,6 +47,8 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
         { "body_dx", &f->body_dx, -64, 64 }, { "body_dy", &f->body_dy, -64, 64 },
         { "body_zoom", &f->body_zoom, 0.75, 1.25 },
         { "neck_dx", &f->neck_dx, -64, 64 }, { "neck_dy", &f->neck_dy, -64, 64 },
+        { "shade_gain", &f->shade_gain, 0.5, 1.5 }, { "shade_gx", &f->shade_gx, -3, 3 },
+        { "shade_gy", &f->shade_gy, -3, 3 }, { "shade_offset", &f->shade_offset, -255, 255 },
     };
     for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
         if (strcmp(key, keys[i].name))
@@ -60,7 +62,7 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
     }
     int u = parke_model_find_unit(model, key);
     if (u < 0 || model->units[u].kind != PARKE_UNIT_AU) {
-        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom, neck_dx, neck_dy or an AU name)", key);
+        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom, neck_dx, neck_dy, shade_gain, shade_gx, shade_gy, shade_offset or an AU name)", key);
         return PARKE_ERR_DATA;
     }
     double lo = model->units[u].min / 4096.0, hi = model->units[u].max / 4096.0;

@@ -21,6 +21,9 @@ typedef struct ParkeScriptFrame {
     double body_dx, body_dy;     /* pixels: the body motion (docs/renderer.md §8.5) */
     double body_zoom;            /* its scale about the picture's bottom centre, 1 = none */
     double neck_dx, neck_dy;     /* pixels: the offset of the head's neck base (§8.5) */
+    double shade_gain;           /* the head's shading (docs/renderer.md §8.6): gain, 1 = none */
+    double shade_gx, shade_gy;   /* its change per 100 pixels right, down */
+    double shade_offset;         /* luma levels */
     double au[PARKE_MAX_UNITS];  /* intensity per model unit (AUs only are used) */
     int event;                   /* 0, or a PARKE_SCRIPT_EVENT_* */
 } ParkeScriptFrame;

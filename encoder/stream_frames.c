@@ -39,6 +39,10 @@ static int show_group(ParkeStreamWriter *w, uint32_t start, const ParkeMsgFrames
                 if (ret >= 0)
                     ret = parke_renderer_set_neck(w->renderer, body + PARKE_BODY_COMPONENTS);
             }
+            int32_t shade[PARKE_SHADE_PARAMS];
+            parke_dequantise_shade(&w->sh, &g->frame[k], shade);
+            if (ret >= 0)
+                ret = parke_renderer_set_shade(w->renderer, shade);
             if (ret >= 0)
                 ret = parke_renderer_draw(w->renderer, &pose, au_model, w->nau_model, &w->recon);
         }
@@ -193,6 +197,7 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
         au[j] = f->au ? f->au[w->sh.au_unit[j]] : 0;
     parke_quantise(&w->sh, &f->pose, au, q);
     parke_quantise_body(&w->sh, f->body, q);
+    parke_quantise_shade(&w->sh, f->shade, q);
     g->skipped[k] = (f->flags & PARKE_STREAM_SKIP) && !(k == 0 && g->absolute);
     w->next_frame++;
     return g->count == w->s.group_frames ? parke_stream_flush(w) : 0;

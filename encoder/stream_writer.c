@@ -102,6 +102,13 @@ static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
     }
     if (sh->flags & PARKE_SEQ_FLAG_NECK)
         sh->body_step[3] = sh->body_step[4] = 1 << 16;   /* 1 px */
+    if (sh->flags & PARKE_SEQ_FLAG_SHADE) {
+        /* docs/live-encoder.md "Shading": a gain step of 1/64, slopes of 1/64
+         * over 64 px, one luma level */
+        sh->shade_step[0] = 1024;
+        sh->shade_step[1] = sh->shade_step[2] = 16;
+        sh->shade_step[3] = 16;
+    }
     if (w->s.crop_w) {
         if ((w->s.crop_x | w->s.crop_y) & 1 || w->s.crop_x < 0 || w->s.crop_y < 0 ||
             w->s.crop_w > 65535 || w->s.crop_h > 65535 || w->s.crop_x > 65535 || w->s.crop_y > 65535)

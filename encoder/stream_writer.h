@@ -61,7 +61,7 @@ typedef struct ParkeStreamSettings {
     int repeat_setup;           /* resend header, model and keyframe every N frames for
                                  * late joiners (each followed by an absolute group);
                                  * 0 = never (default) */
-    uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order, BODY); default 0 */
+    uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order, BODY, SHADE); default 0 */
     uint8_t stream_id;          /* default 0 */
     int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
     int vertex_step;            /* the specific model's residual step, Q16 mm; 0 = the
@@ -96,6 +96,8 @@ typedef struct ParkeStreamFrame {
     int32_t body[PARKE_BODY_PARAMS]; /* with seq_flags BODY: the body motion (docs/renderer.md
                                  * §8.5): Q16 px, Q16 px, scale - 1 in Q16; with NECK
                                  * too: 3, 4 the neck base's offset, Q16 px */
+    int32_t shade[4];           /* with seq_flags SHADE: the head's shading (docs/renderer.md
+                                 * §8.6, parke_renderer_set_shade's units) */
 } ParkeStreamFrame;
 
 typedef struct ParkeStreamStats {

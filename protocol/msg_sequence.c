@@ -4,6 +4,7 @@
 
 #include "parke/common.h"
 #include "fixed.h"
+#include "render.h"
 #include "syntax.h"
 
 static int check_steps(const ParkeSequenceHeader *sh)
@@ -42,6 +43,12 @@ static int check_model_fields(const ParkeSequenceHeader *sh)
     return 0;
 }
 
+/* The range of shading component i (the renderer's), which also bounds its step. */
+static int32_t shade_max(int i)
+{
+    return i == 0 ? PARKE_SHADE_MAX_GAIN : i < 3 ? PARKE_SHADE_MAX_SLOPE : PARKE_SHADE_MAX_OFFSET;
+}
+
 int parke_sequence_header_check(const ParkeSequenceHeader *sh)
 {
     if (!sh)
@@ -78,6 +85,9 @@ int parke_sequence_header_check(const ParkeSequenceHeader *sh)
             if (sh->body_step[i] < 1 || sh->body_step[i] > PARKE_MAX_BODY_POS_STEP)
                 return PARKE_ERR_LIMIT;
     }
+    for (int i = 0; (sh->flags & PARKE_SEQ_FLAG_SHADE) && i < PARKE_SHADE_PARAMS; i++)
+        if (sh->shade_step[i] < 1 || sh->shade_step[i] > (uint32_t)shade_max(i))
+            return PARKE_ERR_LIMIT;
     return 0;
 }
 
@@ -144,6 +154,9 @@ int parke_msg_sequence_header_write(ParkeBitWriter *bw, const ParkeSequenceHeade
     parke_bw_put_u(bw, 8, sh->flags);
     for (int i = 0; i < parke_num_body_params(sh); i++)
         parke_bw_put_u(bw, 24, sh->body_step[i]);
+    if (sh->flags & PARKE_SEQ_FLAG_SHADE)
+        for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
+            parke_bw_put_u(bw, 16, sh->shade_step[i]);
     return parke_bw_finish(bw);
 }
 
@@ -181,6 +194,9 @@ int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh)
     sh->flags = (uint8_t)parke_br_get_u(br, 8);
     for (int i = 0; i < parke_num_body_params(sh); i++)
         sh->body_step[i] = parke_br_get_u(br, 24);
+    if (sh->flags & PARKE_SEQ_FLAG_SHADE)
+        for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
+            sh->shade_step[i] = parke_br_get_u(br, 16);
     if (parke_br_status(br) < 0)
         return PARKE_ERR_DATA;
     return parke_sequence_header_check(sh);
@@ -193,13 +209,22 @@ int parke_num_body_params(const ParkeSequenceHeader *sh)
     return sh->flags & PARKE_SEQ_FLAG_NECK ? PARKE_BODY_PARAMS : PARKE_BODY_COMPONENTS;
 }
 
-int parke_num_params(const ParkeSequenceHeader *sh)
+/* Parameters before the shading's: pose, AUs, body. */
+static int num_before_shade(const ParkeSequenceHeader *sh)
 {
     return PARKE_POSE_COMPONENTS + sh->num_aus + parke_num_body_params(sh);
 }
 
+int parke_num_params(const ParkeSequenceHeader *sh)
+{
+    return num_before_shade(sh) + (sh->flags & PARKE_SEQ_FLAG_SHADE ? PARKE_SHADE_PARAMS : 0);
+}
+
 int32_t *parke_param_ptr(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int i)
 {
+    int c = i - num_before_shade(sh);   /* shading component, when >= 0 */
+    if (c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE))
+        return &q->shade[c];
     if (i < PARKE_POSE_COMPONENTS)
         return &q->pose[i];
     i -= PARKE_POSE_COMPONENTS;
@@ -211,7 +236,12 @@ void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_
     int64_t max, min;
     uint32_t step;
     int b = i - PARKE_POSE_COMPONENTS - sh->num_aus;   /* body component, when >= 0 */
-    if (b >= 0) {
+    int c = i - num_before_shade(sh);                  /* shading component, when >= 0 */
+    if (c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE)) {
+        step = sh->shade_step[c < PARKE_SHADE_PARAMS ? c : 0];
+        max = shade_max(c);
+        min = -max;
+    } else if (b >= 0) {
         step = sh->body_step[b < PARKE_BODY_PARAMS ? b : 0];
         max = b == 2 ? PARKE_MAX_BODY_SCALE : PARKE_MAX_BODY_POS;   /* scale, else x or y */
         min = -max;
@@ -262,8 +292,9 @@ void parke_dequantise(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
 static int32_t quant1(const ParkeSequenceHeader *sh, int i, int32_t v)
 {
     int32_t lo, hi;
-    int b = i - PARKE_POSE_COMPONENTS - sh->num_aus;
+    int b = i - PARKE_POSE_COMPONENTS - sh->num_aus, c = i - num_before_shade(sh);
     uint32_t step = i < PARKE_POSE_COMPONENTS ? sh->pose_step[i] : b < 0 ? sh->au_step :
+                    c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE) ? sh->shade_step[c] :
                     sh->body_step[b];
     parke_param_range(sh, i, &lo, &hi);
     int64_t q = parke_round_div(v, step ? step : 1);
@@ -298,6 +329,22 @@ void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE
         q->body[i] = i < on ? quant1(sh, PARKE_POSE_COMPONENTS + sh->num_aus + i, body[i]) : 0;
 }
 
+void parke_dequantise_shade(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                            int32_t shade[PARKE_SHADE_PARAMS])
+{
+    int on = (sh->flags & PARKE_SEQ_FLAG_SHADE) != 0;
+    for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
+        shade[i] = on ? q->shade[i] * (int32_t)sh->shade_step[i] : 0;
+}
+
+void parke_quantise_shade(const ParkeSequenceHeader *sh, const int32_t shade[PARKE_SHADE_PARAMS],
+                          ParkeQuantParams *q)
+{
+    int on = (sh->flags & PARKE_SEQ_FLAG_SHADE) != 0;
+    for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
+        q->shade[i] = on ? quant1(sh, num_before_shade(sh) + i, shade[i]) : 0;
+}
+
 void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
                        const ParkeQuantParams *b, int k, int n, ParkeQuantParams *out)
 {
@@ -312,5 +359,8 @@ void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
         r.au[i] = a->au[i] + (int32_t)parke_round_div(((int64_t)b->au[i] - a->au[i]) * k, n);
     for (int i = 0; i < PARKE_BODY_PARAMS; i++)
         r.body[i] = a->body[i] + (int32_t)parke_round_div(((int64_t)b->body[i] - a->body[i]) * k, n);
+    for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
+        r.shade[i] = a->shade[i] + (int32_t)parke_round_div(
+            ((int64_t)b->shade[i] - a->shade[i]) * k, n);
     *out = r;
 }

@@ -70,14 +70,20 @@ enum ParkePoseComponent {
  * head's neck base (Q16 pixels, the ranges of body x, y). */
 #define PARKE_NECK_COMPONENTS 2
 #define PARKE_BODY_PARAMS (PARKE_BODY_COMPONENTS + PARKE_NECK_COMPONENTS)
-#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS + PARKE_BODY_PARAMS)
+/* The head's shading (docs/renderer.md §8.6), coded last with SHADE set:
+ * gain - 1 (Q16), its x and y slopes (Q16 per pixel), the offset (Q4 luma);
+ * the ranges are the renderer's PARKE_SHADE_MAX_* (common/render.h). */
+#define PARKE_SHADE_PARAMS 4
+#define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS + PARKE_BODY_PARAMS + \
+                          PARKE_SHADE_PARAMS)
 
 /* sequence_header flags */
 #define PARKE_SEQ_FLAG_PRED2_POSE 0x01   /* second-order prediction of pose (and body) */
 #define PARKE_SEQ_FLAG_PRED2_AU 0x02     /* second-order prediction of AUs */
 #define PARKE_SEQ_FLAG_BODY 0x04         /* frames carry a body motion; body_step follows */
 #define PARKE_SEQ_FLAG_NECK 0x08         /* with BODY: and a neck-base offset; neck_step follows */
-#define PARKE_SEQ_FLAGS_KNOWN 0x0F
+#define PARKE_SEQ_FLAG_SHADE 0x10        /* frames carry the head's shading; shade_step follows */
+#define PARKE_SEQ_FLAGS_KNOWN 0x1F
 
 typedef struct ParkeSequenceHeader {
     uint16_t frame_width, frame_height;         /* 16..4096 */
@@ -94,6 +100,7 @@ typedef struct ParkeSequenceHeader {
     uint8_t flags;                              /* PARKE_SEQ_FLAG_* */
     uint32_t body_step[PARKE_BODY_PARAMS];      /* with BODY: Q16 px, Q16 px, Q16; with NECK
                                                  * 3, 4 the neck_step x, y (Q16 px) */
+    uint32_t shade_step[PARKE_SHADE_PARAMS];    /* with SHADE: of ParkeQuantParams.shade */
 } ParkeSequenceHeader;
 
 /* Quantised parameters of one frame: pose[] and au[] are integers q; the
@@ -103,6 +110,7 @@ typedef struct ParkeQuantParams {
     int32_t au[PARKE_MAX_AUS];
     int32_t body[PARKE_BODY_PARAMS];            /* 0-2 coded only with BODY, 3-4 (the neck
                                                  * offset) only with NECK; else 0 */
+    int32_t shade[PARKE_SHADE_PARAMS];          /* coded only with SHADE; else 0 */
 } ParkeQuantParams;
 
 /* Large (about 48 KiB): allocate it rather than putting it on the stack. */
@@ -175,7 +183,8 @@ int parke_sequence_header_check_model(const ParkeSequenceHeader *sh, const Parke
 /* Valid range [*lo, *hi] of the quantised value of parameter i (pose
  * components, then AUs) under the header's steps. */
 void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi);
-/* Coded parameters per frame: 6 + num_aus (+ 3 with BODY, + 2 with NECK); i-th of q. */
+/* Coded parameters per frame: 6 + num_aus (+ 3 with BODY, + 2 with NECK, + 4 with
+ * SHADE); i-th of q. */
 int parke_num_params(const ParkeSequenceHeader *sh);
 /* Of them after the AUs: 0, 3 (BODY) or 5 (BODY and NECK). */
 int parke_num_body_params(const ParkeSequenceHeader *sh);
@@ -186,6 +195,11 @@ void parke_dequantise_body(const ParkeSequenceHeader *sh, const ParkeQuantParams
                            int32_t body[PARKE_BODY_PARAMS]);
 void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE_BODY_PARAMS],
                          ParkeQuantParams *q);
+/* The head's shading of q (0 without SHADE), renderer units (common/render.h). */
+void parke_dequantise_shade(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                            int32_t shade[PARKE_SHADE_PARAMS]);
+void parke_quantise_shade(const ParkeSequenceHeader *sh, const int32_t shade[PARKE_SHADE_PARAMS],
+                          ParkeQuantParams *q);
 /* PARKE_ERR_LIMIT when a value is out of its range. */
 int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q);
 /* Dequantise: pose in ParkePose units, AUs in Q12 (au[i] for coded AU i). */

@@ -35,6 +35,7 @@ vectors=(
   "body|--size 160x128 --group 10"
   "neck|--size 160x128 --group 10"
   "wide_lids|--size 128x96 --group 6"
+  "shade|--size 128x96 --group 8 --code-every 3"
 )
 
 for v in "${vectors[@]}"; do

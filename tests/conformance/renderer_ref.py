@@ -6,7 +6,7 @@
 # with its own, and the C renderer's output; tests/unit/test_render.c writes
 # one) and reports how many samples differ.  Exit status 0 when none does.
 # Usage: renderer_ref.py DUMP.json ...   (default settings; "body" in the dump: body mode, §8.5,
-# its 4th and 5th numbers the neck offset)
+# its 4th and 5th numbers the neck offset; "shade": the head's shading, §8.6)
 import json, sys
 
 def rsr(x, s): return (x + (1 << (s - 1))) >> s
@@ -373,6 +373,15 @@ def main(fn):
                 seen = front and KK - 2 * tol <= Dmax(tx, ty)
                 for c in comps:
                     O[c][py * tw + px] = sample(K[c], tw, th, A_u, A_v) if seen else clip8(rsr(Pf[c](px, py), 16))
+    # the head's shading (§8.6): a planar gain about the pose's translation, then the offset
+    sh = d.get('shade')
+    if sh:
+        cx, cy = d['p'][3] >> 16, d['p'][4] >> 16
+        for py in range(H):
+            for px in range(W):
+                if Z[py * W + px] == 2**31 - 1: continue
+                G = clamp(65536 + sh[0] + sh[1] * (px - cx) + sh[2] * (py - cy), 0, 131072)
+                O[0][py * W + px] = clip8((O[0][py * W + px] * G + sh[3] * 4096 + 32768) >> 16)
     names = ['oY', 'oU', 'oV']
     bad = 0
     for p in range(3):

@@ -20,6 +20,7 @@
 #include "project.h"
 #include "render.h"
 #include "render_internal.h"
+#include "render_region.h"
 #include "synth_head.h"
 
 #define W 360
@@ -534,12 +535,14 @@ static void dump_patch(FILE *f, const DumpPatch *pt)
 static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, const ParkePicture *key,
                        const ParkePicture *out, const ParkePose *kp, const ParkePose *p,
                        int32_t kau, int32_t au, int32_t focal, const DumpPatch *pt,
-                       const int32_t *body)
+                       const int32_t *body, const int32_t *shade)
 {
     fprintf(f, "{\"W\": %d, \"H\": %d, \"focal\": %d, \"kau\": %d, \"au\": %d,\n",
             key->w, key->h, focal, kau, au);
     if (body)
         fprintf(f, "\"body\": [%d,%d,%d,%d,%d],\n", body[0], body[1], body[2], body[3], body[4]);
+    if (shade)
+        fprintf(f, "\"shade\": [%d,%d,%d,%d],\n", shade[0], shade[1], shade[2], shade[3]);
     fprintf(f, "\"kp\": [%d,%d,%d,%d,%d,%d], \"p\": [%d,%d,%d,%d,%d,%d],\n", kp->yaw, kp->pitch,
             kp->roll, kp->tx, kp->ty, kp->scale, p->yaw, p->pitch, p->roll, p->tx, p->ty, p->scale);
     fprintf(f, "\"verts\": [");
@@ -625,7 +628,8 @@ static void test_matches_doc_reference(void **state)
     close(fd);
     /* the 6th and 7th: body mode (§8.5) on the model with a neck, a body
      * motion that rises and widens, and one that pushes the bottom edge's
-     * points against the corners */
+     * points against the corners; the 2nd and 7th shaded (§8.6), the 7th
+     * past the clamps of gain and luma */
     ParkeRenderSettings bs;
     parke_render_default_settings(&bs);
     bs.body = 1;
@@ -636,6 +640,8 @@ static void test_matches_doc_reference(void **state)
                                         [6] = { -60 * 65536, 9 << 16, -16000 },
                                         [7] = { 3 << 16, -2 * 65536, 2000, -(7 << 16) - 999,
                                                 (11 << 16) + 2048 } };
+    static const int32_t shade[8][4] = { [1] = { 9000, -700, 450, -37 },
+                                         [6] = { 32768, 2048, -2048, 4096 } };
     for (int i = 0; i < 8; i++) {
         int32_t kau = 700, au = 3000;
         const ParkeModel *m = i == 3 || i > 4 ? neck : i == 4 ? lips : f->m;
@@ -651,11 +657,14 @@ static void test_matches_doc_reference(void **state)
             assert_int_equal(parke_renderer_set_body(rr, body[i]), 0);
             assert_int_equal(parke_renderer_set_neck(rr, body[i] + 3), 0);
         }
+        int shaded = i == 1 || i == 6;
+        if (shaded)
+            assert_int_equal(parke_renderer_set_shade(rr, shade[i]), 0);
         assert_int_equal(parke_renderer_draw(rr, &p, &au, 1, &out), 0);
         FILE *df = fopen(path, "w");
         assert_non_null(df);
         dump_frame(df, m, rr, &key, &out, &kp, &p, kau, au, focal[i % 5], i == 4 ? &pt : NULL,
-                   i > 4 ? body[i] : NULL);
+                   i > 4 ? body[i] : NULL, shaded ? shade[i] : NULL);
         fclose(df);
         char cmd[512];
         snprintf(cmd, sizeof(cmd), "python3 %s/tests/conformance/renderer_ref.py %s",
@@ -709,6 +718,64 @@ static void test_head_mask(void **state)
     parke_renderer_free(&bg);
 }
 
+/* The head's shading (§8.6) changes the luma the head covers, by the gain
+ * about the pose's translation and the offset, and nothing else; the luma
+ * box draw shades alike; set_keyframe turns it off. */
+static void test_shade(void **state)
+{
+    Fixture *f = *state;
+    static uint8_t mask[W * H];
+    const int32_t bad[4][4] = { { 32769, 0, 0, 0 }, { 0, -2049, 0, 0 }, { 0, 0, 2049, 0 },
+                                { 0, 0, 0, -4097 } };
+    for (int i = 0; i < 4; i++)
+        assert_int_equal(parke_renderer_set_shade(f->r, bad[i]), PARKE_ERR(EINVAL));
+    assert_int_equal(parke_renderer_set_shade(NULL, bad[3]), PARKE_ERR(EINVAL));
+    assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, 0), 0);
+    ParkePose p = f->kp;
+    p.yaw = 2500;
+    p.tx += (9 << 16) + 30000;
+    ParkePicture plain, box;
+    assert_int_equal(parke_picture_alloc(&plain, W, H), 0);
+    assert_int_equal(parke_picture_alloc(&box, W, H), 0);
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &plain), 0);
+    assert_int_equal(parke_renderer_head_mask(f->r, mask, W), 0);
+    const int32_t sh[4] = { 6000, -300, 200, -50 };
+    assert_int_equal(parke_renderer_set_shade(f->r, sh), 0);
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &f->out), 0);
+    int cx = (int)(p.tx >> 16), cy = (int)(p.ty >> 16), changed = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            int v = plain.data[0][y * plain.stride[0] + x], want = v;
+            if (mask[y * W + x]) {
+                int32_t g = 65536 + sh[0] + sh[1] * (x - cx) + sh[2] * (y - cy);
+                g = g < 0 ? 0 : g > 131072 ? 131072 : g;
+                want = (v * g + sh[3] * 4096 + 32768) >> 16;
+                want = want < 0 ? 0 : want > 255 ? 255 : want;
+            }
+            assert_int_equal(f->out.data[0][y * f->out.stride[0] + x], want);
+            changed += want != v;
+        }
+    printf("shade: %d luma pixels changed\n", changed);
+    assert_true(changed > 3000);
+    for (int pl = 1; pl < 3; pl++)   /* chroma as without shading */
+        for (int y = 0; y < (H + 1) / 2; y++)
+            assert_memory_equal(f->out.data[pl] + y * f->out.stride[pl],
+                                plain.data[pl] + y * plain.stride[pl], (W + 1) / 2);
+    const int b[4] = { 120, 60, 260, 230 };
+    assert_int_equal(parke_renderer_draw_luma_box(f->r, &p, NULL, 0, b, &box), 0);
+    for (int y = b[1]; y < b[3]; y++)   /* the head's pixels (the rest is not warped) */
+        for (int x = b[0]; x < b[2]; x++)
+            if (mask[y * W + x])
+                assert_int_equal(box.data[0][y * box.stride[0] + x],
+                                 f->out.data[0][y * f->out.stride[0] + x]);
+    assert_int_equal(parke_renderer_set_keyframe(f->r, f->m, &f->key, &f->kp, NULL, 0, 0), 0);
+    assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &box), 0);
+    for (int y = 0; y < H; y++)
+        assert_memory_equal(box.data[0] + y * box.stride[0], plain.data[0] + y * plain.stride[0], W);
+    parke_picture_free(&plain);
+    parke_picture_free(&box);
+}
+
 static void test_errors(void **state)
 {
     Fixture *f = *state;
@@ -749,6 +816,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_matches_doc_reference, setup, teardown),
         cmocka_unit_test_setup_teardown(test_head_mask, setup, teardown),
         cmocka_unit_test_setup_teardown(test_body_points, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_shade, setup, teardown),
         cmocka_unit_test_setup_teardown(test_errors, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

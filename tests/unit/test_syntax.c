@@ -704,6 +704,119 @@ static void test_neck_parameters(void **state)
     assert_int_equal(parke_msg_frames_check(&m, &sh), PARKE_ERR_LIMIT);
 }
 
+/* SHADE: four steps of 16 bits after the body's and neck's, four parameters
+ * per frame after theirs (with or without BODY), the keyframe's 0, the
+ * renderer's ranges; a step out of range is refused. */
+static void test_shade_parameters(void **state)
+{
+    (void)state;
+    ParkeSequenceHeader sh, back;
+    make_header(&sh, 3);
+    sh.flags = PARKE_SEQ_FLAG_BODY | PARKE_SEQ_FLAG_NECK;
+    sh.body_step[0] = 1 << 14, sh.body_step[1] = 1 << 15, sh.body_step[2] = 256;
+    sh.body_step[3] = sh.body_step[4] = 1 << 16;
+    uint8_t buf[256];
+    ParkeBitWriter bw;
+    ParkeBitReader br;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int nneck = parke_msg_sequence_header_write(&bw, &sh);
+    assert_true(nneck > 0);
+    sh.flags |= PARKE_SEQ_FLAG_SHADE;
+    sh.shade_step[0] = 1024, sh.shade_step[1] = 16, sh.shade_step[2] = 8, sh.shade_step[3] = 16;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    int n = parke_msg_sequence_header_write(&bw, &sh);
+    assert_int_equal(n, nneck + 8);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    assert_memory_equal(back.shade_step, sh.shade_step, sizeof(sh.shade_step));
+    assert_memory_equal(back.body_step, sh.body_step, sizeof(sh.body_step));
+    parke_br_init(&br, buf, (size_t)n - 1);     /* a shade step cut short */
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
+    static const uint32_t max[4] = { 1 << 15, 1 << 11, 1 << 11, 1 << 12 };
+    for (int i = 0; i < 4; i++) {
+        back = sh;
+        back.shade_step[i] = 0;
+        assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+        back.shade_step[i] = max[i] + 1;
+        assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+        back.shade_step[i] = max[i];
+        assert_int_equal(parke_sequence_header_check(&back), 0);
+    }
+    back = sh;
+    back.flags = 0x20;                           /* bit 5 is still reserved */
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_UNSUPPORTED);
+    int first = PARKE_POSE_COMPONENTS + 3 + 5;   /* after the AUs, body and neck */
+    assert_int_equal(parke_num_params(&sh), first + 4);
+    int32_t lo, hi;
+    parke_param_range(&sh, first, &lo, &hi);
+    assert_int_equal(hi, 32);
+    assert_int_equal(lo, -32);
+    parke_param_range(&sh, first + 2, &lo, &hi);
+    assert_int_equal(hi, 256);
+    parke_param_range(&sh, first + 3, &lo, &hi);
+    assert_int_equal(hi, 256);
+    parke_param_range(&sh, first - 1, &lo, &hi);    /* still the neck's y */
+    assert_int_equal(hi, PARKE_MAX_BODY_POS >> 16);
+    ParkeQuantParams q;
+    memset(&q, 0, sizeof(q));
+    assert_ptr_equal(parke_param_ptr(&sh, &q, first + 3), &q.shade[3]);
+    assert_ptr_equal(parke_param_ptr(&sh, &q, first - 1), &q.body[4]);
+    const int32_t shade[4] = { 5000, -40, 20, -330 };
+    int32_t out[4];
+    parke_quantise_shade(&sh, shade, &q);
+    assert_int_equal(q.shade[0], 5);
+    assert_int_equal(q.shade[1], -2);   /* -2.5: halves up */
+    assert_int_equal(q.shade[2], 3);    /* 2.5 */
+    assert_int_equal(q.shade[3], -21);
+    parke_dequantise_shade(&sh, &q, out);
+    assert_int_equal(out[0], 5120);
+    assert_int_equal(out[3], -336);
+    /* without BODY the shading follows the AUs */
+    ParkeSequenceHeader alone = sh;
+    alone.flags = PARKE_SEQ_FLAG_SHADE;
+    assert_int_equal(parke_num_params(&alone), PARKE_POSE_COMPONENTS + 3 + 4);
+    assert_ptr_equal(parke_param_ptr(&alone, &q, PARKE_POSE_COMPONENTS + 3), &q.shade[0]);
+    ParkeSequenceHeader off = sh;
+    off.flags &= (uint8_t)~PARKE_SEQ_FLAG_SHADE;
+    parke_dequantise_shade(&off, &q, out);
+    assert_int_equal(out[0] | out[1] | out[2] | out[3], 0);
+    /* the keyframe's shading is 0; a gain out of the decoder's range is malformed */
+    ParkeSequenceHeader wide = alone;
+    wide.shade_step[0] = 512;
+    ParkeFrameCoder enc, dec;
+    ParkeQuantParams key;
+    memset(&key, 0, sizeof(key));
+    key.pose[PARKE_POSE_SCALE] = 10;
+    key.shade[0] = 9;
+    assert_int_equal(parke_frame_coder_init(&enc, &wide, &key), 0);
+    assert_int_equal(parke_frame_coder_init(&dec, &alone, &key), 0);
+    assert_int_equal(dec.key.shade[0], 0);
+    static ParkeMsgFrames m, got;
+    memset(&m, 0, sizeof(m));
+    m.count = 1;
+    m.absolute = 1;
+    m.frame[0] = key;
+    m.frame[0].shade[0] = 33;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
+    assert_true(n > 0);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), PARKE_ERR_DATA);
+    assert_int_equal(parke_msg_frames_check(&m, &alone), PARKE_ERR_LIMIT);
+    /* and one in range comes back */
+    m.frame[0].shade[0] = -32;
+    m.frame[0].shade[3] = 7;
+    assert_int_equal(parke_frame_coder_init(&enc, &alone, &key), 0);
+    assert_int_equal(parke_frame_coder_init(&dec, &alone, &key), 0);
+    parke_bw_init(&bw, buf, sizeof(buf));
+    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
+    assert_true(n > 0);
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), 0);
+    assert_int_equal(got.frame[0].shade[0], -32);
+    assert_int_equal(got.frame[0].shade[3], 7);
+}
+
 static void test_fill_skipped(void **state)
 {
     static ParkeMsgFrames m;
@@ -885,6 +998,7 @@ int main(void)
         cmocka_unit_test(test_frames_round_trip),
         cmocka_unit_test(test_body_parameters),
         cmocka_unit_test(test_neck_parameters),
+        cmocka_unit_test(test_shade_parameters),
         cmocka_unit_test(test_fill_skipped),
         cmocka_unit_test(test_frames_loss_and_resync),
         cmocka_unit_test(test_frames_validator_and_garbage),

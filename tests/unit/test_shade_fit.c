@@ -1,0 +1,75 @@
+/*
+ * The encoder's shading fit (encoder/shade_fit.h): it finds a known planar
+ * gain and offset of the head's pixels, ignores the pixels outside the mask,
+ * and refuses too few pixels.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "shade_fit.h"
+
+#define W 160
+#define H 120
+
+/* drawn: a texture; cam: drawn under gain (1 + g + gx dx + gy dy) and offset
+ * o inside the mask's rectangle, something else outside it. */
+static void make(ParkePicture *drawn, ParkePicture *cam, uint8_t *mask, const double s[4],
+                 int cx, int cy)
+{
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            int v = 60 + (x * 7 + y * 13) % 120 + ((x / 5 + y / 3) & 1) * 20;
+            int in = x >= 30 && x < 130 && y >= 10 && y < 110;
+            double c = v * (1 + s[0] + s[1] * (x - cx) + s[2] * (y - cy)) + s[3];
+            drawn->data[0][y * drawn->stride[0] + x] = (uint8_t)v;
+            cam->data[0][y * cam->stride[0] + x] = (uint8_t)(in ? lrint(c) : 255 - v);
+            mask[y * W + x] = (uint8_t)in;
+        }
+}
+
+static void test_finds_the_shading(void **state)
+{
+    (void)state;
+    ParkePicture drawn, cam;
+    static uint8_t mask[W * H];
+    assert_int_equal(parke_picture_alloc(&drawn, W, H), 0);
+    assert_int_equal(parke_picture_alloc(&cam, W, H), 0);
+    const double want[4] = { 0.12, -0.0015, 0.001, -6 };
+    make(&drawn, &cam, mask, want, 80, 55);
+    const int box[4] = { 0, 0, W, H };
+    double s[4];
+    assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, box, 80, 55, s), 0);
+    printf("shade fit: %.4f %.5f %.5f %.2f\n", s[0], s[1], s[2], s[3]);
+    assert_true(fabs(s[0] - want[0]) < 0.005);
+    assert_true(fabs(s[1] - want[1]) < 0.0001);
+    assert_true(fabs(s[2] - want[2]) < 0.0001);
+    assert_true(fabs(s[3] - want[3]) < 0.6);
+    /* no shading in, none out */
+    const double none[4] = { 0, 0, 0, 0 };
+    make(&drawn, &cam, mask, none, 80, 55);
+    assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, box, 80, 55, s), 0);
+    for (int i = 0; i < 4; i++)
+        assert_true(fabs(s[i]) < 1e-9);
+    /* a box of 19 x 19 pixels has 100 of every 2nd row and column: too few */
+    const int small[4] = { 40, 20, 59, 39 };
+    s[0] = 1;
+    assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, small, 80, 55, s), 1);
+    assert_true(s[0] == 0);
+    parke_picture_free(&drawn);
+    parke_picture_free(&cam);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_finds_the_shading),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
