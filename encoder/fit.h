@@ -136,6 +136,17 @@ int parke_fit_landmarks(const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS]
                         const ParkeFitSettings *set, ParkeFitResult *fit);
 
 /*
+ * The same fit with the model's parts made once (parke_fit_model_new) for
+ * every frame of a track: the same results as parke_fit_landmarks.  One fit
+ * at a time per ParkeFitModel; the model must outlive it.
+ */
+typedef struct ParkeFitModel ParkeFitModel;
+int parke_fit_model_new(ParkeFitModel **out, const ParkeModel *m);
+void parke_fit_model_free(ParkeFitModel **fm);
+int parke_fit_landmarks_with(ParkeFitModel *fm, const float lm[PARKE_NUM_LANDMARKS][2],
+                             const ParkeFitSettings *set, ParkeFitResult *fit);
+
+/*
  * The specific model: generic + the fitted SUs; the major vertices (those
  * of the landmark bindings) moved parallel to the photo plane so that the
  * landmarks project onto lm at the fitted pose and AUs (jaw landmarks only

@@ -361,44 +361,103 @@ static void measure(Problem *pb, const double *x, double scale, ParkeFitResult *
     fit->mean_norm = n ? sum / n / scale : 0;
 }
 
-int parke_fit_landmarks(const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS][2],
-                        const ParkeFitSettings *set, ParkeFitResult *fit)
-{
-    ParkeFitLmModel lmm;
+/* The model's parts of a fit, made once: the landmarks' rows and the jaw's
+ * candidate vertices (parke_fit_landmarks made them on every frame, 0.1 ms). */
+struct ParkeFitModel {
+    const ParkeModel *m;
+    ParkeFitLmModel lmm;    /* as made; a fit's contour march rewrites a copy's jaw rows */
+    ParkeFitLmModel work;   /* that copy */
+    size_t disp_bytes;
     ParkeFitContourSet cs;
+    int have_cs;
+    Work w;
+};
+
+int parke_fit_model_new(ParkeFitModel **out, const ParkeModel *m)
+{
+    *out = NULL;
+    ParkeFitModel *fm = calloc(1, sizeof(*fm));
+    if (!fm)
+        return PARKE_ERR(ENOMEM);
+    int ret = parke_fit_lmodel_init(m, &fm->lmm);
+    if (ret) {
+        free(fm);
+        return ret;
+    }
+    fm->m = m;
+    fm->disp_bytes = sizeof(double) * PARKE_NUM_LANDMARKS * (fm->lmm.nunits + 1) * 3;
+    fm->work.disp = malloc(fm->disp_bytes);
+    if (!fm->work.disp) {
+        parke_fit_model_free(&fm);
+        return PARKE_ERR(ENOMEM);
+    }
+    *out = fm;
+    return 0;
+}
+
+void parke_fit_model_free(ParkeFitModel **fm)
+{
+    if (!fm || !*fm)
+        return;
+    parke_fit_lmodel_free(&(*fm)->lmm);
+    parke_fit_lmodel_free(&(*fm)->work);
+    if ((*fm)->have_cs)
+        parke_fit_contour_free(&(*fm)->cs);
+    free(*fm);
+    *fm = NULL;
+}
+
+int parke_fit_landmarks_with(ParkeFitModel *fm, const float lm[PARKE_NUM_LANDMARKS][2],
+                             const ParkeFitSettings *set, ParkeFitResult *fit)
+{
     Problem pb;
     double scale, x[MAXP];
     int march = set && set->contour == PARKE_FIT_CONTOUR_SLIDING && set->contour_march;
-    if (!m || !set || !fit || check_settings(set))
+    if (!fm || !set || !fit || check_settings(set))
         return PARKE_ERR(EINVAL);
     int ret = parke_fit_check_landmarks(lm, set->use, &scale);
-    if (ret || (ret = parke_fit_lmodel_init(m, &lmm)))
+    if (ret)
         return ret;
-    Work *w = malloc(sizeof(*w));
-    if (!w || (march && parke_fit_contour_init(m, &lmm, &cs))) {
-        free(w);
-        parke_fit_lmodel_free(&lmm);
-        return PARKE_ERR(ENOMEM);
+    if (march && !fm->have_cs) {
+        if (parke_fit_contour_init(fm->m, &fm->lmm, &fm->cs))
+            return PARKE_ERR(ENOMEM);
+        fm->have_cs = 1;
     }
+    ParkeFitLmModel *lmm = &fm->work;
+    double *disp = lmm->disp;
+    *lmm = fm->lmm;
+    lmm->disp = disp;
+    memcpy(disp, fm->lmm.disp, fm->disp_bytes);
     memset(fit, 0, sizeof(*fit));
     for (int k = 0; k < PARKE_FIT_JAW_END; k++)
         fit->contour[k] = -1;
-    setup(&pb, &lmm, lm, set, scale);
-    pb.cs = march ? &cs : NULL;
-    fit->cost = fit_all(&pb, w, lm, x, &fit->iterations);
+    setup(&pb, lmm, lm, set, scale);
+    pb.cs = march ? &fm->cs : NULL;
+    fit->cost = fit_all(&pb, &fm->w, lm, x, &fit->iterations);
     if (isfinite(fit->cost)) {
         unpack(&pb, x, &fit->pose);
         fit->pose.roll = remainder(fit->pose.roll, 2 * 3.14159265358979323846);
-        for (int u = 0; u < lmm.nunits; u++)
+        for (int u = 0; u < lmm->nunits; u++)
             fit->unit[u] = pb.unit[u];
         memcpy(fit->contour, pb.contour, sizeof(fit->contour));
         measure(&pb, x, scale, fit);
     } else {
         ret = PARKE_ERR_DATA;
     }
-    free(w);
-    if (march)
-        parke_fit_contour_free(&cs);
-    parke_fit_lmodel_free(&lmm);
+    return ret;
+}
+
+int parke_fit_landmarks(const ParkeModel *m, const float lm[PARKE_NUM_LANDMARKS][2],
+                        const ParkeFitSettings *set, ParkeFitResult *fit)
+{
+    double scale;
+    ParkeFitModel *fm;
+    if (!m || !set || !fit || check_settings(set))
+        return PARKE_ERR(EINVAL);
+    int ret = parke_fit_check_landmarks(lm, set->use, &scale);
+    if (ret || (ret = parke_fit_model_new(&fm, m)))
+        return ret;
+    ret = parke_fit_landmarks_with(fm, lm, set, fit);
+    parke_fit_model_free(&fm);
     return ret;
 }

@@ -12,6 +12,7 @@
 
 struct ParkeTrackParams {
     const ParkeModel *m;
+    ParkeFitModel *fm;         /* m's parts of the per-frame fit, made once */
     ParkeTrackSettings s;
     int have;                  /* prev and the filter state are valid */
     ParkeFitResult prev;       /* last raw fit: the warm start */
@@ -58,6 +59,11 @@ int parke_track_params_new(ParkeTrackParams **out, const ParkeModel *specific,
     if (!t)
         return PARKE_ERR(ENOMEM);
     t->m = specific;
+    int ret = parke_fit_model_new(&t->fm, specific);
+    if (ret) {
+        free(t);
+        return ret;
+    }
     t->s = *s;
     t->s.fit.init = NULL;
     for (uint32_t u = 0; u < specific->nunits; u++)
@@ -70,6 +76,8 @@ int parke_track_params_new(ParkeTrackParams **out, const ParkeModel *specific,
 
 void parke_track_params_free(ParkeTrackParams **t)
 {
+    if (*t)
+        parke_fit_model_free(&(*t)->fm);
     free(*t);
     *t = NULL;
 }
@@ -171,7 +179,7 @@ int parke_track_params_frame(ParkeTrackParams *t, const float lm[PARKE_NUM_LANDM
     ParkeFitSettings fs = t->s.fit;
     fs.init = t->have ? &t->prev : NULL;
     ParkeFitResult fit;
-    int ret = parke_fit_landmarks(t->m, lm, &fs, &fit);
+    int ret = parke_fit_landmarks_with(t->fm, lm, &fs, &fit);
     if (ret < 0) {
         t->have = 0;
         return ret;

@@ -191,6 +191,49 @@ static void test_fit_builtin_synthetic(void **state)
     check_fit(m, &fit, 0.08);
 }
 
+/* parke_fit_landmarks_with: one ParkeFitModel through a track of fits (marching
+ * jaw, warm starts, a failed fit between) gives parke_fit_landmarks' results
+ * exactly: its copy of the jaw rows is restored before every fit. */
+static void test_fit_model_reused(void **state)
+{
+    const ParkeModel *m = parke_model_builtin();
+    if (!m) {
+        print_message("no built-in model: skipping\n");
+        skip();
+    }
+    double unit[PARKE_MAX_UNITS] = {0};
+    int au26 = parke_model_find_unit(m, "AU26");
+    ParkeFitModel *fm;
+    assert_int_equal(parke_fit_model_new(&fm, m), 0);
+    ParkeFitResult prev, a, b;
+    for (int f = 0; f < 8; f++) {
+        float lm[68][2];
+        ParkePosef pose = true_pose;
+        pose.yaw += 0.12 * (f - 4);  /* the jaw's silhouette vertices change */
+        pose.pitch -= 0.03 * f;
+        if (au26 >= 0)
+            unit[au26] = 0.1 * f;
+        assert_int_equal(synth_landmarks(m, unit, &pose, 0.5, 5, lm), 0);
+        ParkeFitSettings set;
+        parke_fit_default_settings(&set);
+        set.contour_march = f != 3;
+        set.init = f > 1 ? &prev : NULL;
+        if (f == 5) {   /* a refused fit leaves the model's rows as they were */
+            float bad[68][2];
+            memset(bad, 0, sizeof(bad));
+            assert_int_equal(parke_fit_landmarks_with(fm, bad, &set, &a), PARKE_ERR_DATA);
+        }
+        assert_int_equal(parke_fit_landmarks(m, lm, &set, &a), 0);
+        assert_int_equal(parke_fit_landmarks_with(fm, lm, &set, &b), 0);
+        assert_memory_equal(&a, &b, sizeof(a));
+        prev = a;
+    }
+    parke_fit_model_free(&fm);
+    parke_fit_model_free(&fm);   /* NULL again: no-op */
+    assert_int_equal(parke_fit_model_new(&fm, NULL), PARKE_ERR(EINVAL));
+    assert_null(fm);
+}
+
 /* Tracking: from the previous frame's fit, and with a perspective camera. */
 static void test_fit_warm_start_and_perspective(void **state)
 {
@@ -557,6 +600,7 @@ int main(void)
         cmocka_unit_test(test_projection_matches_renderer),
         cmocka_unit_test(test_global_fit_recovers_affine),
         cmocka_unit_test(test_fit_synthetic),
+        cmocka_unit_test(test_fit_model_reused),
         cmocka_unit_test(test_fit_builtin_synthetic),
         cmocka_unit_test(test_fit_warm_start_and_perspective),
         cmocka_unit_test(test_photo_fit_perspective),
