@@ -385,8 +385,11 @@ static int source_open(Source *src, const Options *o)
         fprintf(stderr, "parke-enc: %s\n", err);
         return ret;
     }
+    /* a photograph is fitted with the stream's camera; the test face is drawn
+     * by an orthographic one (common/testface.h) */
+    double focal = o->testface ? 0 : o->ss.focal_q16 / 65536.0;
     if ((ret = parke_photo_fit(src->generic, src->photo.w, src->photo.h, lm, PARKE_FIT_INTERP_SPRING,
-                               o->ss.focal_q16 / 65536.0, &src->pf, err, sizeof(err))) < 0) {
+                               focal, &src->pf, err, sizeof(err))) < 0) {
         fprintf(stderr, "parke-enc: %s: %s\n", o->testface ? "test face" : o->landmarks, err);
         return ret;
     }
@@ -444,8 +447,8 @@ static int script_keyframe(ParkeStreamWriter *w, Source *src, const Options *o)
         ParkePosef pose = { .yaw = 0.15, .pitch = 0.05, .roll = 0.04, .tx = pw * 0.55,
                             .ty = ph * 0.47, .scale = 0.25 * pw / 90.0 };
         if ((ret = parke_testface_draw(src->generic, pw, ph, &pose, &src->photo2, lm)) < 0 ||
-            (ret = parke_photo_fit(src->generic, pw, ph, lm, PARKE_FIT_INTERP_SPRING,
-                                   o->ss.focal_q16 / 65536.0, &src->pf2, err, sizeof(err))) < 0) {
+            (ret = parke_photo_fit(src->generic, pw, ph, lm, PARKE_FIT_INTERP_SPRING, 0,
+                                   &src->pf2, err, sizeof(err))) < 0) {
             fprintf(stderr, "parke-enc: the second test face: %s\n", parke_strerror(ret));
             return ret;
         }
