@@ -6,12 +6,33 @@
  * with n = |dy| (a.x - h) + sign(dy) dx (yc - a.y), d = |dy| 2^sub, h = 2^(sub-1).
  * Horizontal edges only bound the rows: yc in [min y, max y).  n grows by
  * sign(dy) dx 2^sub per row, so the bound is stepped exactly with a remainder.
+ *
+ * Only two edges bound a row.  Above the middle vertex M (yc < M.y) the
+ * edge M -> bottom meets the closed triangle only at heights >= M.y, so
+ * every pixel the other two edges admit is strictly inside it; below (and
+ * at) M.y the same holds for top -> M, except that a pixel centre exactly
+ * on M is on both short edges, which lie on the same side (both lower or
+ * both upper bounds) and so take it or leave it alike.  A part's edges
+ * cross its rows between their ends: their bounds lie in the triangle's
+ * box of columns.
  */
 #include <string.h>
 
 #include "raster.h"
 
 #include "fixed.h"
+
+/* The bound of the current row, then one row down. */
+static inline int64_t edge_step(ParkeRasterEdge *e)
+{
+    /* r is the remainder less d, so the carry is the unsigned add's */
+    uint64_t r = (uint64_t)e->r, s = r + (uint64_t)e->rs;
+    int carry = s < r;
+    int64_t q = e->q;
+    e->q = q + e->qs + carry;
+    e->r = (int64_t)(carry ? s - (uint64_t)e->d : s);
+    return q;
+}
 
 /* The bound at row and its remainder, for the edge a -> b whose per-row
  * step (qs, rs, d) is already in e.  always_inline, like tri_rows: called
@@ -26,11 +47,11 @@ edge_start(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int32_t by, i
     int64_t n = ady * (ax - h) + sdx * (yc - ay);
     /* ceil(n / d) = floor((n + d - 1) / d) */
     e->q = parke_floor_div(n + e->d - 1, e->d);
-    e->r = n + e->d - 1 - e->q * e->d;
+    e->r = n - 1 - e->q * e->d;
 }
 
 /* Returns 1 for a left edge (lower bound). */
-static int edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int32_t by,
+static inline __attribute__((always_inline)) int edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int32_t by,
                      int sub, int row)
 {
     int64_t dx = (int64_t)bx - ax, dy = (int64_t)by - ay;
@@ -47,10 +68,39 @@ static int edge_init(ParkeRasterEdge *e, int32_t ax, int32_t ay, int32_t bx, int
     return dy < 0;
 }
 
-/* Rows [row0, row1) and clip columns of the triangle t->x, t->y in a grid
- * of 2^t->sub units; 0 when no pixel centre of the clip is in its box. */
+/* The middle vertex in y (ties: top and bottom are the first of the least
+ * and of the greatest y; area > 0, so not all three are equal) and the edge
+ * of each slot: e[0] joins top and bottom, e[1] top and middle, e[2] middle
+ * and bottom.  Edge k of the winding runs from vertex k to k + 1 and misses
+ * vertex k + 2, so e[0] is edge (mid + 1) % 3, e[1] (bot + 1) % 3, e[2]
+ * (top + 1) % 3. */
+static inline __attribute__((always_inline)) int tri_order(const int32_t y[3], int k[3])
+{
+    int t = 0, b = 0;
+    for (int i = 1; i < 3; i++) {
+        t = y[i] < y[t] ? i : t;
+        b = y[i] > y[b] ? i : b;
+    }
+    int m = 3 - t - b;
+    k[0] = m == 2 ? 0 : m + 1;
+    k[1] = b == 2 ? 0 : b + 1;
+    k[2] = t == 2 ? 0 : t + 1;
+    return m;
+}
+
+/* The first row whose centre is at or below y: ceil((y - 2^(sub-1)) / 2^sub). */
+static inline int64_t row_at(int32_t y, int sub)
+{
+    return -((((int64_t)1 << (sub - 1)) - y) >> sub);
+}
+
+/* Rows [row0, rmid, row1) and clip columns of the triangle t->x, t->y in a
+ * grid of 2^t->sub units; 0 when no pixel centre of the clip is in its box.
+ * Every bound a part's edges give lies in the box's columns [c0, c1] (the
+ * edges cross a row of the part between their ends), so only a box reaching
+ * past the clip needs the bounds clamped. */
 static inline __attribute__((always_inline)) int
-tri_rows(ParkeRasterTri *t, int cx0, int cy0, int cx1, int cy1)
+tri_rows(ParkeRasterTri *t, int ym, int cx0, int cy0, int cx1, int cy1)
 {
     const int32_t *x = t->x, *y = t->y;
     int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
@@ -61,21 +111,34 @@ tri_rows(ParkeRasterTri *t, int cx0, int cy0, int cx1, int cy1)
         xmax = x[i] > xmax ? x[i] : xmax;
     }
     int sub = t->sub;
-    int64_t half = (int64_t)1 << (sub - 1);
-    /* rows whose centre yc satisfies ymin <= yc < ymax, likewise columns;
-     * ceil(n / 2^sub) = -((-n) >> sub) */
-    int64_t r0 = -((half - ymin) >> sub), r1 = -((half - ymax) >> sub);
-    int64_t c0 = -((half - xmin) >> sub), c1 = -((half - xmax) >> sub);
+    /* rows whose centre yc satisfies ymin <= yc < ymax, likewise columns */
+    int64_t r0 = row_at(ymin, sub), r1 = row_at(ymax, sub), rm = row_at(ym, sub);
+    int64_t c0 = row_at(xmin, sub), c1 = row_at(xmax, sub);
     r0 = r0 < cy0 ? cy0 : r0;
     r1 = r1 > cy1 ? cy1 : r1;
     /* no pixel centre in the box (tiny triangles): nothing to draw */
     if (r0 >= r1 || c0 >= c1 || c1 <= cx0 || c0 >= cx1)
         return 0;
+    rm = rm < r0 ? r0 : rm > r1 ? r1 : rm;
     t->row0 = (int)r0;
+    t->rmid = (int)rm;
     t->row1 = (int)r1;
     t->cx0 = cx0;
     t->cx1 = cx1;
+    t->clamp = c0 < cx0 || c1 > cx1;
     return 1;
+}
+
+/* Edge slot j bounds rows from this one on (e[0], e[1] from row0, e[2]
+ * from rmid), and bounds some row at all. */
+static inline int edge_first_row(const ParkeRasterTri *t, int j)
+{
+    return j == 2 ? t->rmid : t->row0;
+}
+
+static inline int edge_used(const ParkeRasterTri *t, int j)
+{
+    return j == 0 || (j == 1 ? t->row0 < t->rmid : t->rmid < t->row1);
 }
 
 int parke_raster_setup(ParkeRasterTri *t, const int32_t x[3], const int32_t y[3],
@@ -100,25 +163,18 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
                ((int64_t)x[2] - x[0]) * ((int64_t)y[1] - y[0]);
     if (t->area2 <= 0)
         return 0;
-    if (!tri_rows(t, cx0, cy0, cx1, cy1))
+    int k[3], mid = tri_order(y, k);
+    if (!tri_rows(t, y[mid], cx0, cy0, cx1, cy1))
         return 0;
-    /* left edges first, so that the scan needs no test per edge */
-    ParkeRasterEdge right[3];
-    int nright = 0;
-    t->nleft = 0;
-    for (int i = 0; i < 3; i++) {
-        int j = i == 2 ? 0 : i + 1;
-        if (y[i] == y[j])
-            continue;
-        ParkeRasterEdge e;
-        if (edge_init(&e, x[i], y[i], x[j], y[j], sub, t->row0))
-            t->e[t->nleft++] = e;
-        else
-            right[nright++] = e;
+    for (int j = 0; j < 3; j++) {
+        int a = k[j], b = a == 2 ? 0 : a + 1;
+        t->e[j] = (ParkeRasterEdge){ 0 };
+        if (edge_used(t, j)) {
+            int lower = edge_init(&t->e[j], x[a], y[a], x[b], y[b], sub, edge_first_row(t, j));
+            if (j == 0)
+                t->left = lower;
+        }
     }
-    for (int i = 0; i < nright; i++)
-        t->e[t->nleft + i] = right[i];
-    t->nedges = t->nleft + nright;
     return 1;
 }
 
@@ -130,31 +186,90 @@ int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0
     memcpy(t->y, y, sizeof(t->y));
     t->area2 = c->area2;
     t->sub = c->sub + 1;
-    if (!tri_rows(t, cx0, cy0, cx1, cy1))
+    int k[3], mid = tri_order(y, k);
+    if (!tri_rows(t, y[mid], cx0, cy0, cx1, cy1))
         return 0;
-    /* the same edges in the same order (left or right by the sign of dy
-     * alone); one more sub-pixel bit doubles d and the remainder step and
-     * leaves the quotient step as it is */
-    int nleft = 0, nright = c->nleft;
-    for (int i = 0; i < 3; i++) {
-        int j = i == 2 ? 0 : i + 1;
-        if (y[i] == y[j])
+    t->left = c->left;
+    for (int j = 0; j < 3; j++) {
+        int a = k[j], b = a == 2 ? 0 : a + 1;
+        ParkeRasterEdge *e = &t->e[j];
+        *e = (ParkeRasterEdge){ 0 };
+        if (!edge_used(t, j))
             continue;
-        int k = y[j] < y[i] ? nleft++ : nright++;
-        ParkeRasterEdge *e = &t->e[k];
-        e->d = c->e[k].d << 1;
-        e->qs = c->e[k].qs;
-        e->rs = c->e[k].rs << 1;
-        edge_start(e, x[i], y[i], x[j], y[j], t->sub, t->row0);
+        if (!c->e[j].d) {
+            /* a part with no row at the coarser grid's centres */
+            edge_init(e, x[a], y[a], x[b], y[b], t->sub, edge_first_row(t, j));
+            continue;
+        }
+        /* one more sub-pixel bit doubles d and the remainder step and
+         * leaves the quotient step as it is */
+        e->d = c->e[j].d << 1;
+        e->qs = c->e[j].qs;
+        e->rs = c->e[j].rs << 1;
+        edge_start(e, x[a], y[a], x[b], y[b], t->sub, edge_first_row(t, j));
     }
-    t->nleft = c->nleft;
-    t->nedges = c->nedges;
     return 1;
+}
+
+/* Rows [0, n) between the long edge l and the short edge s into lb and
+ * sb (l's and s's bounds), clamped to [lo, hi] when clamp.  Both edges in
+ * one loop: one loop exit to predict per part. */
+static inline __attribute__((always_inline)) void
+part_rows(ParkeRasterEdge *l, ParkeRasterEdge s, int n, int32_t *lb, int32_t *sb, int64_t lo,
+          int64_t hi, const int clamp)
+{
+    for (int i = 0; i < n; i++) {
+        int64_t a = edge_step(l), b = edge_step(&s);
+        if (clamp) {
+            a = a < lo ? lo : a > hi ? hi : a;
+            b = b < lo ? lo : b > hi ? hi : b;
+        }
+        lb[i] = (int32_t)a;
+        sb[i] = (int32_t)b;
+    }
+}
+
+/* Clamping to the clip columns keeps every span's emptiness and, inside the
+ * clip, its ends.  The long edge goes on from the first part's rows into
+ * the second's. */
+static inline __attribute__((always_inline)) void
+spans(const ParkeRasterTri *t, int32_t *xs, int32_t *xe, const int clamp)
+{
+    int n1 = t->rmid - t->row0, n2 = t->row1 - t->rmid;
+    int32_t *lb = t->left ? xs : xe, *sb = t->left ? xe : xs;
+    ParkeRasterEdge l = t->e[0];
+    part_rows(&l, t->e[1], n1, lb, sb, t->cx0, t->cx1, clamp);
+    part_rows(&l, t->e[2], n2, lb + n1, sb + n1, t->cx0, t->cx1, clamp);
+}
+
+void parke_raster_spans(const ParkeRasterTri *t, int32_t *xs, int32_t *xe)
+{
+    if (t->clamp)
+        spans(t, xs, xe, 1);
+    else
+        spans(t, xs, xe, 0);
+}
+
+/* Rows [r, r1) between the long edge l and the short edge s. */
+static void raster_part(const ParkeRasterTri *t, int r, int r1, ParkeRasterEdge *l,
+                        ParkeRasterEdge *s, ParkeSpanFn fn, void *ctx)
+{
+    for (; r < r1; r++) {
+        int64_t a = edge_step(l), b = edge_step(s);
+        int64_t xs = t->left ? a : b, xe = t->left ? b : a;
+        xs = xs < t->cx0 ? t->cx0 : xs;
+        xe = xe > t->cx1 ? t->cx1 : xe;
+        if (xs < xe)
+            fn(ctx, r, (int)xs, (int)xe);
+    }
 }
 
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
 {
-    parke_raster_scan_inline(t, fn, ctx);
+    ParkeRasterEdge l = t->e[0], s = t->e[1];
+    raster_part(t, t->row0, t->rmid, &l, &s, fn, ctx);
+    s = t->e[2];
+    raster_part(t, t->rmid, t->row1, &l, &s, fn, ctx);
 }
 
 void parke_plane_init(ParkePlane *p, const ParkeRasterTri *t, const int32_t a[3], int frac)

@@ -20,17 +20,23 @@
 
 /* One edge as an exact DDA of the span bound ceil(n / d), stepped per row. */
 typedef struct ParkeRasterEdge {
-    int64_t q, r;        /* bound = q, r = remainder in [0, d) */
+    int64_t q, r;        /* bound = q; r = its remainder less d, in [-d, 0) */
     int64_t qs, rs, d;   /* per-row step of the quotient and remainder */
 } ParkeRasterEdge;
 
+/* The triangle split at its middle vertex (in y): rows [row0, rmid) lie
+ * between e[0] (the edge joining the top and the bottom vertex) and e[1],
+ * rows [rmid, row1) between e[0] and e[2] (raster.c says why no third edge
+ * bounds them).  Each edge is started at the first row it bounds; one that
+ * bounds none is not set up (d = 0). */
 typedef struct ParkeRasterTri {
     int32_t x[3], y[3];
     int sub;
     int64_t area2;       /* doubled signed area, sub-pixel units squared */
-    int row0, row1;      /* rows [row0, row1) after clipping */
+    int row0, rmid, row1;
     int cx0, cx1;        /* clip columns [cx0, cx1) */
-    int nleft, nedges;   /* e[0, nleft): lower bounds (x >= q); the rest upper (x < q) */
+    int left;            /* e[0] is the lower bound (x >= q), e[1] and e[2] the upper; 0: the reverse */
+    int clamp;           /* a bound may fall outside [cx0, cx1] (the box is not inside the clip) */
     ParkeRasterEdge e[3];
 } ParkeRasterTri;
 
@@ -62,57 +68,23 @@ int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0
                              int cy1);
 /* Call fn for every span of a triangle set up by parke_raster_setup. */
 void parke_raster_scan(ParkeRasterTri *t, ParkeSpanFn fn, void *ctx);
+/* The spans of a triangle set up by parke_raster_setup* (which returned 1),
+ * without calling anything: row t->row0 + i is [xs[i], xe[i]), empty when
+ * xs[i] >= xe[i], for i < t->row1 - t->row0; the same spans as
+ * parke_raster_scan.  Each edge is stepped in a loop of its own, where its
+ * state stays in registers (a scan loop with a span kernel inlined runs out
+ * of them). */
+void parke_raster_spans(const ParkeRasterTri *t, int32_t *xs, int32_t *xe);
 
-/* The bound of the current row, then one row down (without a branch on
- * the remainder's carry). */
-static inline int64_t parke_edge_step(ParkeRasterEdge *e)
-{
-    int64_t q = e->q, r = e->r + e->rs, carry = r >= e->d;
-    e->q = q + e->qs + carry;
-    e->r = r - (e->d & -carry);
-    return q;
-}
-
-/* The rows of t with nl lower and nr upper bounds in the locals e (which the
- * span function's stores cannot alias, so they stay in registers). */
+/* fn for every non-empty span of parke_raster_spans' rows; with fn a
+ * constant the kernel is inlined. */
 static inline __attribute__((always_inline)) void
-parke_raster_rows(const ParkeRasterTri *t, ParkeRasterEdge *e, const int nl, const int nr,
-                  ParkeSpanFn fn, void *ctx)
+parke_raster_draw_spans(int row0, int nrows, const int32_t *xs, const int32_t *xe, ParkeSpanFn fn,
+                        void *ctx)
 {
-    for (int row = t->row0; row < t->row1; row++) {
-        int64_t xs = t->cx0, xe = t->cx1;
-        for (int i = 0; i < nl; i++) {
-            int64_t q = parke_edge_step(&e[i]);
-            xs = q > xs ? q : xs;
-        }
-        for (int i = nl; i < nl + nr; i++) {
-            int64_t q = parke_edge_step(&e[i]);
-            xe = q < xe ? q : xe;
-        }
-        if (xs < xe)
-            fn(ctx, row, (int)xs, (int)xe);
-    }
-}
-
-/* parke_raster_scan for a hot caller: with fn a constant the compiler
- * inlines the span function into the row loop (t itself is not advanced).
- * always_inline: without it GCC -O2 emits one shared copy that calls fn
- * through the pointer on every row. */
-static inline __attribute__((always_inline)) void
-parke_raster_scan_inline(const ParkeRasterTri *t, ParkeSpanFn fn, void *ctx)
-{
-    ParkeRasterEdge e[3];
-    int nl = t->nleft, nr = t->nedges - t->nleft;
-    for (int i = 0; i < 3; i++)
-        e[i] = t->e[i < t->nedges ? i : 0];
-    /* a triangle drawn (area > 0) has at most one horizontal edge and at
-     * least one edge going up and one going down: (1, 1), (1, 2), (2, 1) */
-    if (nl == 1 && nr == 1)
-        parke_raster_rows(t, e, 1, 1, fn, ctx);
-    else if (nl == 1)
-        parke_raster_rows(t, e, 1, 2, fn, ctx);
-    else
-        parke_raster_rows(t, e, 2, 1, fn, ctx);
+    for (int i = 0; i < nrows; i++)
+        if (xs[i] < xe[i])
+            fn(ctx, row0 + i, xs[i], xe[i]);
 }
 
 /* Gradients of attribute values a[3] (at the vertices) per pixel, in units of

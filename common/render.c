@@ -65,6 +65,7 @@ static void drop_keyframe(ParkeRenderer *r)
     free(r->cur);
     free(r->zbuf);
     free(r->zbuf_c);
+    free(r->spans);
     free(r->wkey);
     free(r->wcur);
     free(r->wtri);
@@ -133,8 +134,9 @@ static int alloc_keyframe(ParkeRenderer *r, const ParkeModel *m)
     r->dmax = malloc((size_t)(r->w + 2) * (r->h + 2) * sizeof(int32_t));
     r->zbuf = malloc((size_t)r->w * r->h * sizeof(int32_t));
     r->zbuf_c = malloc((size_t)r->cw * r->ch * sizeof(int32_t));
+    r->spans = malloc(2 * ((size_t)r->h + r->ch) * sizeof(int32_t));
     if (!r->key || !r->cur || !r->def || !r->key_front || !r->corner_fill || !r->seen_slack ||
-        !r->dmax || !r->zbuf || !r->zbuf_c)
+        !r->dmax || !r->zbuf || !r->zbuf_c || !r->spans)
         return PARKE_ERR(ENOMEM);
     return 0;
 }

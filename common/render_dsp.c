@@ -283,29 +283,33 @@ static inline __attribute__((always_inline)) void span_chroma_none(void *c, int 
     head_span_settled(c, y, x0, x1, 2, SEEN_NONE);
 }
 
-/* One scan loop per kind of pass, each with its span kernel inlined. */
-static void head_luma(ParkeHeadSpan *c, ParkeRasterTri *t)
+/* One span loop per kind of pass, each with its span kernel inlined. */
+static void head_luma(ParkeHeadSpan *c)
 {
+    int r0 = c->row0, n = c->nrows;
+    const int32_t *xs = c->xs, *xe = c->xe;
     if (c->plain && c->seen_possible && c->all_seen)
-        parke_raster_scan_inline(t, span_luma_all, c);
+        parke_raster_draw_spans(r0, n, xs, xe, span_luma_all, c);
     else if (c->plain && !c->seen_possible)
-        parke_raster_scan_inline(t, span_luma_none, c);
+        parke_raster_draw_spans(r0, n, xs, xe, span_luma_none, c);
     else if (c->plain)
-        parke_raster_scan_inline(t, span_luma_test, c);
+        parke_raster_draw_spans(r0, n, xs, xe, span_luma_test, c);
     else
-        parke_raster_scan_inline(t, head_span_luma, c);
+        parke_raster_draw_spans(r0, n, xs, xe, head_span_luma, c);
 }
 
-static void head_chroma(ParkeHeadSpan *c, ParkeRasterTri *t)
+static void head_chroma(ParkeHeadSpan *c)
 {
+    int r0 = c->row0, n = c->nrows;
+    const int32_t *xs = c->xs, *xe = c->xe;
     if (c->plain && c->seen_possible && c->all_seen)
-        parke_raster_scan_inline(t, span_chroma_all, c);
+        parke_raster_draw_spans(r0, n, xs, xe, span_chroma_all, c);
     else if (c->plain && !c->seen_possible)
-        parke_raster_scan_inline(t, span_chroma_none, c);
+        parke_raster_draw_spans(r0, n, xs, xe, span_chroma_none, c);
     else if (c->plain)
-        parke_raster_scan_inline(t, span_chroma_test, c);
+        parke_raster_draw_spans(r0, n, xs, xe, span_chroma_test, c);
     else
-        parke_raster_scan_inline(t, head_span_chroma, c);
+        parke_raster_draw_spans(r0, n, xs, xe, head_span_chroma, c);
 }
 
 void parke_render_dsp_init_c(ParkeRenderDSP *dsp)

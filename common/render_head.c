@@ -230,6 +230,12 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         if (need_zk)
             parke_plane_base(&c.zk, pt, zk[0], PARKE_DEPTH_FRAC - pass, g[3][0], g[3][1]);
         c.tri = pt;
+        c.row0 = pt->row0;
+        c.nrows = pt->row1 - pt->row0;
+        int32_t *xs = pass ? r->spans + 2 * r->h : r->spans, *xe = xs + (pass ? r->ch : r->h);
+        parke_raster_spans(pt, xs, xe);
+        c.xs = xs;
+        c.xe = xe;
         c.fill_ready = 0;
         c.chroma = pass;
         c.dst[0] = out->data[pass];
@@ -240,7 +246,7 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         c.tex[0] = &r->tex[pass];
         c.tex[1] = &r->tex[2];
         c.plain = !r->no_plain && pass_plain(&plain, &c, pt, pass);
-        (pass ? r->dsp.head_chroma : r->dsp.head_luma)(&c, pt);
+        (pass ? r->dsp.head_chroma : r->dsp.head_luma)(&c);
     }
 }
 

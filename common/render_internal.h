@@ -85,6 +85,8 @@ typedef struct ParkeHeadSpan {
     ParkePlane fill[3];          /* Y (luma pass) or Cb, Cr (chroma pass) */
     int fill_ready;
     const ParkeRasterTri *tri;
+    int row0, nrows;             /* the pass's rows and their spans (parke_raster_spans) */
+    const int32_t *xs, *xe;
     const uint8_t *corner_fill;  /* [corner][component], 9 bytes */
     int seen_possible;           /* the keyframe saw the triangle's front */
     int all_seen;                /* with seen_possible: every pixel passes the
@@ -122,9 +124,9 @@ typedef struct ParkeWarpSpan {
  * ones that must give the same bytes (test_raster compares them). */
 typedef struct ParkeRenderDSP {
     ParkeSpanFn warp_span;       /* ctx: ParkeWarpSpan */
-    /* every span of one head triangle pass: ctx ParkeHeadSpan, t its tri */
-    void (*head_luma)(ParkeHeadSpan *c, ParkeRasterTri *t);
-    void (*head_chroma)(ParkeHeadSpan *c, ParkeRasterTri *t);
+    /* every span of one head triangle pass (c->xs, c->xe) */
+    void (*head_luma)(ParkeHeadSpan *c);
+    void (*head_chroma)(ParkeHeadSpan *c);
 } ParkeRenderDSP;
 
 void parke_render_dsp_init(ParkeRenderDSP *dsp);      /* the best for this CPU */
@@ -201,6 +203,7 @@ struct ParkeRenderer {
     ParkeVec3i *def;
     ParkeScreenVertex *cur;
     int32_t *zbuf, *zbuf_c;
+    int32_t *spans;              /* parke_raster_spans' bounds: luma xs, xe (h each), chroma (ch each) */
     int head_box[4];             /* luma z-buffer area cleared by the last draw */
     int head_box_c[4];           /* the same for chroma */
     int drawn;                   /* a frame was drawn since set_keyframe */

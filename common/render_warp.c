@@ -289,7 +289,7 @@ static inline int zbuf_run_end(const int32_t *zb, int x, int e, int covered)
 
 /* The warp kernel on the pixels of [x0, x1) the head did not draw.  Inside
  * the head's box the covered pixels are skipped run by run.  Inlined into
- * the scan loops (parke_raster_scan_inline): one call per row saved. */
+ * the span loops (parke_raster_draw_spans): one call per row saved. */
 static inline __attribute__((always_inline)) void warp_span_around_head(void *vc, int y, int x0,
                                                                         int x1)
 {
@@ -356,7 +356,9 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zstride = r->w;
         c.box = r->head_box;
         c.inside = grads && parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC, parke_plane_error(&rt));
-        parke_raster_scan_inline(&rt, warp_span_around_head, &c);
+        parke_raster_spans(&rt, r->spans, r->spans + r->h);
+        parke_raster_draw_spans(rt.row0, rt.row1 - rt.row0, r->spans, r->spans + r->h,
+                                warp_span_around_head, &c);
     }
     if (chroma) {
         parke_plane_base(&c.u, &rc, u[0], PARKE_TEX_FRAC - 1, gux, guy);
@@ -372,7 +374,9 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.box = r->head_box_c;
         c.inside = grads &&
                    parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC - 1, parke_plane_error(&rc));
-        parke_raster_scan_inline(&rc, warp_span_around_head, &c);
+        parke_raster_spans(&rc, r->spans, r->spans + r->ch);
+        parke_raster_draw_spans(rc.row0, rc.row1 - rc.row0, r->spans, r->spans + r->ch,
+                                warp_span_around_head, &c);
     }
 }
 

@@ -531,9 +531,10 @@ static void test_setup_finer_matches(void **state)
         assert_int_equal(a.row1, b.row1);
         assert_int_equal(a.cx0, b.cx0);
         assert_int_equal(a.cx1, b.cx1);
-        assert_int_equal(a.nleft, b.nleft);
-        assert_int_equal(a.nedges, b.nedges);
-        for (int k = 0; k < a.nedges; k++) {
+        assert_int_equal(a.rmid, b.rmid);
+        assert_int_equal(a.left, b.left);
+        assert_int_equal(a.clamp, b.clamp);
+        for (int k = 0; k < 3; k++) {
             assert_int_equal(a.e[k].q, b.e[k].q);
             assert_int_equal(a.e[k].r, b.e[k].r);
             assert_int_equal(a.e[k].qs, b.e[k].qs);
@@ -544,6 +545,91 @@ static void test_setup_finer_matches(void **state)
     }
     print_message("%d set-ups compared\n", checked);
     assert_true(checked > 3000);
+}
+
+/* The §4 fill rule itself: every edge function positive, or zero on a top
+ * or left edge. */
+static int inside_rule(const int32_t x[3], const int32_t y[3], int64_t px, int64_t py)
+{
+    for (int i = 0; i < 3; i++) {
+        int j = i == 2 ? 0 : i + 1;
+        int64_t e = ((int64_t)x[j] - x[i]) * (py - y[i]) - ((int64_t)y[j] - y[i]) * (px - x[i]);
+        int top_left = (y[j] == y[i] && x[j] > x[i]) || y[j] < y[i];
+        if (e < 0 || (e == 0 && !top_left))
+            return 0;
+    }
+    return 1;
+}
+
+typedef struct SpanCheck {
+    int row0, nrows;
+    const int32_t *xs, *xe;
+    int calls;
+} SpanCheck;
+
+/* parke_raster_scan's spans are parke_raster_spans' non-empty rows */
+static void scan_vs_spans(void *ctx, int y, int x0, int x1)
+{
+    SpanCheck *c = ctx;
+    int i = y - c->row0;
+    assert_true(i >= 0 && i < c->nrows);
+    assert_int_equal(x0, c->xs[i]);
+    assert_int_equal(x1, c->xe[i]);
+    c->calls++;
+}
+
+/* The split at the middle vertex (two edges per row, clamps only for a box
+ * past the clip) against the fill rule at every pixel centre of the clip:
+ * small and thin triangles, vertices on pixel centres and on the same row,
+ * big ones clipped. */
+static void test_spans_match_fill_rule(void **state)
+{
+    (void)state;
+    unsigned st = seed_from_env();
+    static int32_t xs[4096], xe[4096];
+    int drawn = 0;
+    for (int i = 0; i < 30000; i++) {
+        int sub = i & 1 ? 5 : 4, S = 1 << sub, big = i % 10 == 0;
+        int32_t x[3], y[3];
+        int c = irand(&st, 0, 40 * S);
+        for (int k = 0; k < 3; k++) {
+            x[k] = big ? irand(&st, -60 * S, 100 * S) : c + irand(&st, -6 * S, 6 * S);
+            y[k] = big ? irand(&st, -60 * S, 100 * S) : c + irand(&st, -6 * S, 6 * S);
+            if (i % 3 == 0)   /* on pixel centres and edges */
+                x[k] = x[k] / (S / 2) * (S / 2), y[k] = y[k] / (S / 2) * (S / 2);
+        }
+        if (i % 5 == 0)
+            y[irand(&st, 0, 2)] = y[irand(&st, 0, 2)];
+        int cx0 = irand(&st, -4, 20), cy0 = irand(&st, -4, 20);
+        int cx1 = cx0 + irand(&st, 1, 40), cy1 = cy0 + irand(&st, 1, 40);
+        ParkeRasterTri t;
+        int vis = parke_raster_setup_clip(&t, x, y, sub, cx0, cy0, cx1, cy1);
+        int n = vis ? t.row1 - t.row0 : 0;
+        if (vis)
+            parke_raster_spans(&t, xs, xe);
+        int any = 0;
+        for (int py = cy0; py < cy1; py++)
+            for (int px = cx0; px < cx1; px++) {
+                int want = t.area2 > 0 && inside_rule(x, y, (int64_t)px * S + S / 2,
+                                                      (int64_t)py * S + S / 2);
+                int got = vis && py >= t.row0 && py < t.row1 && px >= xs[py - t.row0] &&
+                          px < xe[py - t.row0];
+                if (want != got)
+                    fail_msg("triangle %d: pixel (%d, %d) drawn %d, rule %d", i, px, py, got, want);
+                any |= want;
+            }
+        drawn += any;
+        if (vis) {
+            SpanCheck sc = { t.row0, n, xs, xe, 0 };
+            parke_raster_scan(&t, scan_vs_spans, &sc);
+            int rows = 0;
+            for (int k = 0; k < n; k++)
+                rows += xs[k] < xe[k];
+            assert_int_equal(sc.calls, rows);
+        }
+    }
+    print_message("%d triangles with pixels\n", drawn);
+    assert_true(drawn > 3000);
 }
 
 int main(void)
@@ -557,6 +643,7 @@ int main(void)
         cmocka_unit_test(test_warp_kernel_matches_direct),
         cmocka_unit_test(test_seen_slack_same_pixels),
         cmocka_unit_test(test_setup_finer_matches),
+        cmocka_unit_test(test_spans_match_fill_rule),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
