@@ -29,6 +29,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->refine_region = 1.15;
     s->eye_choice = 1;
     s->body = 1;
+    s->shade = 1;
     s->fit_lids = 1;
     s->cranium = 0.75;
     s->eye_stay = 0.1;

@@ -77,9 +77,9 @@ typedef struct ParkeLiveSettings {
     int body;                    /* 1 (default): a body motion per face frame against the
                                   * keyframe (body_motion.h), ParkeLiveFrame.body; 0: none
                                   * (body is 0) */
-    int shade;                   /* 1: the head's shading per face frame (shade_fit.h,
-                                  * docs/live-encoder.md "Shading"), ParkeLiveFrame.shade;
-                                  * 0 (default): none (shade is 0) */
+    int shade;                   /* 1 (default): the head's shading per face frame
+                                  * (shade_fit.h, docs/live-encoder.md "Shading"),
+                                  * ParkeLiveFrame.shade; 0: none (shade is 0) */
     double eye_stay;             /* the eye choice keeps the candidate nearer the last
                                   * frame's lids unless the other's error is lower by this
                                   * fraction; default 0.1 (akiyo's flickering lids) */

@@ -44,7 +44,7 @@ typedef struct Options {
     int patch;                      /* --patch: the test face's open mouth as a texture patch */
     int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
     int no_body;                    /* video: --no-body */
-    int shade;                      /* video: --shade */
+    int no_shade;                   /* video: --no-shade */
     ParkeStreamSettings ss;
 } Options;
 
@@ -121,8 +121,8 @@ static void usage(FILE *f)
         "                        unknown (default 60)\n"
         "  --no-body             no body motion (the shoulders are warped with the head\n"
         "                        only; docs/renderer.md 8.5)\n"
-        "  --shade               code the head's shading (a planar gain and offset per\n"
-        "                        frame, docs/renderer.md 8.6; docs/live-encoder.md)\n"
+        "  --no-shade            no shading of the head (its keyframe lighting stays;\n"
+        "                        docs/renderer.md 8.6)\n"
         "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
         "  --patch-bytes N       largest size of that patch (default %d; --bitrate takes\n"
         "                        what the setup's room has left, under 250 bytes none)\n"
@@ -162,7 +162,7 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'Q': o->patch = 1; return 0;
     case 'G': o->patch_bytes = 0; return 0;
     case 'D': o->no_body = 1; o->ls.body = 0; return 0;
-    case 'W': o->shade = 1; o->ls.shade = 1; return 0;
+    case 'W': o->no_shade = 1; o->ls.shade = 0; return 0;
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
@@ -233,7 +233,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
         { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' }, { "no-body", 0, 0, 'D' },
-        { "shade", 0, 0, 'W' },
+        { "no-shade", 0, 0, 'W' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -708,7 +708,7 @@ static int encode_video(Options *o, Output *out)
     ParkeStreamSettings ss = o->ss;
     if (!o->no_body)
         ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
-    if (o->shade)
+    if (!o->no_shade)
         ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
     ParkeRateControl *rc;
     parke_live_encoder_set_patch(e, o->patch_bytes);

@@ -86,6 +86,12 @@ static int fit_blocks(const Block *use, int n, double cut, double s[4])
     for (int i = 0; i < 4; i++)
         for (int k = 0; k < i; k++)
             a[i][k] = a[k][i];
+    /* the gain itself is not fitted (s[0] = 0): on the block means it still
+     * took contrast out wherever the texture differs (an open mouth), and
+     * the slopes and the offset carry the light (docs/live-encoder.md) */
+    for (int k = 0; k < 4; k++)
+        a[0][k] = a[k][0] = 0;
+    a[0][0] = 1, b[0] = 0;
     return solve4(a, b, s);
 }
 

@@ -14,10 +14,10 @@
  * Over the pixels of box (columns [box[0], box[2]), rows [box[1], box[3]))
  * with mask[y * mask_stride + x] set, every 2nd row and column, in blocks of
  * 8 x 8 pixels that the mask covers to 3/4: the shading s (gain - 1, its x
- * and y slopes per pixel about (cx, cy), the offset in luma levels)
- * minimising the sum over the blocks' means of (cam - (drawn (1 + s0 + s1 dx
- * + s2 dy) + s3))^2, weighted by their pixels, then again without the blocks
- * whose residual is over three robust deviations (at least 2 levels).
+ * and y slopes per pixel about (cx, cy), the offset in luma levels) with
+ * s[0] = 0 minimising the sum over the blocks' means of (cam - (drawn (1 +
+ * s1 dx + s2 dy) + s3))^2, weighted by their pixels, then again without the
+ * blocks whose residual is over three robust deviations (at least 2 levels).
  * Returns 0, or 1 when fewer than 12 blocks count, the system is singular
  * or memory runs out (s is then 0).
  */

@@ -129,6 +129,7 @@ static int live_open(Source *src, const Options *o, char *err, size_t errlen)
      * 0.267, of 50 frames 0.277) */
     ls.key.window = CALL_KEY_WINDOW;
     ls.body = 0;   /* the call's stream carries no body motion */
+    ls.shade = 0;  /* nor shading */
     int ret = parke_live_open(&src->live, o->input, NULL, &ls, err, errlen);
     if (ret < 0)
         return ret;

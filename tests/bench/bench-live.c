@@ -49,7 +49,7 @@ static const Clip clips[] = {
 
 typedef struct Acc {
     int64_t frames, faces, keyframes, refined;
-    double t_track, t_fit, t_refine, t_body;
+    double t_track, t_fit, t_refine, t_body, t_shade;
     uint64_t sse[2], px, box_sse[2], box_px;
     double ssim[2];
     double mse_before, mse_after;
@@ -133,6 +133,7 @@ static int on_frame(Run *r, ParkeLive *lv, const ParkeLiveFrame *f)
     a->t_fit += f->t_fit;
     a->t_refine += f->t_refine;
     a->t_body += f->t_body;
+    a->t_shade += f->t_shade;
     a->px += (uint64_t)f->pic->w * f->pic->h;
     int row = f->index >= r->sheet_next && r->rows < SHEET_ROWS ? r->rows : SHEET_ROWS;
     if (r->body && parke_renderer_set_body(r->ren, f->body) < 0)
@@ -201,7 +202,7 @@ static int run_clip(const char *path, const char *rate, int max_frames, const Pa
 static void print_row(const char *name, int64_t limit, const Acc *a)
 {
     double n = a->faces ? (double)a->faces : 1;
-    double t = a->t_track + a->t_fit + a->t_refine + a->t_body;
+    double t = a->t_track + a->t_fit + a->t_refine + a->t_body + a->t_shade;
     printf("| %s | %lld/%lld | %lld | %.0f | %.1f / %.1f / %.1f / %.2f | %.2f / %.2f | %.2f / %.2f |"
            " %.4f / %.4f | %.1f%% (%d worse), %.1f renders, %.2f Jacobians |\n",
            name, (long long)a->faces, (long long)a->frames, (long long)a->keyframes,

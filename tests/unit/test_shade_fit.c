@@ -41,13 +41,13 @@ static void test_finds_the_shading(void **state)
     static uint8_t mask[W * H];
     assert_int_equal(parke_picture_alloc(&drawn, W, H), 0);
     assert_int_equal(parke_picture_alloc(&cam, W, H), 0);
-    const double want[4] = { 0.12, -0.0015, 0.001, -6 };
+    const double want[4] = { 0, -0.0015, 0.001, -6 };   /* the gain is not fitted */
     make(&drawn, &cam, mask, want, 80, 55);
     const int box[4] = { 0, 0, W, H };
     double s[4];
     assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, box, 80, 55, s), 0);
     printf("shade fit: %.4f %.5f %.5f %.2f\n", s[0], s[1], s[2], s[3]);
-    assert_true(fabs(s[0] - want[0]) < 0.005);
+    assert_true(s[0] == 0);
     assert_true(fabs(s[1] - want[1]) < 0.0001);
     assert_true(fabs(s[2] - want[2]) < 0.0001);
     assert_true(fabs(s[3] - want[3]) < 0.6);
