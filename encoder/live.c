@@ -30,6 +30,8 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->eye_choice = 1;
     s->body = 1;
     s->shade = 1;
+    s->neck = 1;
+    s->neck_every = 10;
     s->fit_lids = 1;
     s->cranium = 0.75;
     s->eye_stay = 0.1;
@@ -112,6 +114,7 @@ void parke_live_close(ParkeLive **plv)
         return;
     parke_live_keyframe_free(lv);
     parke_body_free(&lv->body);
+    parke_neck_free(&lv->neck);
     parke_refiner_free(&lv->refiner);
     parke_renderer_free(&lv->renderer);
     parke_face_tracker_free(&lv->tracker);
@@ -287,6 +290,14 @@ static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
     float g = 0.1f * (lb[2] - lb[0]);
     int box[5] = { (int)(lb[0] - g), (int)lb[1], (int)(lb[2] + g), (int)lb[3], (int)f->lm[30][1] };
     parke_body_estimate(&lv->body, f->pic, box, f->body);
+    if (lv->s.neck) {
+        /* the band below the chin, a quarter of the face's width wider on each side */
+        float fh = f->lm[8][1] - lb[1], gw = 0.25f * (lb[2] - lb[0]);
+        int band[4] = { (int)(lb[0] - gw), (int)(f->lm[8][1] - 0.15f * fh), (int)(lb[2] + gw),
+                        f->pic->h };
+        parke_neck_estimate(&lv->neck, f->pic, &f->pose, f->au, f->nau, f->body, band,
+                            lv->s.neck_every, f->neck);
+    }
     f->t_body = now() - t0;
 }
 

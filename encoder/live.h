@@ -80,6 +80,10 @@ typedef struct ParkeLiveSettings {
     int shade;                   /* 1 (default): the head's shading per face frame
                                   * (shade_fit.h, docs/live-encoder.md "Shading"),
                                   * ParkeLiveFrame.shade; 0: none (shade is 0) */
+    int neck;                    /* 1 (default, with body): the neck base's offset per face
+                                  * frame (neck_motion.h), ParkeLiveFrame.neck; 0: none */
+    int neck_every;              /* the offset's search runs on every neck_every-th face
+                                  * frame (default 10) */
     double eye_stay;             /* the eye choice keeps the candidate nearer the last
                                   * frame's lids unless the other's error is lower by this
                                   * fraction; default 0.1 (akiyo's flickering lids) */
@@ -131,9 +135,11 @@ typedef struct ParkeLiveFrame {
     int32_t body[3];             /* the body motion (body_motion.h), 0 without a face */
     int32_t shade[4];            /* the head's shading, parke_renderer_set_shade's units,
                                   * smoothed over time; 0 without a face */
+    int32_t neck[2];             /* the neck base's offset (neck_motion.h), Q16 px */
     float lm[PARKE_NUM_LANDMARKS][2];  /* the tracked (filtered) landmarks */
     double fit_rms_px;           /* landmark fit error */
-    double t_track, t_fit, t_refine, t_body, t_shade;   /* CPU seconds of each stage */
+    double t_track, t_fit, t_refine, t_body, t_shade;   /* CPU seconds of each stage (t_body:
+                                                         * the body motion and the neck offset) */
 } ParkeLiveFrame;
 
 typedef struct ParkeLiveKeyframe {

@@ -236,7 +236,10 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
                                            lv->pf.nau, lv->s.focal_q16)) < 0 ||
         (ret = parke_track_params_new(&lv->track, m, &lv->s.track)) < 0 ||
         (ret = parke_track_params_set_eyes(lv->track, slot->res.raw, &lv->pf.fit)) < 0 ||
-        (lv->s.body && (ret = parke_body_keyframe(&lv->body, &lv->key_pic)) < 0)) {
+        (lv->s.body && (ret = parke_body_keyframe(&lv->body, &lv->key_pic)) < 0) ||
+        (lv->s.body && lv->s.neck &&
+         (ret = parke_neck_keyframe(&lv->neck, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
+                                    lv->pf.nau)) < 0)) {
         snprintf(err, errlen, "keyframe setup failed: %s", parke_strerror(ret));
         return ret;
     }

@@ -123,6 +123,10 @@ static void usage(FILE *f)
         "                        only; docs/renderer.md 8.5)\n"
         "  --no-shade            no shading of the head (its keyframe lighting stays;\n"
         "                        docs/renderer.md 8.6)\n"
+        "  --no-neck             no neck-base offset (the head's neck below the chin sits\n"
+        "                        on the body motion alone; docs/renderer.md 8.5)\n"
+        "  --neck-every N        search the neck-base offset on every N-th face frame\n"
+        "                        (default 10)\n"
         "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
         "  --patch-bytes N       largest size of that patch (default %d; --bitrate takes\n"
         "                        what the setup's room has left, under 250 bytes none)\n"
@@ -163,6 +167,8 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'G': o->patch_bytes = 0; return 0;
     case 'D': o->no_body = 1; o->ls.body = 0; return 0;
     case 'W': o->no_shade = 1; o->ls.shade = 0; return 0;
+    case 'k': o->ls.neck = 0; return 0;
+    case 'n': return parse_int("--neck-every", arg, 1, 1000, &o->ls.neck_every);
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
@@ -234,6 +240,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
         { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' }, { "no-body", 0, 0, 'D' },
         { "no-shade", 0, 0, 'W' },
+        { "no-neck", 0, 0, 'k' }, { "neck-every", 1, 0, 'n' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -710,6 +717,8 @@ static int encode_video(Options *o, Output *out)
         ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
     if (!o->no_shade)
         ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
+    if (!o->no_body && o->ls.neck)
+        ss.seq_flags |= PARKE_SEQ_FLAG_NECK;
     ParkeRateControl *rc;
     parke_live_encoder_set_patch(e, o->patch_bytes);
     if ((ret = rate_open(o, mi, &ss, &rc)) < 0) {

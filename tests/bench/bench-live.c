@@ -1,16 +1,17 @@
 /*
  * bench-live: the live encoder's analysis (encoder/live.h) on the real
  * clips.  Per clip: analysis speed (what parke-enc does per frame:
- * tracking, landmark fit with the eyes' renders, refinement, body motion;
+ * tracking, landmark fit with the eyes' renders, refinement, body motion and
+ * neck offset;
  * live.h), and how well the decoder's rendering at the analysed parameters
- * (with the body motion, unquantised) matches
+ * (with the body motion and the neck offset, unquantised) matches
  * the source: Y-PSNR over the frame and over the face box, and SSIM (All,
  * ffmpeg's definition) of the frame, with the landmark fit alone and after
  * analysis by synthesis.  Only frames with a face count (the others show
  * the decoder's concealment, not the analysis).  Markdown on stdout.
  *
  * Usage: bench-live [DATA_DIR] [--clip FILE --frames N --rate R] [--sheet OUT.png]
- *        [--no-refine] [--every N] [--no-body]
+ *        [--no-refine] [--every N] [--no-body] [--no-neck]
  *        [--iterations N] [--prior P] [--min-gain G] [--sigma-au S] [--no-filter]
  *        [--lm-cutoff HZ] [--mouth] [--aus LIST] [--region S] [--no-broyden] [--subsample N]
  * The others set the analysis for experiments: the refinement's settings
@@ -136,7 +137,8 @@ static int on_frame(Run *r, ParkeLive *lv, const ParkeLiveFrame *f)
     a->t_shade += f->t_shade;
     a->px += (uint64_t)f->pic->w * f->pic->h;
     int row = f->index >= r->sheet_next && r->rows < SHEET_ROWS ? r->rows : SHEET_ROWS;
-    if (r->body && parke_renderer_set_body(r->ren, f->body) < 0)
+    if (r->body && (parke_renderer_set_body(r->ren, f->body) < 0 ||
+                    parke_renderer_set_neck(r->ren, f->neck) < 0))
         return -1;
     measure(a, r->ren, &r->out, f, 0, &f->pose_lm, f->au_lm);
     sheet_put(&r->sh, row, 1, &r->out);
@@ -244,6 +246,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--every") && i + 1 < argc) ls.refine_every = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--no-refine")) ls.refine_every = 0;
         else if (!strcmp(argv[i], "--no-body")) ls.body = 0;
+        else if (!strcmp(argv[i], "--no-neck")) ls.neck = 0;
         else if (!strcmp(argv[i], "--iterations") && i + 1 < argc)
             ls.refine.iterations = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--prior") && i + 1 < argc) ls.refine.prior = atof(argv[++i]);
