@@ -29,7 +29,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->refine_region = 1.15;
     s->eye_choice = 1;
     s->body = 1;
-    s->shade = 1;
+    s->shade = 0;   /* +0.25 dB on franck, but a pale rim where the head covers background */
     s->neck = 1;
     s->neck_every = 10;
     s->fit_lids = 1;

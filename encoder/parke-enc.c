@@ -44,7 +44,7 @@ typedef struct Options {
     int patch;                      /* --patch: the test face's open mouth as a texture patch */
     int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
     int no_body;                    /* video: --no-body */
-    int no_shade;                   /* video: --no-shade */
+    int shade;                      /* video: --shade (default off) */
     ParkeStreamSettings ss;
 } Options;
 
@@ -121,7 +121,9 @@ static void usage(FILE *f)
         "                        unknown (default 60)\n"
         "  --no-body             no body motion (the shoulders are warped with the head\n"
         "                        only; docs/renderer.md 8.5)\n"
-        "  --no-shade            no shading of the head (its keyframe lighting stays;\n"
+        "  --shade               code the head's shading (docs/renderer.md 8.6; off by\n"
+        "                        default: a pale rim where the head covers background)\n"
+        "  --no-shade            no shading of the head (the default; its keyframe lighting stays;\n"
         "                        docs/renderer.md 8.6)\n"
         "  --no-neck             no neck-base offset (the head's neck below the chin sits\n"
         "                        on the body motion alone; docs/renderer.md 8.5)\n"
@@ -166,7 +168,8 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'Q': o->patch = 1; return 0;
     case 'G': o->patch_bytes = 0; return 0;
     case 'D': o->no_body = 1; o->ls.body = 0; return 0;
-    case 'W': o->no_shade = 1; o->ls.shade = 0; return 0;
+    case 'W': o->shade = 0; o->ls.shade = 0; return 0;
+    case 'w': o->shade = 1; o->ls.shade = 1; return 0;
     case 'k': o->ls.neck = 0; return 0;
     case 'n': return parse_int("--neck-every", arg, 1, 1000, &o->ls.neck_every);
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
@@ -239,7 +242,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "texture", 1, 0, 'x' }, { "pred2", 1, 0, 'P' }, { "size", 1, 0, 'z' },
         { "skip-last", 0, 0, 'L' }, { "reserved-messages", 0, 0, 'X' }, { "patch", 0, 0, 'Q' },
         { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' }, { "no-body", 0, 0, 'D' },
-        { "no-shade", 0, 0, 'W' },
+        { "no-shade", 0, 0, 'W' }, { "shade", 0, 0, 'w' },
         { "no-neck", 0, 0, 'k' }, { "neck-every", 1, 0, 'n' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
@@ -715,7 +718,7 @@ static int encode_video(Options *o, Output *out)
     ParkeStreamSettings ss = o->ss;
     if (!o->no_body)
         ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
-    if (!o->no_shade)
+    if (o->shade)
         ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
     if (!o->no_body && o->ls.neck)
         ss.seq_flags |= PARKE_SEQ_FLAG_NECK;
