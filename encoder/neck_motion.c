@@ -16,7 +16,7 @@
 #define SMOOTH 0.3     /* weight of the search's result in the output, per face frame */
 
 int parke_neck_keyframe(ParkeNeckTracker *t, const ParkeModel *m, const ParkePicture *key,
-                        const ParkePose *key_pose, const int32_t *key_au, int nau)
+                        const ParkePose *key_pose, const int32_t *key_au, int nau, int32_t focal)
 {
     int ret;
     if (!t->r) {
@@ -34,7 +34,7 @@ int parke_neck_keyframe(ParkeNeckTracker *t, const ParkeModel *m, const ParkePic
     t->raw[0] = t->raw[1] = t->out[0] = t->out[1] = 0;
     t->use = 0;
     t->n = 0;
-    return parke_renderer_set_keyframe(t->r, m, key, key_pose, key_au, nau, 0);
+    return parke_renderer_set_keyframe(t->r, m, key, key_pose, key_au, nau, focal);
 }
 
 void parke_neck_free(ParkeNeckTracker *t)

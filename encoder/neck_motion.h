@@ -28,10 +28,10 @@ typedef struct ParkeNeckTracker {
     int renders;                /* renders of the last estimate */
 } ParkeNeckTracker;
 
-/* Start from a keyframe (as the renderer takes it): offset 0.  0 or the
- * renderer's error. */
+/* Start from a keyframe (as the renderer takes it, focal Q16 px, 0 =
+ * orthographic: the stream's camera): offset 0.  0 or the renderer's error. */
 int parke_neck_keyframe(ParkeNeckTracker *t, const ParkeModel *m, const ParkePicture *key,
-                        const ParkePose *key_pose, const int32_t *key_au, int nau);
+                        const ParkePose *key_pose, const int32_t *key_au, int nau, int32_t focal);
 /*
  * The offset in frame pic drawn at pose / au (Q12 by model unit) with the
  * body motion body (Q16, renderer units): box (x0, y0, x1, y1) the band

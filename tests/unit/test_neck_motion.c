@@ -51,7 +51,7 @@ static void recover(double nx, double ny, int calls, double est[2])
     assert_int_equal(parke_renderer_set_neck(r, off), 0);
     assert_int_equal(parke_renderer_draw(r, &kp, NULL, 0, &cur), 0);
     ParkeNeckTracker t = { 0 };
-    assert_int_equal(parke_neck_keyframe(&t, m, &key, &kp, NULL, 0), 0);
+    assert_int_equal(parke_neck_keyframe(&t, m, &key, &kp, NULL, 0, 0), 0);
     const int32_t body[3] = { 0, 0, 0 };
     const int band[4] = { 80, 150, 280, H };
     int32_t neck[2] = { 0, 0 };
