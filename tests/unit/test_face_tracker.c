@@ -84,8 +84,9 @@ static void test_tracks_grid_clip(void **state)
     parke_media_close(&m);
 }
 
-/* A face (the reference photo) that then disappears: found, then lost, then none. */
-static void test_loss_when_face_goes(void **state)
+/* The reference photo franck_t30.pgm (grey, malloc'd), with the models; the
+ * test skips without ../shared. */
+static uint8_t *reference_face(int *w, int *h)
 {
     char dir[1024], path[1200];
     need_models();
@@ -93,10 +94,17 @@ static void test_loss_when_face_goes(void **state)
         print_message("skipped: ../shared/formats/reference not found\n");
         skip();
     }
-    int w, h;
     snprintf(path, sizeof(path), "%s/franck_t30.pgm", dir);
-    uint8_t *face = read_pgm(path, &w, &h);
+    uint8_t *face = read_pgm(path, w, h);
     assert_non_null(face);
+    return face;
+}
+
+/* A face (the reference photo) that then disappears: found, then lost, then none. */
+static void test_loss_when_face_goes(void **state)
+{
+    int w, h;
+    uint8_t *face = reference_face(&w, &h);
     uint8_t *flat = malloc((size_t)w * h);
     assert_non_null(flat);
     for (int i = 0; i < w * h; i++)
@@ -162,16 +170,8 @@ static int lost_after_face(uint8_t *face, uint8_t *flat, int w, int h,
  * most one frame later than measuring on every frame. */
 static void test_follow_every_second_frame(void **state)
 {
-    char dir[1024], path[1200];
-    need_models();
-    if (!reference_dir(dir, sizeof(dir))) {
-        print_message("skipped: ../shared/formats/reference not found\n");
-        skip();
-    }
     int w, h;
-    snprintf(path, sizeof(path), "%s/franck_t30.pgm", dir);
-    uint8_t *face = read_pgm(path, &w, &h), *flat = malloc((size_t)w * h);
-    assert_non_null(face);
+    uint8_t *face = reference_face(&w, &h), *flat = malloc((size_t)w * h);
     assert_non_null(flat);
     for (int i = 0; i < w * h; i++)
         flat[i] = (uint8_t)(100 + (i % w) / 8);
@@ -199,17 +199,9 @@ static void test_follow_every_second_frame(void **state)
  * (every search_full-th), the lost size on the first search after the loss. */
 static void test_search_after_loss(void **state)
 {
-    char dir[1024], path[1200];
-    need_models();
-    if (!reference_dir(dir, sizeof(dir))) {
-        print_message("skipped: ../shared/formats/reference not found\n");
-        skip();
-    }
     int w, h;
-    snprintf(path, sizeof(path), "%s/franck_t30.pgm", dir);
-    uint8_t *face = read_pgm(path, &w, &h), *flat = malloc((size_t)w * h),
+    uint8_t *face = reference_face(&w, &h), *flat = malloc((size_t)w * h),
             *small = malloc((size_t)w * h);
-    assert_non_null(face);
     assert_non_null(flat);
     assert_non_null(small);
     for (int i = 0; i < w * h; i++)

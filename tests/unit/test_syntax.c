@@ -32,6 +32,28 @@ static void make_header(ParkeSequenceHeader *sh, int naus)
 
 /* The sequence header fields written without any validation, so that the
  * parser can be fed each invalid value. */
+/* sh written into buf (cap 256), its size; the writer must take it. */
+static int write_header(uint8_t *buf, const ParkeSequenceHeader *sh)
+{
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, 256);
+    int n = parke_msg_sequence_header_write(&bw, sh);
+    assert_true(n > 0);
+    return n;
+}
+
+/* The n bytes of buf parse back into *back, and one byte fewer (the last
+ * step cut short) is invalid data. */
+static void parse_header_back(const uint8_t *buf, int n, ParkeSequenceHeader *back)
+{
+    ParkeBitReader br;
+    parke_br_init(&br, buf, (size_t)n);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, back), 0);
+    ParkeSequenceHeader cut;
+    parke_br_init(&br, buf, (size_t)n - 1);
+    assert_int_equal(parke_msg_sequence_header_parse(&br, &cut), PARKE_ERR_DATA);
+}
+
 static int write_raw_header(uint8_t *buf, size_t cap, const ParkeSequenceHeader *sh, int name_len)
 {
     ParkeBitWriter bw;
@@ -540,21 +562,16 @@ static void test_body_parameters(void **state)
     uint8_t buf[256], buf2[256];
     ParkeBitWriter bw;
     ParkeBitReader br;
-    parke_bw_init(&bw, buf2, sizeof(buf2));
-    int nplain = parke_msg_sequence_header_write(&bw, &plain);
+    int nplain = write_header(buf2, &plain);
     parke_br_init(&br, buf2, (size_t)nplain);
     assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
     assert_int_equal(back.body_step[0], 0);
     sh.flags = PARKE_SEQ_FLAG_BODY;
     sh.body_step[0] = 1 << 14, sh.body_step[1] = 1 << 15, sh.body_step[2] = 256;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    int n = parke_msg_sequence_header_write(&bw, &sh);
+    int n = write_header(buf, &sh);
     assert_int_equal(n, nplain + 9);
-    parke_br_init(&br, buf, (size_t)n);
-    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    parse_header_back(buf, n, &back);
     assert_memory_equal(back.body_step, sh.body_step, sizeof(sh.body_step));
-    parke_br_init(&br, buf, (size_t)n - 1);     /* a body step cut short */
-    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
     back = sh;
     back.body_step[2] = 0;
     assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
@@ -628,19 +645,13 @@ static void test_neck_parameters(void **state)
     uint8_t buf[256];
     ParkeBitWriter bw;
     ParkeBitReader br;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    int nbody = parke_msg_sequence_header_write(&bw, &sh);
-    assert_true(nbody > 0);
+    int nbody = write_header(buf, &sh);
     sh.flags |= PARKE_SEQ_FLAG_NECK;
     sh.body_step[3] = 1 << 16, sh.body_step[4] = 1 << 15;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    int n = parke_msg_sequence_header_write(&bw, &sh);
+    int n = write_header(buf, &sh);
     assert_int_equal(n, nbody + 6);
-    parke_br_init(&br, buf, (size_t)n);
-    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    parse_header_back(buf, n, &back);
     assert_memory_equal(back.body_step, sh.body_step, sizeof(sh.body_step));
-    parke_br_init(&br, buf, (size_t)n - 1);     /* a neck step cut short */
-    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
     /* NECK without BODY is invalid: refused by the writer and the parser */
     back = sh;
     back.flags = PARKE_SEQ_FLAG_NECK;
@@ -718,20 +729,14 @@ static void test_shade_parameters(void **state)
     uint8_t buf[256];
     ParkeBitWriter bw;
     ParkeBitReader br;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    int nneck = parke_msg_sequence_header_write(&bw, &sh);
-    assert_true(nneck > 0);
+    int nneck = write_header(buf, &sh);
     sh.flags |= PARKE_SEQ_FLAG_SHADE;
     sh.shade_step[0] = 1024, sh.shade_step[1] = 16, sh.shade_step[2] = 8, sh.shade_step[3] = 16;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    int n = parke_msg_sequence_header_write(&bw, &sh);
+    int n = write_header(buf, &sh);
     assert_int_equal(n, nneck + 8);
-    parke_br_init(&br, buf, (size_t)n);
-    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), 0);
+    parse_header_back(buf, n, &back);
     assert_memory_equal(back.shade_step, sh.shade_step, sizeof(sh.shade_step));
     assert_memory_equal(back.body_step, sh.body_step, sizeof(sh.body_step));
-    parke_br_init(&br, buf, (size_t)n - 1);     /* a shade step cut short */
-    assert_int_equal(parke_msg_sequence_header_parse(&br, &back), PARKE_ERR_DATA);
     static const uint32_t max[4] = { 1 << 15, 1 << 11, 1 << 11, 1 << 12 };
     for (int i = 0; i < 4; i++) {
         back = sh;
