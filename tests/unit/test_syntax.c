@@ -54,6 +54,29 @@ static void parse_header_back(const uint8_t *buf, int n, ParkeSequenceHeader *ba
     assert_int_equal(parke_msg_sequence_header_parse(&br, &cut), PARKE_ERR_DATA);
 }
 
+/* One absolute frame q written by enc into buf (cap 256); its size. */
+static int write_one_frame(uint8_t *buf, ParkeFrameCoder *enc, ParkeMsgFrames *m,
+                           const ParkeQuantParams *q)
+{
+    memset(m, 0, sizeof(*m));
+    m->count = 1;
+    m->absolute = 1;
+    m->frame[0] = *q;
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, 256);
+    int n = parke_msg_frames_write(&bw, enc, 0, m, NULL);
+    assert_true(n > 0);
+    return n;
+}
+
+/* The n bytes of buf parsed by dec into got: the parser's return. */
+static int parse_frames(const uint8_t *buf, int n, ParkeFrameCoder *dec, ParkeMsgFrames *got)
+{
+    ParkeBitReader br;
+    parke_br_init(&br, buf, (size_t)n);
+    return parke_msg_frames_parse(&br, dec, 0, got, NULL);
+}
+
 static int write_raw_header(uint8_t *buf, size_t cap, const ParkeSequenceHeader *sh, int name_len)
 {
     ParkeBitWriter bw;
@@ -701,17 +724,11 @@ static void test_neck_parameters(void **state)
     assert_int_equal(dec.key.body[3], 0);
     assert_int_equal(dec.nparams, PARKE_POSE_COMPONENTS + 3 + 5);
     static ParkeMsgFrames m, got;
-    memset(&m, 0, sizeof(m));
-    m.count = 1;
-    m.absolute = 1;
-    m.frame[0] = key;
-    m.frame[0].body[3] = 0;
-    m.frame[0].body[4] = (PARKE_MAX_BODY_POS >> 15) + 1;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
-    assert_true(n > 0);
-    parke_br_init(&br, buf, (size_t)n);
-    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), PARKE_ERR_DATA);
+    ParkeQuantParams f = key;
+    f.body[3] = 0;
+    f.body[4] = (PARKE_MAX_BODY_POS >> 15) + 1;
+    n = write_one_frame(buf, &enc, &m, &f);
+    assert_int_equal(parse_frames(buf, n, &dec, &got), PARKE_ERR_DATA);
     assert_int_equal(parke_msg_frames_check(&m, &sh), PARKE_ERR_LIMIT);
 }
 
@@ -727,8 +744,6 @@ static void test_shade_parameters(void **state)
     sh.body_step[0] = 1 << 14, sh.body_step[1] = 1 << 15, sh.body_step[2] = 256;
     sh.body_step[3] = sh.body_step[4] = 1 << 16;
     uint8_t buf[256];
-    ParkeBitWriter bw;
-    ParkeBitReader br;
     int nneck = write_header(buf, &sh);
     sh.flags |= PARKE_SEQ_FLAG_SHADE;
     sh.shade_step[0] = 1024, sh.shade_step[1] = 16, sh.shade_step[2] = 8, sh.shade_step[3] = 16;
@@ -797,27 +812,18 @@ static void test_shade_parameters(void **state)
     assert_int_equal(parke_frame_coder_init(&dec, &alone, &key), 0);
     assert_int_equal(dec.key.shade[0], 0);
     static ParkeMsgFrames m, got;
-    memset(&m, 0, sizeof(m));
-    m.count = 1;
-    m.absolute = 1;
-    m.frame[0] = key;
-    m.frame[0].shade[0] = 33;
-    parke_bw_init(&bw, buf, sizeof(buf));
-    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
-    assert_true(n > 0);
-    parke_br_init(&br, buf, (size_t)n);
-    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), PARKE_ERR_DATA);
+    ParkeQuantParams f = key;
+    f.shade[0] = 33;
+    n = write_one_frame(buf, &enc, &m, &f);
+    assert_int_equal(parse_frames(buf, n, &dec, &got), PARKE_ERR_DATA);
     assert_int_equal(parke_msg_frames_check(&m, &alone), PARKE_ERR_LIMIT);
     /* and one in range comes back */
-    m.frame[0].shade[0] = -32;
-    m.frame[0].shade[3] = 7;
+    f.shade[0] = -32;
+    f.shade[3] = 7;
     assert_int_equal(parke_frame_coder_init(&enc, &alone, &key), 0);
     assert_int_equal(parke_frame_coder_init(&dec, &alone, &key), 0);
-    parke_bw_init(&bw, buf, sizeof(buf));
-    n = parke_msg_frames_write(&bw, &enc, 0, &m, NULL);
-    assert_true(n > 0);
-    parke_br_init(&br, buf, (size_t)n);
-    assert_int_equal(parke_msg_frames_parse(&br, &dec, 0, &got, NULL), 0);
+    n = write_one_frame(buf, &enc, &m, &f);
+    assert_int_equal(parse_frames(buf, n, &dec, &got), 0);
     assert_int_equal(got.frame[0].shade[0], -32);
     assert_int_equal(got.frame[0].shade[3], 7);
 }
