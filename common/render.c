@@ -128,6 +128,7 @@ static int alloc_keyframe(ParkeRenderer *r, const ParkeModel *m)
     r->key = malloc(nv * sizeof(*r->key));
     r->cur = malloc(nv * sizeof(*r->cur));
     r->def = malloc(nv * sizeof(*r->def));
+    r->def_nau = -1;
     r->key_front = malloc(nt);
     r->corner_fill = malloc(nt * 9);
     r->seen_slack = malloc(nt * 2 * sizeof(*r->seen_slack));
@@ -172,7 +173,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
         if ((err = parke_tex_plane_copy(&r->tex[p], keyframe->data[p], keyframe->stride[p], w, h)) < 0)
             goto fail;
     }
-    parke_deform(model, au_q12, nau, r->def);
+    parke_render_deform(r, au_q12, nau);
     if ((err = parke_project(r->def, (int)model->nverts, pose, focal, r->key)) < 0)
         goto fail;
     if ((err = parke_render_depth_map(r)) < 0 || (err = parke_render_fill_colours(r)) < 0 ||
@@ -184,6 +185,18 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
 fail:
     drop_keyframe(r);
     return err;
+}
+
+void parke_render_deform(ParkeRenderer *r, const int32_t *au_q12, int nau)
+{
+    if (!au_q12)
+        nau = 0;
+    if (nau == r->def_nau && (!nau || !memcmp(au_q12, r->def_au, sizeof(int32_t) * nau)))
+        return;
+    parke_deform(r->model, au_q12, nau, r->def);
+    r->def_nau = nau <= PARKE_MAX_UNITS ? nau : -1;
+    if (r->def_nau > 0)
+        memcpy(r->def_au, au_q12, sizeof(int32_t) * nau);
 }
 
 /* The keyframe picture itself, from the texture copies. */
@@ -202,7 +215,7 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     if (!r || !pose || !out || !r->have_key || out->w != r->w || out->h != r->h ||
         out->stride[1] != out->stride[2] || nau < 0 || (nau && !au_q12))
         return PARKE_ERR(EINVAL);
-    parke_deform(r->model, au_q12, nau, r->def);
+    parke_render_deform(r, au_q12, nau);
     int err = parke_project(r->def, (int)r->model->nverts, pose, r->focal, r->cur);
     if (err < 0)
         return err;

@@ -200,7 +200,9 @@ struct ParkeRenderer {
     int no_plain;                /* tests: every head pass by the clamping kernels (likewise) */
     int32_t *dmax;               /* (w + 2) x (h + 2), Q17 mm */
     /* per-frame scratch */
-    ParkeVec3i *def;
+    ParkeVec3i *def;             /* the model deformed by def_au (parke_render_deform) */
+    int32_t def_au[PARKE_MAX_UNITS];
+    int def_nau;                 /* -1: def holds no known deformation */
     ParkeScreenVertex *cur;
     int32_t *zbuf, *zbuf_c;
     int32_t *spans;              /* parke_raster_spans' bounds: luma xs, xe (h each), chroma (ch each) */
@@ -227,6 +229,10 @@ struct ParkeRenderer {
 };
 
 /* render_keyframe.c */
+/* The model deformed by the AUs into r->def; nothing to do when they are
+ * the last call's (a refinement's pose-only renders, the neck search). */
+void parke_render_deform(ParkeRenderer *r, const int32_t *au_q12, int nau);
+
 int parke_render_depth_map(ParkeRenderer *r);
 /* After the depth map: per keyframe-front triangle t, with K the Q17 depth
  * the seen test compares (docs/renderer.md §6.2) and B the texels its

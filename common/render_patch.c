@@ -115,7 +115,7 @@ int parke_renderer_set_patch(ParkeRenderer *r, const ParkePicture *patch, int px
         err = parke_tex_plane_copy(&r->ptex[p], patch->data[p], patch->stride[p],
                         p ? (patch->w + 1) / 2 : patch->w, p ? (patch->h + 1) / 2 : patch->h);
     if (err >= 0) {
-        parke_deform(m, au_q12, nau, r->def);
+        parke_render_deform(r, au_q12, nau);
         err = parke_project(r->def, (int)m->nverts, pose, r->focal, pv);
     }
     if (err < 0) {

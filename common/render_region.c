@@ -32,7 +32,7 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
         return PARKE_ERR(EINVAL);
     int clip[4] = { box[0] < 0 ? 0 : box[0], box[1] < 0 ? 0 : box[1],
                     box[2] > r->w ? r->w : box[2], box[3] > r->h ? r->h : box[3] };
-    parke_deform(r->model, au_q12, nau, r->def);
+    parke_render_deform(r, au_q12, nau);
     int err = parke_project(r->def, (int)r->model->nverts, pose, r->focal, r->cur);
     if (err < 0)
         return err;

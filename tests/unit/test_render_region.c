@@ -2,7 +2,8 @@
  * parke_renderer_draw_luma_box (common/render_region.h): inside the box its
  * luma is byte for byte the full draw's with the warp off, for random poses,
  * mouth openings and boxes (also boxes past the picture's edges); outside
- * the box and in chroma nothing is written; bad arguments are refused.
+ * the box and in chroma nothing is written; the model's deformation reused
+ * while the AUs stay the same draws the same bytes; bad arguments are refused.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -111,6 +112,47 @@ static void test_box_equals_full_draw(void **state)
     free_scene(&s);
 }
 
+/* The renderer deforms the model again only when the AUs differ from the
+ * last draw's (parke_render_deform): draws in a row with the same AUs at
+ * other poses, the AUs changed in place, none, and back give the bytes of a
+ * renderer made to deform before every draw (a draw with another number of
+ * AUs between). */
+static void test_deform_reused(void **state)
+{
+    (void)state;
+    Scene s;
+    make_scene(&s);
+    ParkeRenderer *fresh;
+    ParkeRenderSettings rs;
+    parke_render_default_settings(&rs);
+    rs.draw_warp = 0;
+    assert_int_equal(parke_renderer_create(&rs, &fresh), 0);
+    assert_int_equal(parke_renderer_set_keyframe(fresh, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
+    int au26 = parke_model_find_unit(s.m, "AU26");
+    assert_true(au26 >= 0);
+    int32_t au[PARKE_MAX_UNITS];
+    memcpy(au, s.au, sizeof(au));
+    int box[4] = { 0, 0, W, H };
+    for (int it = 0; it < 6; it++) {
+        ParkePose p = s.pose;
+        p.yaw += 300 * it;
+        if (it == 2)
+            au[au26] = 3000;   /* the same array, another mouth */
+        if (it == 4)
+            au[au26] = s.au[au26];
+        int nau = it == 3 ? 0 : s.nau;
+        assert_int_equal(parke_renderer_draw_luma_box(s.r, &p, nau ? au : NULL, nau, box, &s.part), 0);
+        /* a draw with another number of AUs first, so that `fresh` deforms */
+        assert_int_equal(parke_renderer_draw_luma_box(fresh, &p, s.au, nau ? 0 : s.nau, box, &s.full), 0);
+        assert_int_equal(parke_renderer_draw_luma_box(fresh, &p, nau ? au : NULL, nau, box, &s.full), 0);
+        for (int y = 0; y < H; y++)
+            if (memcmp(s.part.data[0] + y * s.part.stride[0], s.full.data[0] + y * s.full.stride[0], W))
+                fail_msg("draw %d row %d differs from the fresh renderer's", it, y);
+    }
+    parke_renderer_free(&fresh);
+    free_scene(&s);
+}
+
 static void test_bad_arguments(void **state)
 {
     (void)state;
@@ -149,6 +191,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_box_equals_full_draw),
+        cmocka_unit_test(test_deform_reused),
         cmocka_unit_test(test_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
