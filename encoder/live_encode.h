@@ -40,6 +40,11 @@ typedef struct ParkeLiveEncodeStats {
 } ParkeLiveEncodeStats;
 
 #define PARKE_LIVE_PATCH_BYTES 500   /* default size of the mouth's texture patch */
+/* The specific model's residual step (Q16 mm) for fitted models: 1 mm, and
+ * 2 mm when the rate is out of reach (docs/live-encoder.md "The model's
+ * precision"); the sequence header's own default is 0.25 mm. */
+#define PARKE_LIVE_VERTEX_STEP (1 << 16)
+#define PARKE_LIVE_VERTEX_STEP_LEAST (2 << 16)
 
 /* Open the input and the analysis (ls may be NULL for the defaults). */
 int parke_live_encoder_open(ParkeLiveEncoder **out, const char *input, const char *rate,

@@ -45,6 +45,7 @@ typedef struct Options {
     int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
     int no_body;                    /* video: --no-body */
     int shade;                      /* video: --shade (default off) */
+    int vertex_step_set;            /* --vertex-step given (else the mode's default) */
     ParkeStreamSettings ss;
 } Options;
 
@@ -102,6 +103,8 @@ static void usage(FILE *f)
         "  --crop WxH+X+Y        send only this rectangle of the keyframe (X, Y even; the rest\n"
         "                        of the decoder's keyframe is black)\n"
         "  --model FILE          a head model file instead of the built-in one\n"
+        "  --vertex-step MM      quantiser step of the specific model's vertices (default:\n"
+        "                        video 1 mm, 2 mm when the rate is out of reach; else 0.25)\n"
         "  --recon OUT.y4m       write exactly what a decoder will show (- = stdout)\n"
         "video mode (ablations and speed):\n"
         "  --no-refine           landmark fit only, no analysis by synthesis\n"
@@ -183,6 +186,18 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'H': return parse_int("--setup-horizon", arg, 1, 1 << 20, &o->horizon);
     case 'C': o->input = arg; o->ls.camera = 1; return 0;
     case 'u': return parse_int("--repeat-setup", arg, 0, 1 << 30, &o->ss.repeat_setup);
+    case 'V': {
+        char *end;
+        double mm = strtod(arg, &end);
+        if (*arg == 0 || *end || !(mm * 65536 >= 1 && mm * 65536 <= PARKE_MAX_VERTEX_STEP)) {
+            fprintf(stderr, "parke-enc: --vertex-step: expected millimetres in [1/65536, %d], "
+                    "got '%s'\n", PARKE_MAX_VERTEX_STEP >> 16, arg);
+            return -1;
+        }
+        ss->vertex_step = (int)lround(mm * 65536);
+        o->vertex_step_set = 1;
+        return 0;
+    }
     case 'b': ss->texture.target_bytes = 0; return parse_int("--texture-bytes", arg, 1, 1 << 20, &ss->texture.target_bytes);
     case 'q': ss->texture.target_bytes = 0; return parse_int("--crf", arg, 0, 63, &ss->texture.crf);
     case 'g': o->manual = 1; return parse_int("--group", arg, 1, 64, &ss->group_frames);
@@ -248,7 +263,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
         { "no-interp", 0, 0, 'I' }, { "aus", 1, 0, 'A' }, { "bitrate", 1, 0, 'B' },
-        { "camera", 1, 0, 'C' }, { "setup-horizon", 1, 0, 'H' },
+        { "camera", 1, 0, 'C' }, { "setup-horizon", 1, 0, 'H' }, { "vertex-step", 1, 0, 'V' },
         { 0, 0, 0, 0 }
     };
     memset(o, 0, sizeof(*o));
@@ -281,6 +296,8 @@ static int parse_args(int argc, char **argv, Options *o)
         }
         if (!o->bitrate)
             o->bitrate = 1000;
+        if (!o->vertex_step_set)
+            o->ss.vertex_step = PARKE_LIVE_VERTEX_STEP;
         return 0;
     }
     if (o->bitrate) {
@@ -569,12 +586,14 @@ static void print_stats(const ParkeStreamWriter *w, const Options *o)
             "(%llu absolute)\n"
             "parke-enc: frame parameters: %.1f bits/frame payload, %.1f bits/frame with packets "
             "= %.3f kbit/s at %.2f fps\n"
-            "parke-enc: setup %llu bytes (keyframe texture %llu), total %llu bytes in %llu packets\n",
+            "parke-enc: setup %llu bytes (keyframe texture %llu, model vertex step %g mm), total "
+            "%llu bytes in %llu packets\n",
             (unsigned long long)st->frames, (unsigned long long)st->coded,
             (unsigned long long)st->skipped, (unsigned long long)st->absent,
             (unsigned long long)st->groups, (unsigned long long)st->absolute_groups, payload, packets,
             packets * fps / 1000, fps, (unsigned long long)st->setup_bytes,
-            (unsigned long long)st->texture_bytes, (unsigned long long)total,
+            (unsigned long long)st->texture_bytes,
+            parke_stream_writer_header(w)->vertex_step / 65536.0, (unsigned long long)total,
             (unsigned long long)st->packets);
 }
 
@@ -648,6 +667,9 @@ static int rate_open(const Options *o, const ParkeMediaInfo *mi, ParkeStreamSett
                 parke_strerror(ret));
         return ret;
     }
+    /* out of reach: the least setup, a coarser model too */
+    if (!o->vertex_step_set && parke_rate_control_out_of_reach(*rc))
+        ss->vertex_step = PARKE_LIVE_VERTEX_STEP_LEAST;
     ss->group_frames = parke_rate_control_group(*rc);
     ss->code_every = 1;
     ss->absolute_interval = 0;
