@@ -447,25 +447,29 @@ static void normal_equations(const ParkeRefiner *r, const Work *w, double *a, do
     }
 }
 
-/* Try damped steps from the current point until one lowers the cost (at most
- * 4 tries).  Returns the new cost, or `cost` when every try failed. */
+/* Try the damped Gauss-Newton step from the current point and, when it does
+ * not lower the cost, half of it.  Returns the new cost, or `cost` when both
+ * failed.  (Three more tries with lambda raised 4 times each, as before, were
+ * almost the same step: bench-live's ten clips accepted 149 of 2232 such
+ * tries, the half step 216 of 771.) */
 static double try_steps(ParkeRefiner *r, Work *w, const double *a0, const double *g, double cost,
                         double *lambda, int *renders)
 {
     int np = w->np;
     int32_t keep[MAXP];
+    double a[MAXP * MAXP], d[MAXP];
     for (int j = 0; j < np; j++)
         keep[j] = *w->par[j].p;
-    for (int t = 0; t < 4; t++) {
-        double a[MAXP * MAXP], d[MAXP];
-        memcpy(a, a0, sizeof(double) * np * np);
-        for (int j = 0; j < np; j++) {
-            a[j * np + j] *= 1 + *lambda;
-            d[j] = -g[j];
-        }
-        if (parke_fit_cholesky_solve(a, d, np) == 0) {
+    memcpy(a, a0, sizeof(double) * np * np);
+    for (int j = 0; j < np; j++) {
+        a[j * np + j] *= 1 + *lambda;
+        d[j] = -g[j];
+    }
+    int solved = parke_fit_cholesky_solve(a, d, np) == 0;
+    for (int t = 0; t < 2; t++) {
+        if (solved) {
             for (int j = 0; j < np; j++)
-                *w->par[j].p = clamp_param(&w->par[j], keep[j] + d[j]);
+                *w->par[j].p = clamp_param(&w->par[j], keep[j] + d[j] / (1 << t));
             double c = render_residual(r, w, r->res1, NULL) + prior_cost(r, w);
             (*renders)++;
             if (c < cost) {

@@ -133,6 +133,47 @@ static void test_refine_never_worse(void **state)
     free_scene(&s);
 }
 
+/* A step that does not lower the cost gets one more try, half as long, and
+ * then the Jacobian is measured again or the refinement ends (the refiner
+ * tried four damped steps, three of them nearly the same).  Against a frame
+ * of another face (the test face mirrored) from 6 px off, 8 iterations: 6
+ * steps accepted with 4 Jacobians measured and 10 step renders, where the
+ * four tries took 14. */
+static void test_refine_step_tries(void **state)
+{
+    (void)state;
+    Scene s;
+    make_scene(&s);
+    for (int y = 0; y < s.frame.h; y++) {
+        uint8_t *row = s.frame.data[0] + y * s.frame.stride[0];
+        for (int x = 0; x < s.frame.w / 2; x++) {
+            uint8_t t = row[x];
+            row[x] = row[s.frame.w - 1 - x];
+            row[s.frame.w - 1 - x] = t;
+        }
+    }
+    ParkeRefineSettings rs;
+    parke_refine_default_settings(&rs);
+    rs.iterations = 8;
+    ParkeRefiner *r;
+    assert_int_equal(parke_refiner_new(&r, &rs), 0);
+    assert_int_equal(parke_refiner_set_keyframe(r, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
+    ParkePose p = s.pose;
+    p.tx -= 6 * 65536;
+    int32_t au[PARKE_MAX_UNITS];
+    memcpy(au, s.au, sizeof(au));
+    ParkeRefineStats st;
+    assert_int_equal(parke_refiner_run(r, &s.frame, s.mask, &p, au, s.nau, &st), 0);
+    int steps = st.renders - 1 - 10 * st.jacobians;
+    print_message("%d renders: %d Jacobians, %d steps accepted, %d step renders\n", st.renders,
+                  st.jacobians, st.iterations, steps);
+    assert_true(st.mse_after < st.mse_before);
+    assert_true(steps > st.iterations);   /* some step failed */
+    assert_true(steps <= st.iterations + st.jacobians);
+    parke_refiner_free(&r);
+    free_scene(&s);
+}
+
 static void test_refine_bad_arguments(void **state)
 {
     (void)state;
@@ -161,6 +202,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_refine_moves_to_truth),
         cmocka_unit_test(test_refine_never_worse),
+        cmocka_unit_test(test_refine_step_tries),
         cmocka_unit_test(test_refine_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
