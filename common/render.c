@@ -161,6 +161,7 @@ int parke_renderer_set_keyframe(ParkeRenderer *r, const ParkeModel *model,
     r->body_d[0] = r->body_d[1] = 0;
     r->body_s = 65536;
     r->neck_d[0] = r->neck_d[1] = 0;
+    r->nknots = 0;
     memset(r->shade, 0, sizeof(r->shade));
     r->w = keyframe->w;
     r->h = keyframe->h;
@@ -259,5 +260,18 @@ int parke_renderer_set_neck(ParkeRenderer *r, const int32_t neck[2])
         return PARKE_ERR(EINVAL);
     r->neck_d[0] = (int32_t)parke_rshift_round(neck[0], 12);
     r->neck_d[1] = (int32_t)parke_rshift_round(neck[1], 12);
+    return 0;
+}
+
+int parke_renderer_set_knots(ParkeRenderer *r, int n, const int32_t *d)
+{
+    if (!r || !r->s.body || n < 0 || n == 1 || n > PARKE_MAX_KNOTS || (n && !d))
+        return PARKE_ERR(EINVAL);
+    for (int i = 0; i < 2 * n; i++)
+        if (d[i] < -(1 << 22) || d[i] > (1 << 22))
+            return PARKE_ERR(EINVAL);
+    r->nknots = n;
+    for (int i = 0; i < 2 * n; i++)
+        r->knot_d[i / 2][i % 2] = (int32_t)parke_rshift_round(d[i], 12);
     return 0;
 }

@@ -104,6 +104,15 @@ int parke_renderer_set_body(ParkeRenderer *r, const int32_t body[3]);
  */
 int parke_renderer_set_neck(ParkeRenderer *r, const int32_t neck[2]);
 
+/* Body knots (settings.body = 1; docs/renderer.md §8.5): n knots evenly
+ * across the picture (2 <= n <= PARKE_MAX_KNOTS, or 0 for none), knot j's
+ * offset (d[2j], d[2j + 1]) Q16 pixels, |.| <= 2^22, added to the body's
+ * motion of the body points, the bottom edge, the outer ring below the chin
+ * and the neck base, linearly between the knots in x.  set_keyframe resets
+ * it to none. */
+#define PARKE_MAX_KNOTS 16
+int parke_renderer_set_knots(ParkeRenderer *r, int n, const int32_t *d);
+
 /*
  * The head's shading of the following draws (docs/renderer.md §8.6; the
  * sequence header's SHADE flag): on every luma pixel the head covers, the

@@ -216,6 +216,8 @@ struct ParkeRenderer {
     uint16_t *wtri;
     int32_t body_d[2], body_s;   /* body motion: translation Q4, scale Q16 (65536 = 1) */
     int32_t neck_d[2];           /* the neck base's offset, Q4 (§8.5) */
+    int nknots;                  /* body knots (§8.5), 0 = none */
+    int32_t knot_d[PARKE_MAX_KNOTS][2];  /* their offsets, Q4 */
     int32_t shade[PARKE_SHADE_COMPONENTS];  /* the head's shading (render_shade.c) */
     int shade_cx, shade_cy;      /* its centre: the pose's translation, whole pixels */
     /* texture patch (render_patch.c) */

@@ -3,7 +3,8 @@
  * control points on the frame border (fixed), a ring that follows the head
  * (its neck part keeps the keyframe's rotation) and an outer ring that moves
  * by half, triangulated once at the keyframe.  In body mode (§8.5) a row of
- * body points, the bottom edge and the neck follow a body motion.
+ * body points, the bottom edge and the neck follow a body motion, bent along
+ * x by the body knots' offsets.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -107,6 +108,30 @@ static int64_t body_map(const ParkeRenderer *r, int64_t v, int axis)
     return a + parke_rshift_round((v - a) * r->body_s, 16) + r->body_d[axis];
 }
 
+/* The knots' offset (Q4) at keyframe column x (Q4) on one axis: linear
+ * between the knots at j W / (n - 1), constant beyond the first and last. */
+static int64_t knot_offset(const ParkeRenderer *r, int64_t x, int axis)
+{
+    int n = r->nknots;
+    if (!n)
+        return 0;
+    int64_t W = 16 * (int64_t)r->w;
+    if (x <= 0)
+        return r->knot_d[0][axis];
+    if (x >= W)
+        return r->knot_d[n - 1][axis];
+    int j = (int)(x * (n - 1) / W);      /* x_j <= x <= x_{j+1} */
+    int64_t x0 = j * W / (n - 1), x1 = (j + 1) * W / (n - 1);
+    int64_t a = r->knot_d[j][axis], b = r->knot_d[j + 1][axis];
+    return a + parke_round_div((x - x0) * (b - a), x1 - x0);
+}
+
+/* The body's map of keyframe point (x, y) with the knots' offset at x. */
+static int64_t body_knot_map(const ParkeRenderer *r, int64_t x, int64_t y, int axis)
+{
+    return body_map(r, axis ? y : x, axis) + knot_offset(r, x, axis);
+}
+
 /* Body mode, in a frame: the bottom edge's inner points slide along it (the
  * map is increasing, so they keep their order; the corners stay), the body
  * points move with the body. */
@@ -115,10 +140,11 @@ static void body_points_move(const ParkeRenderer *r, int32_t *pts)
     int nx = r->s.border_nx;
     int64_t W = 16 * (int64_t)r->w, lim = PARKE_SCREEN_LIMIT;
     for (int i = nx + 2; i < 2 * nx + 1; i++)
-        pts[2 * i] = clampi(body_map(r, r->wkey[2 * i], 0), 16, W - 16);
+        pts[2 * i] = clampi(body_knot_map(r, r->wkey[2 * i], 0, 0), 16, W - 16);
     for (int k = r->nwarp - r->nbody; k < r->nwarp; k++) {
-        pts[2 * k] = clampi(body_map(r, r->wkey[2 * k], 0), -lim, lim);
-        pts[2 * k + 1] = clampi(body_map(r, r->wkey[2 * k + 1], 1), -lim, lim);
+        const int32_t *p = r->wkey + 2 * k;
+        pts[2 * k] = clampi(body_knot_map(r, p[0], p[1], 0), -lim, lim);
+        pts[2 * k + 1] = clampi(body_knot_map(r, p[0], p[1], 1), -lim, lim);
     }
 }
 
@@ -159,7 +185,7 @@ void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *s
             if (r->s.body && vy > NECK_TOP) {
                 /* below the chin the outer ring goes over to the body's motion */
                 int64_t w = parke_round_div((b.ymax - vy) * 65536, b.ymax - NECK_TOP);
-                int64_t mx = body_map(r, o[0], 0), my = body_map(r, o[1], 1);
+                int64_t mx = body_knot_map(r, o[0], o[1], 0), my = body_knot_map(r, o[0], o[1], 1);
                 ox = clampi(mx + parke_rshift_round((ox - mx) * w, 16), 0, W);
                 oy = clampi(my + parke_rshift_round((oy - my) * w, 16), 0, H);
             }
@@ -257,8 +283,10 @@ void parke_render_body_neck(ParkeRenderer *r)
         int64_t w = vy >= b.ymax ? 0 : parke_round_div((b.ymax - vy) * 65536, b.ymax - NECK_TOP);
         const ParkeScreenVertex *q = &r->key[v];
         ParkeScreenVertex *p = &r->cur[v];
-        int64_t bx = b.cx + parke_round_div((q->x - b.kx) * b.sc, b.sk) + tx;
-        int64_t by = b.cy + parke_round_div((q->y - b.ky) * b.sc, b.sk) + ty;
+        int64_t bx = b.cx + parke_round_div((q->x - b.kx) * b.sc, b.sk) + tx +
+                     knot_offset(r, q->x, 0);
+        int64_t by = b.cy + parke_round_div((q->y - b.ky) * b.sc, b.sk) + ty +
+                     knot_offset(r, q->x, 1);
         p->x = clampi(bx + parke_rshift_round((p->x - bx) * w, 16), -PARKE_SCREEN_LIMIT,
                       PARKE_SCREEN_LIMIT);
         p->y = clampi(by + parke_rshift_round((p->y - by) * w, 16), -PARKE_SCREEN_LIMIT,

@@ -44,6 +44,10 @@ static int draw(ParkeDecoder *d, const ParkeDecSlot *s)
         int ret = parke_renderer_set_body(d->renderer, body);
         if (ret >= 0)
             ret = parke_renderer_set_neck(d->renderer, body + PARKE_BODY_COMPONENTS);
+        int32_t knot[PARKE_KNOT_PARAMS];
+        int nk = parke_dequantise_knots(&d->sh, &s->q, knot);
+        if (ret >= 0)
+            ret = parke_renderer_set_knots(d->renderer, nk, knot);
         if (ret < 0)
             return ret;
     }

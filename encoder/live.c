@@ -32,6 +32,8 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->shade = 0;   /* +0.25 dB on franck, but a pale rim where the head covers background */
     s->neck = 1;
     s->neck_every = 10;
+    s->knots = 0;
+    s->knot_every = 10;
     s->fit_lids = 1;
     s->cranium = 0.75;
     s->eye_stay = 0.1;
@@ -115,6 +117,7 @@ void parke_live_close(ParkeLive **plv)
     parke_live_keyframe_free(lv);
     parke_body_free(&lv->body);
     parke_neck_free(&lv->neck);
+    parke_knot_free(&lv->knot);
     parke_refiner_free(&lv->refiner);
     parke_renderer_free(&lv->renderer);
     parke_face_tracker_free(&lv->tracker);
@@ -298,6 +301,9 @@ static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
         parke_neck_estimate(&lv->neck, f->pic, &f->pose, f->au, f->nau, f->body, band,
                             lv->s.neck_every, f->neck);
     }
+    if (lv->s.knots)   /* the band from the chin down */
+        parke_knot_estimate(&lv->knot, f->pic, &f->pose, f->au, f->nau, f->body, f->neck,
+                            (int)f->lm[8][1], lv->s.knot_every, f->knot);
     f->t_body = now() - t0;
 }
 

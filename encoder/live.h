@@ -41,6 +41,7 @@
 #include "parke/common.h"
 #include "pose.h"
 #include "refine_abs.h"
+#include "render.h"
 #include "track_params.h"
 
 typedef struct ParkeLive ParkeLive;
@@ -85,6 +86,10 @@ typedef struct ParkeLiveSettings {
                                   * frame (neck_motion.h), ParkeLiveFrame.neck; 0: none */
     int neck_every;              /* the offset's search runs on every neck_every-th face
                                   * frame (default 10) */
+    int knots;                   /* with body: this many body knots per face frame
+                                  * (knot_motion.h), ParkeLiveFrame.knot; 0 (default): none */
+    int knot_every;              /* their search runs on every knot_every-th face frame
+                                  * (default 10) */
     double eye_stay;             /* the eye choice keeps the candidate nearer the last
                                   * frame's lids unless the other's error is lower by this
                                   * fraction; default 0.1 (akiyo's flickering lids) */
@@ -137,6 +142,7 @@ typedef struct ParkeLiveFrame {
     int32_t shade[4];            /* the head's shading, parke_renderer_set_shade's units,
                                   * smoothed over time; 0 without a face */
     int32_t neck[2];             /* the neck base's offset (neck_motion.h), Q16 px */
+    int32_t knot[2 * PARKE_MAX_KNOTS];  /* the body knots' offsets (knot_motion.h), Q16 px */
     float lm[PARKE_NUM_LANDMARKS][2];  /* the tracked (filtered) landmarks */
     double fit_rms_px;           /* landmark fit error */
     double t_track, t_fit, t_refine, t_body, t_shade;   /* CPU seconds of each stage (t_body:

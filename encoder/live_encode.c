@@ -27,6 +27,7 @@ struct ParkeLiveEncoder {
     int body;                   /* the stream carries a body motion (seq_flags BODY) */
     int shade;                  /* and the head's shading (seq_flags SHADE) */
     int neck;                   /* and a neck-base offset (seq_flags NECK) */
+    int knots;                  /* and body knots (seq_flags KNOTS) */
     const volatile sig_atomic_t *stop;
 };
 
@@ -97,6 +98,7 @@ static int open_writer(ParkeLiveEncoder *e, const ParkeStreamSettings *ss, Parke
     e->body = (ss->seq_flags & PARKE_SEQ_FLAG_BODY) != 0;
     e->shade = (ss->seq_flags & PARKE_SEQ_FLAG_SHADE) != 0;
     e->neck = (ss->seq_flags & PARKE_SEQ_FLAG_NECK) != 0;
+    e->knots = (ss->seq_flags & PARKE_SEQ_FLAG_KNOTS) != 0;
     return parke_stream_writer_open(&e->w, ss, &in, packet, opaque, err, errlen);
 }
 
@@ -146,9 +148,10 @@ static int lid_jump(ParkeLiveEncoder *e, const int32_t *au, int nau)
     return 1;
 }
 
-/* One frame to the writer: pose NULL = no face; body (3), neck (2), shade NULL = 0. */
+/* One frame to the writer: pose NULL = no face; body (3), neck (2), shade, knot NULL = 0. */
 static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t *au_in, int nau,
-                       const int32_t *body, const int32_t *neck, const int32_t *shade)
+                       const int32_t *body, const int32_t *neck, const int32_t *shade,
+                       const int32_t *knot)
 {
     int32_t au[PARKE_MAX_UNITS] = { 0 };
     for (int u = 0; u < nau && u < PARKE_MAX_UNITS; u++)
@@ -168,6 +171,8 @@ static int write_frame(ParkeLiveEncoder *e, const ParkePose *pose, const int32_t
             memcpy(sf.body + PARKE_BODY_COMPONENTS, neck, PARKE_NECK_COMPONENTS * sizeof(sf.body[0]));
         if (shade && e->shade)
             memcpy(sf.shade, shade, sizeof(sf.shade));
+        if (knot && e->knots)
+            memcpy(sf.knot, knot, sizeof(sf.knot));
     } else {
         sf.flags = PARKE_STREAM_FACE_ABSENT | (sf.flags & PARKE_STREAM_RESYNC);
         sf.lost_reason = PARKE_FACE_LOST_NO_FACE;
@@ -219,12 +224,12 @@ static int code_frame(ParkeLiveEncoder *e, const ParkeLiveFrame *f)
 {
     if (!(f->flags & PARKE_LIVE_FACE)) {
         e->st.absent++;
-        return write_frame(e, NULL, f->au, 0, NULL, NULL, NULL);
+        return write_frame(e, NULL, f->au, 0, NULL, NULL, NULL, NULL);
     }
     e->st.faces++;
     e->st.refined += f->refined;
     e->st.renders += f->refined ? f->refine.renders : 0;
-    int ret = write_frame(e, &f->pose, f->au, f->nau, f->body, f->neck, f->shade);
+    int ret = write_frame(e, &f->pose, f->au, f->nau, f->body, f->neck, f->shade, f->knot);
     return ret < 0 ? ret : offer_patch(e, f);
 }
 
@@ -239,8 +244,8 @@ static int code_before_face(ParkeLiveEncoder *e)
     const ParkeLiveKeyframe *k = parke_live_keyframe(e->lv);
     int ret = 0;
     for (int64_t i = 0; i < e->st.before_face && ret >= 0; i++)
-        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau, NULL, NULL, NULL)
-                     : write_frame(e, NULL, k->au, 0, NULL, NULL, NULL);
+        ret = i == 0 ? write_frame(e, &k->pose, k->au, k->nau, NULL, NULL, NULL, NULL)
+                     : write_frame(e, NULL, k->au, 0, NULL, NULL, NULL, NULL);
     return ret;
 }
 

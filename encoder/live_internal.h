@@ -4,6 +4,7 @@
 #define PARKE_LIVE_INTERNAL_H
 
 #include "body_motion.h"
+#include "knot_motion.h"
 #include "neck_motion.h"
 #include "face_models.h"
 #include "live.h"
@@ -52,6 +53,7 @@ struct ParkeLive {
     int32_t shade_q[4];          /* and in the renderer's units */
     int have_shade;              /* shade holds an estimate since the keyframe or a loss */
     ParkeNeckTracker neck;       /* renders against the frame (s.body && s.neck) */
+    ParkeKnotTracker knot;       /* likewise (s.body && s.knots) */
     /* the frame loop */
     int face_prev, ever_face, scene_count;
     uint8_t prev_thumb[LIVE_THUMB_W * LIVE_THUMB_H];  /* the last face frame (cut detection) */

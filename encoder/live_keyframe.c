@@ -239,7 +239,10 @@ static int build_keyframe(ParkeLive *lv, const LiveSlot *slot, const ParkeKeyfra
         (lv->s.body && (ret = parke_body_keyframe(&lv->body, &lv->key_pic)) < 0) ||
         (lv->s.body && lv->s.neck &&
          (ret = parke_neck_keyframe(&lv->neck, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
-                                    lv->pf.nau, lv->s.focal_q16)) < 0)) {
+                                    lv->pf.nau, lv->s.focal_q16)) < 0) ||
+        (lv->s.body && lv->s.knots &&
+         (ret = parke_knot_keyframe(&lv->knot, m, &lv->key_pic, &lv->pf.pose, lv->pf.au,
+                                    lv->pf.nau, lv->s.focal_q16, lv->s.knots)) < 0)) {
         snprintf(err, errlen, "keyframe setup failed: %s", parke_strerror(ret));
         return ret;
     }

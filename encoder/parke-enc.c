@@ -132,6 +132,9 @@ static void usage(FILE *f)
         "                        on the body motion alone; docs/renderer.md 8.5)\n"
         "  --neck-every N        search the neck-base offset on every N-th face frame\n"
         "                        (default 10)\n"
+        "  --knots N             N body knots across the picture, each with its own motion\n"
+        "                        (docs/renderer.md 8.5; 2..16, default 0 = none)\n"
+        "  --knot-every N        search the knots on every N-th face frame (default 10)\n"
         "  --no-patch            no texture patch of the open mouth (docs/bitstream.md 5.10)\n"
         "  --patch-bytes N       largest size of that patch (default %d; --bitrate takes\n"
         "                        what the setup's room has left, under 250 bytes none)\n"
@@ -175,6 +178,13 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'w': o->shade = 1; o->ls.shade = 1; return 0;
     case 'k': o->ls.neck = 0; return 0;
     case 'n': return parse_int("--neck-every", arg, 1, 1000, &o->ls.neck_every);
+    case 'U':
+        if (parse_int("--knots", arg, 0, PARKE_MAX_BODY_KNOTS, &o->ls.knots) < 0 || o->ls.knots == 1) {
+            fprintf(stderr, "parke-enc: --knots takes 0 or 2..%d\n", PARKE_MAX_BODY_KNOTS);
+            return -1;
+        }
+        return 0;
+    case 'Y': return parse_int("--knot-every", arg, 1, 1000, &o->ls.knot_every);
     case 'J': return parse_int("--patch-bytes", arg, 100, 1 << 16, &o->patch_bytes);
     case 'N': o->ls.refine_every = 0; return 0;
     case 'K': o->ls.identity_check = 0; o->ls.cut_diff = 0; o->ls.scene_frames = 0; return 0;
@@ -259,6 +269,7 @@ static int parse_args(int argc, char **argv, Options *o)
         { "no-patch", 0, 0, 'G' }, { "patch-bytes", 1, 0, 'J' }, { "no-body", 0, 0, 'D' },
         { "no-shade", 0, 0, 'W' }, { "shade", 0, 0, 'w' },
         { "no-neck", 0, 0, 'k' }, { "neck-every", 1, 0, 'n' },
+        { "knots", 1, 0, 'U' }, { "knot-every", 1, 0, 'Y' },
         { "repeat-setup", 1, 0, 'u' }, { "rate", 1, 0, 'r' }, { "focal", 1, 0, 'f' },
         { "crop", 1, 0, 'c' }, { "resync-interval", 1, 0, 'a' }, { "help", 0, 0, 'h' },
         { "one-keyframe", 0, 0, 'K' }, { "no-refine", 0, 0, 'N' }, { "refine-every", 1, 0, 'E' }, { "no-filter", 0, 0, 'F' },
@@ -570,6 +581,8 @@ static int run_script(ParkeStreamWriter *w, Source *src, const Options *o)
         f.body[3] = (int32_t)lrint(sf->neck_dx * 65536);
         f.body[4] = (int32_t)lrint(sf->neck_dy * 65536);
         script_shade(sf, f.shade);
+        for (int c = 0; c < PARKE_KNOT_PARAMS; c++)
+            f.knot[c] = (int32_t)lrint(sf->knot[c] * 65536);
         ret = parke_stream_writer_frame(w, &f);
     }
     return ret < 0 ? ret : parke_stream_writer_finish(w);
@@ -621,6 +634,11 @@ static int encode(const Options *o, Source *src, Output *out)
             ss.seq_flags |= PARKE_SEQ_FLAG_BODY | PARKE_SEQ_FLAG_NECK;
         if (sf->shade_gain != 1 || sf->shade_gx != 0 || sf->shade_gy != 0 || sf->shade_offset != 0)
             ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
+        for (int j = 0; j < 16; j++)   /* knots: as many as the highest one moved, 2 at least */
+            if (sf->knot[2 * j] != 0 || sf->knot[2 * j + 1] != 0) {
+                ss.seq_flags |= PARKE_SEQ_FLAG_BODY | PARKE_SEQ_FLAG_KNOTS;
+                ss.knots = j + 1 > ss.knots ? (j + 1 > 2 ? j + 1 : 2) : ss.knots;
+            }
     }
     ParkeStreamWriter *w;
     int ret = parke_stream_writer_open(&w, &ss, &in, packet_cb, out, err, sizeof(err));
@@ -744,6 +762,10 @@ static int encode_video(Options *o, Output *out)
         ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
     if (!o->no_body && o->ls.neck)
         ss.seq_flags |= PARKE_SEQ_FLAG_NECK;
+    if (!o->no_body && o->ls.knots) {
+        ss.seq_flags |= PARKE_SEQ_FLAG_KNOTS;
+        ss.knots = o->ls.knots;
+    }
     ParkeRateControl *rc;
     parke_live_encoder_set_patch(e, o->patch_bytes);
     if ((ret = rate_open(o, mi, &ss, &rc)) < 0) {

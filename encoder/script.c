@@ -60,9 +60,20 @@ int parke_script_assign(ParkeScriptFrame *f, const ParkeModel *model,
         *keys[i].dst = v;
         return 0;
     }
+    int j, n = 0;
+    char c;
+    if (sscanf(key, "knot%d_d%c%n", &j, &c, &n) == 2 && !key[n] && j >= 0 && j < 16 &&
+        (c == 'x' || c == 'y')) {
+        if (v < -64 || v > 64) {
+            snprintf(err, errlen, "%s=%g is outside [-64, 64]", key, v);
+            return PARKE_ERR_LIMIT;
+        }
+        f->knot[2 * j + (c == 'y')] = v;
+        return 0;
+    }
     int u = parke_model_find_unit(model, key);
     if (u < 0 || model->units[u].kind != PARKE_UNIT_AU) {
-        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom, neck_dx, neck_dy, shade_gain, shade_gx, shade_gy, shade_offset or an AU name)", key);
+        snprintf(err, errlen, "unknown key '%s' (yaw, pitch, roll, dx, dy, zoom, body_dx, body_dy, body_zoom, neck_dx, neck_dy, shade_gain, shade_gx, shade_gy, shade_offset, knotJ_dx, knotJ_dy or an AU name)", key);
         return PARKE_ERR_DATA;
     }
     double lo = model->units[u].min / 4096.0, hi = model->units[u].max / 4096.0;

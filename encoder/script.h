@@ -21,6 +21,7 @@ typedef struct ParkeScriptFrame {
     double body_dx, body_dy;     /* pixels: the body motion (docs/renderer.md §8.5) */
     double body_zoom;            /* its scale about the picture's bottom centre, 1 = none */
     double neck_dx, neck_dy;     /* pixels: the offset of the head's neck base (§8.5) */
+    double knot[2 * 16];         /* pixels: body knot j's offset x, y (knotJ_dx, knotJ_dy; §8.5) */
     double shade_gain;           /* the head's shading (docs/renderer.md §8.6): gain, 1 = none */
     double shade_gx, shade_gy;   /* its change per 100 pixels right, down */
     double shade_offset;         /* luma levels */

@@ -38,6 +38,10 @@ static int show_group(ParkeStreamWriter *w, uint32_t start, const ParkeMsgFrames
                 ret = parke_renderer_set_body(w->renderer, body);
                 if (ret >= 0)
                     ret = parke_renderer_set_neck(w->renderer, body + PARKE_BODY_COMPONENTS);
+                int32_t knot[PARKE_KNOT_PARAMS];
+                int nk = parke_dequantise_knots(&w->sh, &g->frame[k], knot);
+                if (ret >= 0)
+                    ret = parke_renderer_set_knots(w->renderer, nk, knot);
             }
             int32_t shade[PARKE_SHADE_PARAMS];
             parke_dequantise_shade(&w->sh, &g->frame[k], shade);
@@ -198,6 +202,7 @@ int parke_stream_writer_frame(ParkeStreamWriter *w, const ParkeStreamFrame *f)
     parke_quantise(&w->sh, &f->pose, au, q);
     parke_quantise_body(&w->sh, f->body, q);
     parke_quantise_shade(&w->sh, f->shade, q);
+    parke_quantise_knots(&w->sh, f->knot, q);
     g->skipped[k] = (f->flags & PARKE_STREAM_SKIP) && !(k == 0 && g->absolute);
     w->next_frame++;
     return g->count == w->s.group_frames ? parke_stream_flush(w) : 0;

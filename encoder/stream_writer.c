@@ -102,6 +102,10 @@ static int make_header(ParkeStreamWriter *w, const ParkeStreamInput *in)
     }
     if (sh->flags & PARKE_SEQ_FLAG_NECK)
         sh->body_step[3] = sh->body_step[4] = 1 << 16;   /* 1 px */
+    if (sh->flags & PARKE_SEQ_FLAG_KNOTS) {
+        sh->knot_count = (uint8_t)(w->s.knots ? w->s.knots : PARKE_STREAM_KNOTS);
+        sh->knot_step = 1 << 16;                         /* 1 px */
+    }
     if (sh->flags & PARKE_SEQ_FLAG_SHADE) {
         /* docs/live-encoder.md "Shading": a gain step of 1/64, slopes of 1/64
          * over 64 px, one luma level */

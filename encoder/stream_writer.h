@@ -33,6 +33,10 @@
 #include "syntax.h"
 #include "texture_encode.h"
 
+/* Body knots of a KNOTS stream when the settings do not say (docs/live-encoder.md
+ * "Body knots"). */
+#define PARKE_STREAM_KNOTS 5
+
 /* A finished packet; return 0 or a negative error (stops the writer). */
 typedef int (*ParkePacketFn)(void *opaque, const uint8_t *packet, size_t size);
 
@@ -62,6 +66,8 @@ typedef struct ParkeStreamSettings {
                                  * late joiners (each followed by an absolute group);
                                  * 0 = never (default) */
     uint8_t seq_flags;          /* PARKE_SEQ_FLAG_* (prediction order, BODY, SHADE); default 0 */
+    int knots;                  /* with seq_flags KNOTS: the number of body knots (2..16);
+                                 * 0 = PARKE_STREAM_KNOTS */
     uint8_t stream_id;          /* default 0 */
     int focal_q16;              /* camera focal length, Q16 px, 0 = orthographic; default 0 */
     int vertex_step;            /* the specific model's residual step, Q16 mm; 0 = the
@@ -98,6 +104,8 @@ typedef struct ParkeStreamFrame {
                                  * too: 3, 4 the neck base's offset, Q16 px */
     int32_t shade[4];           /* with seq_flags SHADE: the head's shading (docs/renderer.md
                                  * §8.6, parke_renderer_set_shade's units) */
+    int32_t knot[PARKE_KNOT_PARAMS]; /* with seq_flags KNOTS: the body knots' offsets, Q16 px
+                                 * (2 j, 2 j + 1: knot j's x, y; docs/renderer.md §8.5) */
 } ParkeStreamFrame;
 
 typedef struct ParkeStreamStats {

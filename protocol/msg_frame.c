@@ -32,6 +32,7 @@ int parke_frame_coder_init(ParkeFrameCoder *fc, const ParkeSequenceHeader *sh,
     fc->key = *keyframe;
     memset(fc->key.body, 0, sizeof(fc->key.body));   /* the keyframe's body motion is 0 */
     memset(fc->key.shade, 0, sizeof(fc->key.shade)); /* and its shading */
+    memset(fc->key.knot, 0, sizeof(fc->key.knot));   /* and its knots' offsets */
     fc->nparams = parke_num_params(sh);
     for (int i = 0; i < fc->nparams; i++)
         parke_param_range(sh, i, &fc->lo[i], &fc->hi[i]);

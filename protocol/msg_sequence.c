@@ -7,6 +7,8 @@
 #include "render.h"
 #include "syntax.h"
 
+_Static_assert(PARKE_MAX_BODY_KNOTS == PARKE_MAX_KNOTS, "the bitstream's knots are the renderer's");
+
 static int check_steps(const ParkeSequenceHeader *sh)
 {
     for (int i = 0; i < PARKE_POSE_COMPONENTS; i++) {
@@ -88,6 +90,13 @@ int parke_sequence_header_check(const ParkeSequenceHeader *sh)
     for (int i = 0; (sh->flags & PARKE_SEQ_FLAG_SHADE) && i < PARKE_SHADE_PARAMS; i++)
         if (sh->shade_step[i] < 1 || sh->shade_step[i] > (uint32_t)shade_max(i))
             return PARKE_ERR_LIMIT;
+    if (sh->flags & PARKE_SEQ_FLAG_KNOTS) {
+        if (!(sh->flags & PARKE_SEQ_FLAG_BODY))
+            return PARKE_ERR_DATA;   /* the knots move the body's points */
+        if (sh->knot_count < 2 || sh->knot_count > PARKE_MAX_BODY_KNOTS || sh->knot_step < 1 ||
+            sh->knot_step > PARKE_MAX_BODY_POS_STEP)
+            return PARKE_ERR_LIMIT;
+    }
     return 0;
 }
 
@@ -157,6 +166,10 @@ int parke_msg_sequence_header_write(ParkeBitWriter *bw, const ParkeSequenceHeade
     if (sh->flags & PARKE_SEQ_FLAG_SHADE)
         for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
             parke_bw_put_u(bw, 16, sh->shade_step[i]);
+    if (sh->flags & PARKE_SEQ_FLAG_KNOTS) {
+        parke_bw_put_u(bw, 8, sh->knot_count);
+        parke_bw_put_u(bw, 24, sh->knot_step);
+    }
     return parke_bw_finish(bw);
 }
 
@@ -197,6 +210,10 @@ int parke_msg_sequence_header_parse(ParkeBitReader *br, ParkeSequenceHeader *sh)
     if (sh->flags & PARKE_SEQ_FLAG_SHADE)
         for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
             sh->shade_step[i] = parke_br_get_u(br, 16);
+    if (sh->flags & PARKE_SEQ_FLAG_KNOTS) {
+        sh->knot_count = (uint8_t)parke_br_get_u(br, 8);
+        sh->knot_step = parke_br_get_u(br, 24);
+    }
     if (parke_br_status(br) < 0)
         return PARKE_ERR_DATA;
     return parke_sequence_header_check(sh);
@@ -215,13 +232,27 @@ static int num_before_shade(const ParkeSequenceHeader *sh)
     return PARKE_POSE_COMPONENTS + sh->num_aus + parke_num_body_params(sh);
 }
 
-int parke_num_params(const ParkeSequenceHeader *sh)
+/* Parameters before the knots': pose, AUs, body, shading. */
+static int num_before_knots(const ParkeSequenceHeader *sh)
 {
     return num_before_shade(sh) + (sh->flags & PARKE_SEQ_FLAG_SHADE ? PARKE_SHADE_PARAMS : 0);
 }
 
+static int num_knot_params(const ParkeSequenceHeader *sh)
+{
+    return sh->flags & PARKE_SEQ_FLAG_KNOTS ? 2 * sh->knot_count : 0;
+}
+
+int parke_num_params(const ParkeSequenceHeader *sh)
+{
+    return num_before_knots(sh) + num_knot_params(sh);
+}
+
 int32_t *parke_param_ptr(const ParkeSequenceHeader *sh, ParkeQuantParams *q, int i)
 {
+    int k = i - num_before_knots(sh);   /* knot parameter, when >= 0 */
+    if (k >= 0 && (sh->flags & PARKE_SEQ_FLAG_KNOTS))
+        return &q->knot[k];
     int c = i - num_before_shade(sh);   /* shading component, when >= 0 */
     if (c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE))
         return &q->shade[c];
@@ -237,7 +268,11 @@ void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_
     uint32_t step;
     int b = i - PARKE_POSE_COMPONENTS - sh->num_aus;   /* body component, when >= 0 */
     int c = i - num_before_shade(sh);                  /* shading component, when >= 0 */
-    if (c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE)) {
+    if (i >= num_before_knots(sh) && (sh->flags & PARKE_SEQ_FLAG_KNOTS)) {
+        step = sh->knot_step;
+        max = PARKE_MAX_BODY_POS;
+        min = -max;
+    } else if (c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE)) {
         step = sh->shade_step[c < PARKE_SHADE_PARAMS ? c : 0];
         max = shade_max(c);
         min = -max;
@@ -293,7 +328,9 @@ static int32_t quant1(const ParkeSequenceHeader *sh, int i, int32_t v)
 {
     int32_t lo, hi;
     int b = i - PARKE_POSE_COMPONENTS - sh->num_aus, c = i - num_before_shade(sh);
+    int knot = i >= num_before_knots(sh) && (sh->flags & PARKE_SEQ_FLAG_KNOTS);
     uint32_t step = i < PARKE_POSE_COMPONENTS ? sh->pose_step[i] : b < 0 ? sh->au_step :
+                    knot ? sh->knot_step :
                     c >= 0 && (sh->flags & PARKE_SEQ_FLAG_SHADE) ? sh->shade_step[c] :
                     sh->body_step[b];
     parke_param_range(sh, i, &lo, &hi);
@@ -345,6 +382,23 @@ void parke_quantise_shade(const ParkeSequenceHeader *sh, const int32_t shade[PAR
         q->shade[i] = on ? quant1(sh, num_before_shade(sh) + i, shade[i]) : 0;
 }
 
+int parke_dequantise_knots(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                           int32_t knot[PARKE_KNOT_PARAMS])
+{
+    int n = num_knot_params(sh);
+    for (int i = 0; i < PARKE_KNOT_PARAMS; i++)
+        knot[i] = i < n ? q->knot[i] * (int32_t)sh->knot_step : 0;
+    return n / 2;
+}
+
+void parke_quantise_knots(const ParkeSequenceHeader *sh, const int32_t knot[PARKE_KNOT_PARAMS],
+                          ParkeQuantParams *q)
+{
+    int n = num_knot_params(sh);
+    for (int i = 0; i < PARKE_KNOT_PARAMS; i++)
+        q->knot[i] = i < n ? quant1(sh, num_before_knots(sh) + i, knot[i]) : 0;
+}
+
 void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
                        const ParkeQuantParams *b, int k, int n, ParkeQuantParams *out)
 {
@@ -362,5 +416,7 @@ void parke_interpolate(const ParkeSequenceHeader *sh, const ParkeQuantParams *a,
     for (int i = 0; i < PARKE_SHADE_PARAMS; i++)
         r.shade[i] = a->shade[i] + (int32_t)parke_round_div(
             ((int64_t)b->shade[i] - a->shade[i]) * k, n);
+    for (int i = 0; i < PARKE_KNOT_PARAMS; i++)
+        r.knot[i] = a->knot[i] + (int32_t)parke_round_div(((int64_t)b->knot[i] - a->knot[i]) * k, n);
     *out = r;
 }

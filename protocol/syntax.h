@@ -74,8 +74,13 @@ enum ParkePoseComponent {
  * gain - 1 (Q16), its x and y slopes (Q16 per pixel), the offset (Q4 luma);
  * the ranges are the renderer's PARKE_SHADE_MAX_* (common/render.h). */
 #define PARKE_SHADE_PARAMS 4
+/* With KNOTS (only with BODY), after them: knot_count body knots' offsets
+ * (docs/renderer.md §8.5), x then y of each (Q16 pixels, the ranges of body
+ * x, y); 2 .. PARKE_MAX_BODY_KNOTS knots. */
+#define PARKE_MAX_BODY_KNOTS 16
+#define PARKE_KNOT_PARAMS (2 * PARKE_MAX_BODY_KNOTS)
 #define PARKE_MAX_PARAMS (PARKE_POSE_COMPONENTS + PARKE_MAX_AUS + PARKE_BODY_PARAMS + \
-                          PARKE_SHADE_PARAMS)
+                          PARKE_SHADE_PARAMS + PARKE_KNOT_PARAMS)
 
 /* sequence_header flags */
 #define PARKE_SEQ_FLAG_PRED2_POSE 0x01   /* second-order prediction of pose (and body) */
@@ -83,7 +88,8 @@ enum ParkePoseComponent {
 #define PARKE_SEQ_FLAG_BODY 0x04         /* frames carry a body motion; body_step follows */
 #define PARKE_SEQ_FLAG_NECK 0x08         /* with BODY: and a neck-base offset; neck_step follows */
 #define PARKE_SEQ_FLAG_SHADE 0x10        /* frames carry the head's shading; shade_step follows */
-#define PARKE_SEQ_FLAGS_KNOWN 0x1F
+#define PARKE_SEQ_FLAG_KNOTS 0x20        /* with BODY: body knots; knot_count, knot_step follow */
+#define PARKE_SEQ_FLAGS_KNOWN 0x3F
 
 typedef struct ParkeSequenceHeader {
     uint16_t frame_width, frame_height;         /* 16..4096 */
@@ -101,6 +107,8 @@ typedef struct ParkeSequenceHeader {
     uint32_t body_step[PARKE_BODY_PARAMS];      /* with BODY: Q16 px, Q16 px, Q16; with NECK
                                                  * 3, 4 the neck_step x, y (Q16 px) */
     uint32_t shade_step[PARKE_SHADE_PARAMS];    /* with SHADE: of ParkeQuantParams.shade */
+    uint8_t knot_count;                         /* with KNOTS: 2..PARKE_MAX_BODY_KNOTS */
+    uint32_t knot_step;                         /* with KNOTS: Q16 px, of ParkeQuantParams.knot */
 } ParkeSequenceHeader;
 
 /* Quantised parameters of one frame: pose[] and au[] are integers q; the
@@ -111,6 +119,8 @@ typedef struct ParkeQuantParams {
     int32_t body[PARKE_BODY_PARAMS];            /* 0-2 coded only with BODY, 3-4 (the neck
                                                  * offset) only with NECK; else 0 */
     int32_t shade[PARKE_SHADE_PARAMS];          /* coded only with SHADE; else 0 */
+    int32_t knot[PARKE_KNOT_PARAMS];            /* 2 j, 2 j + 1: knot j's x, y, coded only
+                                                 * with KNOTS (j < knot_count); else 0 */
 } ParkeQuantParams;
 
 /* Large (about 48 KiB): allocate it rather than putting it on the stack. */
@@ -184,7 +194,7 @@ int parke_sequence_header_check_model(const ParkeSequenceHeader *sh, const Parke
  * components, then AUs) under the header's steps. */
 void parke_param_range(const ParkeSequenceHeader *sh, int i, int32_t *lo, int32_t *hi);
 /* Coded parameters per frame: 6 + num_aus (+ 3 with BODY, + 2 with NECK, + 4 with
- * SHADE); i-th of q. */
+ * SHADE, + 2 knot_count with KNOTS); i-th of q. */
 int parke_num_params(const ParkeSequenceHeader *sh);
 /* Of them after the AUs: 0, 3 (BODY) or 5 (BODY and NECK). */
 int parke_num_body_params(const ParkeSequenceHeader *sh);
@@ -199,6 +209,12 @@ void parke_quantise_body(const ParkeSequenceHeader *sh, const int32_t body[PARKE
 void parke_dequantise_shade(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
                             int32_t shade[PARKE_SHADE_PARAMS]);
 void parke_quantise_shade(const ParkeSequenceHeader *sh, const int32_t shade[PARKE_SHADE_PARAMS],
+                          ParkeQuantParams *q);
+/* The body knots' offsets of q, Q16 pixels (2 j, 2 j + 1: knot j's x, y);
+ * returns the number of knots (0 without KNOTS, then knot[] is all 0). */
+int parke_dequantise_knots(const ParkeSequenceHeader *sh, const ParkeQuantParams *q,
+                           int32_t knot[PARKE_KNOT_PARAMS]);
+void parke_quantise_knots(const ParkeSequenceHeader *sh, const int32_t knot[PARKE_KNOT_PARAMS],
                           ParkeQuantParams *q);
 /* PARKE_ERR_LIMIT when a value is out of its range. */
 int parke_quant_params_check(const ParkeSequenceHeader *sh, const ParkeQuantParams *q);

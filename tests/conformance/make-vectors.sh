@@ -36,6 +36,7 @@ vectors=(
   "neck|--size 160x128 --group 10"
   "wide_lids|--size 128x96 --group 6"
   "shade|--size 128x96 --group 8 --code-every 3"
+  "knots|--size 160x128 --group 10 --code-every 2"
 )
 
 for v in "${vectors[@]}"; do

@@ -6,7 +6,8 @@
 # with its own, and the C renderer's output; tests/unit/test_render.c writes
 # one) and reports how many samples differ.  Exit status 0 when none does.
 # Usage: renderer_ref.py DUMP.json ...   (default settings; "body" in the dump: body mode, §8.5,
-# its 4th and 5th numbers the neck offset; "shade": the head's shading, §8.6)
+# its 4th and 5th numbers the neck offset; "knots": the body knots' offsets, x and y of each;
+# "shade": the head's shading, §8.6)
 import json, sys
 
 def rsr(x, s): return (x + (1 << (s - 1))) >> s
@@ -255,6 +256,16 @@ def main(fn):
         def M(v, axis):
             a = HH if axis else WW // 2
             return a + rsr((v - a) * bs, 16) + bd[axis]
+        kd = [rsr(v, 12) for v in d.get('knots', [])]; nk = len(kd) // 2
+        def F(x, axis):
+            # the body knots' offset at keyframe column x, linear between the knots
+            if not nk: return 0
+            if x <= 0: return kd[axis]
+            if x >= WW: return kd[2 * (nk - 1) + axis]
+            j = x * (nk - 1) // WW
+            x0, x1 = j * WW // (nk - 1), (j + 1) * WW // (nk - 1)
+            a, b = kd[2 * j + axis], kd[2 * j + 2 + axis]
+            return a + rdiv((x - x0) * (b - a), x1 - x0)
         def inside(P, x, y):
             c = False
             for i in range(len(P)):
@@ -280,8 +291,8 @@ def main(fn):
             vy = d['verts'][v][1]
             if vy <= NT: continue
             w = 0 if vy >= ymax else rdiv((ymax - vy) * 65536, ymax - NT)
-            bx = Cx + rdiv((key[v][0] - Kx) * sc, sk) + tx
-            by = Cy + rdiv((key[v][1] - Ky) * sc, sk) + ty
+            bx = Cx + rdiv((key[v][0] - Kx) * sc, sk) + tx + F(key[v][0], 0)
+            by = Cy + rdiv((key[v][1] - Ky) * sc, sk) + ty + F(key[v][0], 1)
             cur[v] = (clamp(bx + rsr((cur[v][0] - bx) * w, 16), -SL, SL),
                       clamp(by + rsr((cur[v][1] - by) * w, 16), -SL, SL), cur[v][2])
         ci, cf = rings(cur)
@@ -294,14 +305,15 @@ def main(fn):
             vy = d['verts'][ring[k]][1]
             if vy <= NT: continue
             w = rdiv((ymax - vy) * 65536, ymax - NT)
-            mx, my = M(kf[k][0], 0), M(kf[k][1], 1)
+            mx, my = M(kf[k][0], 0) + F(kf[k][0], 0), M(kf[k][1], 1) + F(kf[k][0], 1)
             outer[k] = (clamp(mx + rsr((outer[k][0] - mx) * w, 16), 0, WW), clamp(my + rsr((outer[k][1] - my) * w, 16), 0, HH))
         wborder = border[:]
         for i in range(nx + 2, 2 * nx + 1):   # the bottom edge's inner points slide along it
-            wborder[i] = (clamp(M(border[i][0], 0), 16, WW - 16), HH)
+            wborder[i] = (clamp(M(border[i][0], 0) + F(border[i][0], 0), 16, WW - 16), HH)
     wcur = wborder + ci + outer
     if body:
-        wcur = wcur + [(clamp(M(x, 0), -2**19, 2**19), clamp(M(y, 1), -2**19, 2**19)) for (x, y) in bodyk]
+        wcur = wcur + [(clamp(M(x, 0) + F(x, 0), -2**19, 2**19), clamp(M(y, 1) + F(x, 1), -2**19, 2**19))
+                       for (x, y) in bodyk]
     wtri = delaunay(wkey)
     if wtri != [tuple(t) for t in d['wtri']]:
         print(f"{fn}: the warp triangulation differs from parke_delaunay's")

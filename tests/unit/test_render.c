@@ -535,7 +535,7 @@ static void dump_patch(FILE *f, const DumpPatch *pt)
 static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, const ParkePicture *key,
                        const ParkePicture *out, const ParkePose *kp, const ParkePose *p,
                        int32_t kau, int32_t au, int32_t focal, const DumpPatch *pt,
-                       const int32_t *body, const int32_t *shade)
+                       const int32_t *body, const int32_t *shade, const int32_t *knots, int nknots)
 {
     fprintf(f, "{\"W\": %d, \"H\": %d, \"focal\": %d, \"kau\": %d, \"au\": %d,\n",
             key->w, key->h, focal, kau, au);
@@ -543,6 +543,12 @@ static void dump_frame(FILE *f, const ParkeModel *m, const ParkeRenderer *r, con
         fprintf(f, "\"body\": [%d,%d,%d,%d,%d],\n", body[0], body[1], body[2], body[3], body[4]);
     if (shade)
         fprintf(f, "\"shade\": [%d,%d,%d,%d],\n", shade[0], shade[1], shade[2], shade[3]);
+    if (nknots) {
+        fprintf(f, "\"knots\": [");
+        for (int i = 0; i < 2 * nknots; i++)
+            fprintf(f, "%s%d", i ? "," : "", knots[i]);
+        fprintf(f, "],\n");
+    }
     fprintf(f, "\"kp\": [%d,%d,%d,%d,%d,%d], \"p\": [%d,%d,%d,%d,%d,%d],\n", kp->yaw, kp->pitch,
             kp->roll, kp->tx, kp->ty, kp->scale, p->yaw, p->pitch, p->roll, p->tx, p->ty, p->scale);
     fprintf(f, "\"verts\": [");
@@ -635,14 +641,18 @@ static void test_matches_doc_reference(void **state)
     bs.body = 1;
     ParkeRenderer *br;
     assert_int_equal(parke_renderer_create(&bs, &br), 0);
-    /* the 8th: body mode with a neck offset (§8.5) */
-    static const int32_t body[8][5] = { [5] = { 5 << 16, -4 * 65536, 4000 },
+    /* the 8th: body mode with a neck offset (§8.5); the 9th: with body knots
+     * too, rounding and pulling the bottom edge past its clamps */
+    static const int32_t body[9][5] = { [5] = { 5 << 16, -4 * 65536, 4000 },
                                         [6] = { -60 * 65536, 9 << 16, -16000 },
                                         [7] = { 3 << 16, -2 * 65536, 2000, -(7 << 16) - 999,
-                                                (11 << 16) + 2048 } };
-    static const int32_t shade[8][4] = { [1] = { 9000, -700, 450, -37 },
+                                                (11 << 16) + 2048 },
+                                        [8] = { 3 << 16, -2 * 65536, 2000, -(3 << 16), 5 << 16 } };
+    static const int32_t knots[10] = { 40 << 16, -(6 << 16) + 2047, -(5 << 16), 12 << 16, 2049,
+                                       -(9 << 16) - 777, 7 << 16, 3 << 16, -(60 << 16), -(20 << 16) };
+    static const int32_t shade[9][4] = { [1] = { 9000, -700, 450, -37 },
                                          [6] = { 32768, 2048, -2048, 4096 } };
-    for (int i = 0; i < 8; i++) {
+    for (int i = 0; i < 9; i++) {
         int32_t kau = 700, au = 3000;
         const ParkeModel *m = i == 3 || i > 4 ? neck : i == 4 ? lips : f->m;
         ParkeRenderer *rr = i > 4 ? br : f->r;
@@ -656,6 +666,7 @@ static void test_matches_doc_reference(void **state)
         if (i > 4) {
             assert_int_equal(parke_renderer_set_body(rr, body[i]), 0);
             assert_int_equal(parke_renderer_set_neck(rr, body[i] + 3), 0);
+            assert_int_equal(parke_renderer_set_knots(rr, i == 8 ? 5 : 0, knots), 0);
         }
         int shaded = i == 1 || i == 6;
         if (shaded)
@@ -664,7 +675,7 @@ static void test_matches_doc_reference(void **state)
         FILE *df = fopen(path, "w");
         assert_non_null(df);
         dump_frame(df, m, rr, &key, &out, &kp, &p, kau, au, focal[i % 5], i == 4 ? &pt : NULL,
-                   i > 4 ? body[i] : NULL, shaded ? shade[i] : NULL);
+                   i > 4 ? body[i] : NULL, shaded ? shade[i] : NULL, knots, i == 8 ? 5 : 0);
         fclose(df);
         char cmd[512];
         snprintf(cmd, sizeof(cmd), "python3 %s/tests/conformance/renderer_ref.py %s",

@@ -763,7 +763,7 @@ static void test_shade_parameters(void **state)
         assert_int_equal(parke_sequence_header_check(&back), 0);
     }
     back = sh;
-    back.flags = 0x20;                           /* bit 5 is still reserved */
+    back.flags = 0x40;                           /* bit 6 is still reserved */
     assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_UNSUPPORTED);
     int first = PARKE_POSE_COMPONENTS + 3 + 5;   /* after the AUs, body and neck */
     assert_int_equal(parke_num_params(&sh), first + 4);
@@ -826,6 +826,107 @@ static void test_shade_parameters(void **state)
     assert_int_equal(parse_frames(buf, n, &dec, &got), 0);
     assert_int_equal(got.frame[0].shade[0], -32);
     assert_int_equal(got.frame[0].shade[3], 7);
+}
+
+/* KNOTS (only with BODY): knot_count u(8) and knot_step u(24) after the
+ * shading's steps, 2 knot_count parameters per frame after the shading's,
+ * the body x/y ranges, the keyframe's 0; a count or step out of range is
+ * refused, KNOTS without BODY is malformed. */
+static void test_knot_parameters(void **state)
+{
+    (void)state;
+    ParkeSequenceHeader sh, back;
+    make_header(&sh, 3);
+    sh.flags = PARKE_SEQ_FLAG_BODY | PARKE_SEQ_FLAG_NECK | PARKE_SEQ_FLAG_SHADE;
+    sh.body_step[0] = 1 << 14, sh.body_step[1] = 1 << 15, sh.body_step[2] = 256;
+    sh.body_step[3] = sh.body_step[4] = 1 << 16;
+    sh.shade_step[0] = 1024, sh.shade_step[1] = 16, sh.shade_step[2] = 8, sh.shade_step[3] = 16;
+    uint8_t buf[256];
+    int nshade = write_header(buf, &sh);
+    sh.flags |= PARKE_SEQ_FLAG_KNOTS;
+    sh.knot_count = 5;
+    sh.knot_step = 1 << 15;
+    int n = write_header(buf, &sh);
+    assert_int_equal(n, nshade + 4);
+    parse_header_back(buf, n, &back);
+    assert_int_equal(back.knot_count, 5);
+    assert_int_equal(back.knot_step, 1 << 15);
+    assert_memory_equal(back.shade_step, sh.shade_step, sizeof(sh.shade_step));
+    back = sh;
+    back.knot_count = 1;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    back.knot_count = PARKE_MAX_BODY_KNOTS + 1;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    back.knot_count = PARKE_MAX_BODY_KNOTS;
+    assert_int_equal(parke_sequence_header_check(&back), 0);
+    back.knot_step = 0;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    back.knot_step = PARKE_MAX_BODY_POS_STEP + 1;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_LIMIT);
+    back = sh;
+    back.flags &= (uint8_t)~PARKE_SEQ_FLAG_BODY;
+    back.flags &= (uint8_t)~PARKE_SEQ_FLAG_NECK;
+    assert_int_equal(parke_sequence_header_check(&back), PARKE_ERR_DATA);
+    /* a parser meets the same: KNOTS without BODY is malformed */
+    ParkeBitWriter bw;
+    parke_bw_init(&bw, buf, sizeof(buf));
+    assert_int_equal(parke_msg_sequence_header_write(&bw, &back), PARKE_ERR(EINVAL));
+    int first = PARKE_POSE_COMPONENTS + 3 + 5 + 4;   /* after AUs, body, neck, shading */
+    assert_int_equal(parke_num_params(&sh), first + 10);
+    int32_t lo, hi;
+    parke_param_range(&sh, first + 9, &lo, &hi);
+    assert_int_equal(hi, PARKE_MAX_BODY_POS >> 15);
+    assert_int_equal(lo, -hi);
+    parke_param_range(&sh, first - 1, &lo, &hi);    /* still the shading's offset */
+    assert_int_equal(hi, 256);
+    ParkeQuantParams q;
+    memset(&q, 0, sizeof(q));
+    assert_ptr_equal(parke_param_ptr(&sh, &q, first), &q.knot[0]);
+    assert_ptr_equal(parke_param_ptr(&sh, &q, first + 9), &q.knot[9]);
+    assert_ptr_equal(parke_param_ptr(&sh, &q, first - 1), &q.shade[3]);
+    int32_t knot[PARKE_KNOT_PARAMS] = { 3 << 16, -(5 << 15) }, out[PARKE_KNOT_PARAMS];
+    knot[9] = 1 << 14;
+    knot[10] = 7 << 16;                          /* knot 5: beyond the count, not coded */
+    parke_quantise_knots(&sh, knot, &q);
+    assert_int_equal(q.knot[0], 6);
+    assert_int_equal(q.knot[1], -5);
+    assert_int_equal(q.knot[9], 1);              /* 0.5: halves up */
+    assert_int_equal(q.knot[10], 0);
+    assert_int_equal(parke_dequantise_knots(&sh, &q, out), 5);
+    assert_int_equal(out[0], 3 << 16);
+    assert_int_equal(out[9], 1 << 15);
+    ParkeSequenceHeader off = sh;
+    off.flags &= (uint8_t)~PARKE_SEQ_FLAG_KNOTS;
+    assert_int_equal(parke_dequantise_knots(&off, &q, out), 0);
+    assert_int_equal(out[0] | out[9], 0);
+    assert_int_equal(parke_num_params(&off), first);
+    /* the keyframe's knots are 0; a knot out of the decoder's range is malformed */
+    ParkeSequenceHeader wide = sh;
+    wide.knot_step = 1 << 13;
+    ParkeFrameCoder enc, dec;
+    ParkeQuantParams key;
+    memset(&key, 0, sizeof(key));
+    key.pose[PARKE_POSE_SCALE] = 10;
+    key.knot[2] = 9;
+    assert_int_equal(parke_frame_coder_init(&enc, &wide, &key), 0);
+    assert_int_equal(parke_frame_coder_init(&dec, &sh, &key), 0);
+    assert_int_equal(dec.key.knot[2], 0);
+    static ParkeMsgFrames m, got;
+    ParkeQuantParams f = key;
+    f.knot[2] = 0;
+    f.knot[7] = (PARKE_MAX_BODY_POS >> 15) + 1;
+    n = write_one_frame(buf, &enc, &m, &f);
+    assert_int_equal(parse_frames(buf, n, &dec, &got), PARKE_ERR_DATA);
+    assert_int_equal(parke_msg_frames_check(&m, &sh), PARKE_ERR_LIMIT);
+    /* and one in range comes back */
+    f.knot[7] = -(PARKE_MAX_BODY_POS >> 15);
+    f.knot[0] = 17;
+    assert_int_equal(parke_frame_coder_init(&enc, &sh, &key), 0);
+    assert_int_equal(parke_frame_coder_init(&dec, &sh, &key), 0);
+    n = write_one_frame(buf, &enc, &m, &f);
+    assert_int_equal(parse_frames(buf, n, &dec, &got), 0);
+    assert_int_equal(got.frame[0].knot[0], 17);
+    assert_int_equal(got.frame[0].knot[7], -(PARKE_MAX_BODY_POS >> 15));
 }
 
 static void test_fill_skipped(void **state)
@@ -1010,6 +1111,7 @@ int main(void)
         cmocka_unit_test(test_body_parameters),
         cmocka_unit_test(test_neck_parameters),
         cmocka_unit_test(test_shade_parameters),
+        cmocka_unit_test(test_knot_parameters),
         cmocka_unit_test(test_fill_skipped),
         cmocka_unit_test(test_frames_loss_and_resync),
         cmocka_unit_test(test_frames_validator_and_garbage),
