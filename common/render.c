@@ -66,6 +66,7 @@ static void drop_keyframe(ParkeRenderer *r)
     free(r->zbuf);
     free(r->zbuf_c);
     free(r->spans);
+    free(r->shade_d);
     free(r->wkey);
     free(r->wcur);
     free(r->wtri);
@@ -136,8 +137,9 @@ static int alloc_keyframe(ParkeRenderer *r, const ParkeModel *m)
     r->zbuf = malloc((size_t)r->w * r->h * sizeof(int32_t));
     r->zbuf_c = malloc((size_t)r->cw * r->ch * sizeof(int32_t));
     r->spans = malloc(2 * ((size_t)r->h + r->ch) * sizeof(int32_t));
+    r->shade_d = malloc(parke_render_shade_bytes(r->w, r->h));
     if (!r->key || !r->cur || !r->def || !r->key_front || !r->corner_fill || !r->seen_slack ||
-        !r->dmax || !r->zbuf || !r->zbuf_c || !r->spans)
+        !r->dmax || !r->zbuf || !r->zbuf_c || !r->spans || !r->shade_d)
         return PARKE_ERR(ENOMEM);
     return 0;
 }

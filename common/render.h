@@ -118,7 +118,7 @@ int parke_renderer_set_knots(ParkeRenderer *r, int n, const int32_t *d);
  * sequence header's SHADE flag): on every luma pixel the head covers, the
  * gain 1 + (shade[0] + shade[1] (x - cx) + shade[2] (y - cy)) / 65536 about
  * the pose's translation (cx, cy) in whole pixels, then the offset shade[3]
- * (Q4 luma).  shade[0] Q16 gain - 1, |.| <= PARKE_SHADE_MAX_GAIN; shade[1],
+ * (Q4 luma), faded in over 8 pixels from the coverage's edge.  shade[0] Q16 gain - 1, |.| <= PARKE_SHADE_MAX_GAIN; shade[1],
  * shade[2] Q16 gain per pixel, |.| <= PARKE_SHADE_MAX_SLOPE; |shade[3]| <=
  * PARKE_SHADE_MAX_OFFSET.  set_keyframe resets it to 0 (no shading).
  * Returns 0 or PARKE_ERR(EINVAL) (out of range).

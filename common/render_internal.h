@@ -220,6 +220,7 @@ struct ParkeRenderer {
     int32_t knot_d[PARKE_MAX_KNOTS][2];  /* their offsets, Q4 */
     int32_t shade[PARKE_SHADE_COMPONENTS];  /* the head's shading (render_shade.c) */
     int shade_cx, shade_cy;      /* its centre: the pose's translation, whole pixels */
+    uint8_t *shade_d;            /* its fade's distances (parke_render_shade_bytes) */
     /* texture patch (render_patch.c) */
     int have_patch, patch_on;    /* patch_on: the frame drawn samples it */
     int patch_x, patch_y;        /* its rectangle's corner in the frame */
@@ -259,6 +260,8 @@ void parke_render_body_neck(ParkeRenderer *r);
  * (columns [box[0], box[2]), rows [box[1], box[3]), clipped), whose z-buffer
  * the last draw cleared. */
 void parke_render_shade(ParkeRenderer *r, ParkePicture *out, const int box[4]);
+/* The bytes of r->shade_d for a w x h picture. */
+size_t parke_render_shade_bytes(int w, int h);
 /* The shading's centre for a frame at pose. */
 static inline void parke_render_shade_centre(ParkeRenderer *r, const ParkePose *pose)
 {

@@ -12,7 +12,9 @@
  * Draw the luma plane of out inside box (columns [box[0], box[2]), rows
  * [box[1], box[3]), clipped to the picture) as parke_renderer_draw with
  * draw_warp = 0 draws it: the keyframe, then the head.  Pixels outside the
- * box and the chroma planes are left as they are.  Returns 0,
+ * box and the chroma planes are left as they are (the shading's fade, §8.6,
+ * sees the head's coverage inside the box only: within 8 pixels of a box
+ * edge the head crosses it differs).  Returns 0,
  * PARKE_ERR(EINVAL) as parke_renderer_draw.  No allocation.  Afterwards
  * parke_renderer_head_mask refuses until the next full draw.
  */

@@ -51,15 +51,19 @@ static int solve4(double a[4][4], double b[4], double s[4])
 
 typedef struct Sum {
     int32_t n, c, d;          /* pixels sampled, sums of camera and drawn luma */
+    int32_t f, fd;            /* sums of the fade's weight (0..8) and of it times drawn */
 } Sum;
 
 typedef struct Block {
     double w, v, t, dx, dy;   /* pixels, drawn mean, camera minus drawn, centre - (cx, cy) */
+    double f;                 /* the fade's mean weight (0..1) */
 } Block;
 
+/* v: the drawn mean under the fade's weight; the shading's part of the
+ * block mean is v (s0 + s1 dx + s2 dy) + f s3. */
 static double residual(const Block *u, const double s[4])
 {
-    return u->t - (u->v * (s[0] + s[1] * u->dx + s[2] * u->dy) + s[3]);
+    return u->t - (u->v * (s[0] + s[1] * u->dx + s[2] * u->dy) + u->f * s[3]);
 }
 
 /* The weighted least squares over the blocks whose residual under s_in is
@@ -73,7 +77,7 @@ static int fit_blocks(const Block *use, int n, double cut, double s[4])
         const Block *u = &use[k];
         if (cut < HUGE_VAL && fabs(residual(u, in)) > cut)
             continue;
-        double row[4] = { u->v, u->v * u->dx, u->v * u->dy, 1 };
+        double row[4] = { u->v, u->v * u->dx, u->v * u->dy, u->f };
         for (int p = 0; p < 4; p++) {
             for (int q = p; q < 4; q++)
                 a[p][q] += u->w * row[p] * row[q];
@@ -111,6 +115,39 @@ static double median(double *d, int n)
  * covers at least 3/4 of the pixels sampled in it. */
 #define SHADE_BLOCK 8
 
+/* The decoder's fade (docs/renderer.md §8.6): f[i] = min(d - 1, 8) at the
+ * city-block distance d of the box's pixel i from the nearest pixel of the
+ * picture the mask leaves out (outside the box: left out, outside the
+ * picture: not), by two chamfer passes. */
+static void fade_weights(const uint8_t *mask, ptrdiff_t mask_stride, int x0, int y0, int bw,
+                         int bh, int w, int h, uint8_t *f)
+{
+    for (int y = 0; y < bh; y++)
+        for (int x = 0; x < bw; x++) {
+            int d = mask[(ptrdiff_t)(y0 + y) * mask_stride + x0 + x] ? 9 : 0;
+            if (d && ((x == 0 && x0 > 0) || (y == 0 && y0 > 0)))
+                d = 1;
+            if (d && x > 0 && f[y * bw + x - 1] + 1 < d)
+                d = f[y * bw + x - 1] + 1;
+            if (d && y > 0 && f[(y - 1) * bw + x] + 1 < d)
+                d = f[(y - 1) * bw + x] + 1;
+            f[y * bw + x] = (uint8_t)d;
+        }
+    for (int y = bh - 1; y >= 0; y--)
+        for (int x = bw - 1; x >= 0; x--) {
+            int d = f[y * bw + x];
+            if (d && ((x == bw - 1 && x0 + bw < w) || (y == bh - 1 && y0 + bh < h)))
+                d = 1;
+            if (d && x < bw - 1 && f[y * bw + x + 1] + 1 < d)
+                d = f[y * bw + x + 1] + 1;
+            if (d && y < bh - 1 && f[(y + 1) * bw + x] + 1 < d)
+                d = f[(y + 1) * bw + x] + 1;
+            f[y * bw + x] = (uint8_t)d;
+        }
+    for (size_t i = 0; i < (size_t)bw * bh; i++)
+        f[i] = f[i] ? f[i] - 1 : 0;
+}
+
 int parke_shade_fit(const ParkePicture *cam, const ParkePicture *drawn, const uint8_t *mask,
                     ptrdiff_t mask_stride, const int box[4], int cx, int cy, double s[4])
 {
@@ -124,18 +161,22 @@ int parke_shade_fit(const ParkePicture *cam, const ParkePicture *drawn, const ui
     Sum *blk = calloc(nb, sizeof(*blk));
     Block *use = malloc(nb * sizeof(*use));
     double *dev = malloc(nb * sizeof(*dev));
+    uint8_t *fade = malloc((size_t)(x1 - x0) * (y1 - y0));
     int ret = 1;
-    if (!blk || !use || !dev)
+    if (!blk || !use || !dev || !fade)
         goto done;
+    fade_weights(mask, mask_stride, x0, y0, x1 - x0, y1 - y0, cam->w, cam->h, fade);
     for (int y = y0; y < y1; y += 2) {
         const uint8_t *c = cam->data[0] + (ptrdiff_t)y * cam->stride[0];
         const uint8_t *d = drawn->data[0] + (ptrdiff_t)y * drawn->stride[0];
         const uint8_t *m = mask + (ptrdiff_t)y * mask_stride;
+        const uint8_t *fw = fade + (size_t)(y - y0) * (x1 - x0) - x0;
         int row = (y - y0) / SHADE_BLOCK * bw;
         for (int x = x0; x < x1; x += 2)
             if (m[x]) {
                 int k = row + (x - x0) / SHADE_BLOCK;
                 blk[k].n++, blk[k].c += c[x], blk[k].d += d[x];
+                blk[k].f += fw[x], blk[k].fd += fw[x] * d[x];
             }
     }
     const int full = (SHADE_BLOCK / 2) * (SHADE_BLOCK / 2);
@@ -147,8 +188,9 @@ int parke_shade_fit(const ParkePicture *cam, const ParkePicture *drawn, const ui
                 continue;
             Block *u = &use[n++];
             u->w = blk[k].n;
-            u->v = (double)blk[k].d / u->w;
-            u->t = (double)blk[k].c / u->w - u->v;
+            u->v = (double)blk[k].fd / (8 * u->w);
+            u->f = (double)blk[k].f / (8 * u->w);
+            u->t = (double)(blk[k].c - blk[k].d) / u->w;
             u->dx = x0 + i * SHADE_BLOCK + SHADE_BLOCK / 2 - cx;
             u->dy = y0 + j * SHADE_BLOCK + SHADE_BLOCK / 2 - cy;
         }
@@ -170,5 +212,6 @@ done:
     free(blk);
     free(use);
     free(dev);
+    free(fade);
     return ret;
 }

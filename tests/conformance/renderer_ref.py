@@ -385,15 +385,30 @@ def main(fn):
                 seen = front and KK - 2 * tol <= Dmax(tx, ty)
                 for c in comps:
                     O[c][py * tw + px] = sample(K[c], tw, th, A_u, A_v) if seen else clip8(rsr(Pf[c](px, py), 16))
-    # the head's shading (§8.6): a planar gain about the pose's translation, then the offset
+    # the head's shading (§8.6): a planar gain about the pose's translation and the offset,
+    # faded in by the city-block distance to the nearest pixel the head did not draw (at most
+    # 9; two chamfer passes here, doubling steps in the C code)
     sh = d.get('shade')
     if sh:
         cx, cy = d['p'][3] >> 16, d['p'][4] >> 16
+        dist = [9 if z != 2**31 - 1 else 0 for z in Z]
         for py in range(H):
             for px in range(W):
-                if Z[py * W + px] == 2**31 - 1: continue
-                G = clamp(65536 + sh[0] + sh[1] * (px - cx) + sh[2] * (py - cy), 0, 131072)
-                O[0][py * W + px] = clip8((O[0][py * W + px] * G + sh[3] * 4096 + 32768) >> 16)
+                i = py * W + px
+                if px > 0: dist[i] = min(dist[i], dist[i - 1] + 1)
+                if py > 0: dist[i] = min(dist[i], dist[i - W] + 1)
+        for py in range(H - 1, -1, -1):
+            for px in range(W - 1, -1, -1):
+                i = py * W + px
+                if px < W - 1: dist[i] = min(dist[i], dist[i + 1] + 1)
+                if py < H - 1: dist[i] = min(dist[i], dist[i + W] + 1)
+        for py in range(H):
+            for px in range(W):
+                i = py * W + px
+                if dist[i] < 2: continue
+                G = clamp((sh[0] + sh[1] * (px - cx) + sh[2] * (py - cy)) >> 4, -4096, 4096)
+                e = ((O[0][i] * G + 2048) >> 12) + ((sh[3] + 8) >> 4)
+                O[0][i] = clip8(O[0][i] + ((e * (dist[i] - 1) + 4) >> 3))
     names = ['oY', 'oU', 'oV']
     bad = 0
     for p in range(3):

@@ -729,9 +729,27 @@ static void test_head_mask(void **state)
     parke_renderer_free(&bg);
 }
 
+/* The fade's distance of §8.6 for pixel (x, y) by brute force: the
+ * city-block distance to the nearest pixel of the picture the head does not
+ * cover, at most 9. */
+static int shade_distance(const uint8_t *mask, int x, int y)
+{
+    if (!mask[y * W + x])
+        return 0;
+    int d = 9;
+    for (int v = y - 8; v <= y + 8; v++)
+        for (int u = x - 8; u <= x + 8; u++) {
+            int du = abs(u - x) + abs(v - y);
+            if (du < d && u >= 0 && v >= 0 && u < W && v < H && !mask[v * W + u])
+                d = du;
+        }
+    return d;
+}
+
 /* The head's shading (§8.6) changes the luma the head covers, by the gain
- * about the pose's translation and the offset, and nothing else; the luma
- * box draw shades alike; set_keyframe turns it off. */
+ * about the pose's translation and the offset, faded in over 8 pixels from
+ * the coverage's edge, and nothing else; the luma box draw shades alike
+ * away from its box's edges; set_keyframe turns it off. */
 static void test_shade(void **state)
 {
     Fixture *f = *state;
@@ -753,20 +771,34 @@ static void test_shade(void **state)
     const int32_t sh[4] = { 6000, -300, 200, -50 };
     assert_int_equal(parke_renderer_set_shade(f->r, sh), 0);
     assert_int_equal(parke_renderer_draw(f->r, &p, NULL, 0, &f->out), 0);
-    int cx = (int)(p.tx >> 16), cy = (int)(p.ty >> 16), changed = 0;
+    int cx = (int)(p.tx >> 16), cy = (int)(p.ty >> 16), changed = 0, edge = 0, deep = 0;
     for (int y = 0; y < H; y++)
         for (int x = 0; x < W; x++) {
             int v = plain.data[0][y * plain.stride[0] + x], want = v;
-            if (mask[y * W + x]) {
-                int32_t g = 65536 + sh[0] + sh[1] * (x - cx) + sh[2] * (y - cy);
-                g = g < 0 ? 0 : g > 131072 ? 131072 : g;
-                want = (v * g + sh[3] * 4096 + 32768) >> 16;
+            int d = shade_distance(mask, x, y), full = v;
+            if (d) {
+                int32_t g = (sh[0] + sh[1] * (x - cx) + sh[2] * (y - cy)) >> 4;
+                g = g < -4096 ? -4096 : g > 4096 ? 4096 : g;
+                int32_t e = ((v * g + 2048) >> 12) + ((sh[3] + 8) >> 4);
+                want = v + ((e * (d - 1) + 4) >> 3);
                 want = want < 0 ? 0 : want > 255 ? 255 : want;
+                full = v + e < 0 ? 0 : v + e > 255 ? 255 : v + e;
             }
-            assert_int_equal(f->out.data[0][y * f->out.stride[0] + x], want);
+            int got = f->out.data[0][y * f->out.stride[0] + x];
+            assert_int_equal(got, want);
+            if (d == 1) {   /* at the coverage's edge: no correction */
+                assert_int_equal(got, v);
+                edge += full != v;
+            }
+            if (d == 9) {   /* 8 pixels in and more: all of it */
+                assert_int_equal(got, full);
+                deep += full != v;
+            }
             changed += want != v;
         }
-    printf("shade: %d luma pixels changed\n", changed);
+    printf("shade: %d luma pixels changed, %d at the edge and %d deep inside would be\n", changed,
+           edge, deep);
+    assert_true(edge > 100 && deep > 3000);
     assert_true(changed > 3000);
     for (int pl = 1; pl < 3; pl++)   /* chroma as without shading */
         for (int y = 0; y < (H + 1) / 2; y++)
@@ -774,8 +806,8 @@ static void test_shade(void **state)
                                 plain.data[pl] + y * plain.stride[pl], (W + 1) / 2);
     const int b[4] = { 120, 60, 260, 230 };
     assert_int_equal(parke_renderer_draw_luma_box(f->r, &p, NULL, 0, b, &box), 0);
-    for (int y = b[1]; y < b[3]; y++)   /* the head's pixels (the rest is not warped) */
-        for (int x = b[0]; x < b[2]; x++)
+    for (int y = b[1] + 9; y < b[3] - 9; y++)   /* the head's pixels (the rest is not warped) */
+        for (int x = b[0] + 9; x < b[2] - 9; x++)   /* away from the box's edge (the fade's) */
             if (mask[y * W + x])
                 assert_int_equal(box.data[0][y * box.stride[0] + x],
                                  f->out.data[0][y * f->out.stride[0] + x]);

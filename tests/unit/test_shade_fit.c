@@ -19,7 +19,8 @@
 #define H 120
 
 /* drawn: a texture; cam: drawn under gain (1 + g + gx dx + gy dy) and offset
- * o inside the mask's rectangle, something else outside it. */
+ * o inside the mask's rectangle, faded in over 8 pixels from its edge as
+ * the decoder does (docs/renderer.md §8.6), something else outside it. */
 static void make(ParkePicture *drawn, ParkePicture *cam, uint8_t *mask, const double s[4],
                  int cx, int cy)
 {
@@ -27,7 +28,12 @@ static void make(ParkePicture *drawn, ParkePicture *cam, uint8_t *mask, const do
         for (int x = 0; x < W; x++) {
             int v = 60 + (x * 7 + y * 13) % 120 + ((x / 5 + y / 3) & 1) * 20;
             int in = x >= 30 && x < 130 && y >= 10 && y < 110;
-            double c = v * (1 + s[0] + s[1] * (x - cx) + s[2] * (y - cy)) + s[3];
+            int d = x - 29, e = y - 9;
+            d = 130 - x < d ? 130 - x : d;
+            d = e < d ? e : d;
+            d = 110 - y < d ? 110 - y : d;
+            double f = d > 9 ? 1 : (d - 1) / 8.0;
+            double c = v + f * (v * (s[0] + s[1] * (x - cx) + s[2] * (y - cy)) + s[3]);
             drawn->data[0][y * drawn->stride[0] + x] = (uint8_t)v;
             cam->data[0][y * cam->stride[0] + x] = (uint8_t)(in ? lrint(c) : 255 - v);
             mask[y * W + x] = (uint8_t)in;
