@@ -29,7 +29,7 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->refine_region = 1.15;
     s->eye_choice = 1;
     s->body = 1;
-    s->shade = 0;   /* +0.25 dB on franck, but a pale rim where the head covers background */
+    s->shade = 1;   /* +0.23 dB on franck; §8.6 fades it at the silhouette */
     s->neck = 1;
     s->neck_every = 10;
     s->knots = 0;

@@ -78,10 +78,9 @@ typedef struct ParkeLiveSettings {
     int body;                    /* 1 (default): a body motion per face frame against the
                                   * keyframe (body_motion.h), ParkeLiveFrame.body; 0: none
                                   * (body is 0) */
-    int shade;                   /* 1: the head's shading per face frame (shade_fit.h,
-                                  * docs/live-encoder.md "Shading"), ParkeLiveFrame.shade;
-                                  * 0 (default): none (shade is 0): it paints a pale rim
-                                  * where the head covers background */
+    int shade;                   /* 1 (default): the head's shading per face frame
+                                  * (shade_fit.h, docs/live-encoder.md "Shading"),
+                                  * ParkeLiveFrame.shade; 0: none (shade is 0) */
     int neck;                    /* 1 (default, with body): the neck base's offset per face
                                   * frame (neck_motion.h), ParkeLiveFrame.neck; 0: none */
     int neck_every;              /* the offset's search runs on every neck_every-th face

@@ -44,7 +44,6 @@ typedef struct Options {
     int patch;                      /* --patch: the test face's open mouth as a texture patch */
     int patch_bytes;                /* video: the mouth patch's size, 0 = --no-patch */
     int no_body;                    /* video: --no-body */
-    int shade;                      /* video: --shade (default off) */
     int vertex_step_set;            /* --vertex-step given (else the mode's default) */
     ParkeStreamSettings ss;
 } Options;
@@ -124,10 +123,8 @@ static void usage(FILE *f)
         "                        unknown (default 60)\n"
         "  --no-body             no body motion (the shoulders are warped with the head\n"
         "                        only; docs/renderer.md 8.5)\n"
-        "  --shade               code the head's shading (docs/renderer.md 8.6; off by\n"
-        "                        default: a pale rim where the head covers background)\n"
-        "  --no-shade            no shading of the head (the default; its keyframe lighting stays;\n"
-        "                        docs/renderer.md 8.6)\n"
+        "  --shade               code the head's shading (the default; docs/renderer.md 8.6)\n"
+        "  --no-shade            no shading of the head (its keyframe lighting stays)\n"
         "  --no-neck             no neck-base offset (the head's neck below the chin sits\n"
         "                        on the body motion alone; docs/renderer.md 8.5)\n"
         "  --neck-every N        search the neck-base offset on every N-th face frame\n"
@@ -174,8 +171,8 @@ static int parse_option(Options *o, int c, const char *arg)
     case 'Q': o->patch = 1; return 0;
     case 'G': o->patch_bytes = 0; return 0;
     case 'D': o->no_body = 1; o->ls.body = 0; return 0;
-    case 'W': o->shade = 0; o->ls.shade = 0; return 0;
-    case 'w': o->shade = 1; o->ls.shade = 1; return 0;
+    case 'W': o->ls.shade = 0; return 0;
+    case 'w': o->ls.shade = 1; return 0;
     case 'k': o->ls.neck = 0; return 0;
     case 'n': return parse_int("--neck-every", arg, 1, 1000, &o->ls.neck_every);
     case 'U':
@@ -758,7 +755,7 @@ static int encode_video(Options *o, Output *out)
     ParkeStreamSettings ss = o->ss;
     if (!o->no_body)
         ss.seq_flags |= PARKE_SEQ_FLAG_BODY;
-    if (o->shade)
+    if (o->ls.shade)
         ss.seq_flags |= PARKE_SEQ_FLAG_SHADE;
     if (!o->no_body && o->ls.neck)
         ss.seq_flags |= PARKE_SEQ_FLAG_NECK;
