@@ -120,31 +120,17 @@ static inline void head_span_plain(ParkeHeadSpan *c, int y, int x0, int x1, int6
     }
 }
 
-/*
- * head_span_plain in 32-bit arithmetic, for a pass without clamps
- * (c->plain).  In such a span the depth is inside [-2^30, 2^30], s = u - 1/2
- * and r = v - 1/2 inside [0, (w - 1) 2^16] (w <= 16384), and for SEEN_TEST
- * the keyframe depth inside int32 (render_head.c, pass_plain), at both ends and
- * so, the planes being affine, at every pixel; stepping modulo 2^32 then
- * gives exactly those values (the gradients themselves need not fit: only
- * the sums are used).  always_inline: one copy per scan loop.
- */
+/* One span's pixels of the clamp-free 32-bit kernel: the planes' values at
+ * x0 (zz, s = u - 1/2, r = v - 1/2, k) and their steps along the row;
+ * zb, d0, d1 the row's z-buffer and output, the rest the pass's constants
+ * (head_span_fast).  always_inline: one copy per kind of pass. */
 static inline __attribute__((always_inline)) void
-head_span_fast(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u, int64_t v,
-               int64_t zk, const int nplanes, const int mode)
+head_pixels(ParkeHeadSpan *c, int y, int x0, int x1, uint32_t zz, uint32_t s, uint32_t r,
+            uint32_t k, uint32_t gz, uint32_t gu, uint32_t gv, uint32_t gk, int32_t *zb, uint8_t *d0,
+            uint8_t *d1, const uint8_t *p0, const uint8_t *p1, ptrdiff_t st, const int32_t *dm,
+            ptrdiff_t ds, int64_t tol, const int nplanes, const int mode)
 {
-    uint32_t zz = (uint32_t)z, gz = (uint32_t)c->z.gx;
-    uint32_t s = (uint32_t)(u - 32768), gu = (uint32_t)c->u.gx;
-    uint32_t r = (uint32_t)(v - 32768), gv = (uint32_t)c->v.gx;
-    uint32_t k = (uint32_t)zk, gk = (uint32_t)c->zk.gx;
-    int32_t *zb = c->zbuf + y * c->zstride;
-    uint8_t *d0 = c->dst[0] + y * c->dst_stride;
-    uint8_t *d1 = nplanes == 2 ? c->dst[1] + y * c->dst_stride : NULL;
-    const uint8_t *p0 = c->tex[0]->data, *p1 = c->tex[1]->data;
-    const ptrdiff_t st = c->tex[0]->stride, ds = c->dstride;
-    const int32_t *dm = c->dmax + ds + 1;
     const int tshift = nplanes == 1 ? 16 : 15;
-    const int64_t tol = c->tol;
     for (int x = x0; x < x1; x++, zz += gz, s += gu, r += gv, k += gk) {
         int32_t zi = (int32_t)zz;
         if (zi >= zb[x])
@@ -165,6 +151,78 @@ head_span_fast(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u, in
         d0[x] = fill_at(&c->fill[0], x, y);
         if (nplanes == 2)
             d1[x] = fill_at(&c->fill[1], x, y);
+    }
+}
+
+/*
+ * head_span_plain in 32-bit arithmetic, for a pass without clamps
+ * (c->plain).  In such a span the depth is inside [-2^30, 2^30], s = u - 1/2
+ * and r = v - 1/2 inside [0, (w - 1) 2^16] (w <= 16384), and for SEEN_TEST
+ * the keyframe depth inside int32 (render_head.c, pass_plain), at both ends and
+ * so, the planes being affine, at every pixel; stepping modulo 2^32 then
+ * gives exactly those values (the gradients themselves need not fit: only
+ * the sums are used).
+ */
+static inline __attribute__((always_inline)) void
+head_span_fast(ParkeHeadSpan *c, int y, int x0, int x1, int64_t z, int64_t u, int64_t v,
+               int64_t zk, const int nplanes, const int mode)
+{
+    uint8_t *d1 = nplanes == 2 ? c->dst[1] + y * c->dst_stride : NULL;
+    head_pixels(c, y, x0, x1, (uint32_t)z, (uint32_t)(u - 32768), (uint32_t)(v - 32768),
+                (uint32_t)zk, (uint32_t)c->z.gx, (uint32_t)c->u.gx, (uint32_t)c->v.gx,
+                (uint32_t)c->zk.gx, c->zbuf + y * c->zstride, c->dst[0] + y * c->dst_stride, d1,
+                c->tex[0]->data, c->tex[1]->data, c->tex[0]->stride, c->dmax + c->dstride + 1,
+                c->dstride, c->tol, nplanes, mode);
+}
+
+/* A plane's value at column 0 of row y, modulo 2^32. */
+static inline uint32_t plane_row32(const ParkePlane *p, int y)
+{
+    return (uint32_t)p->base + (uint32_t)p->gy * (uint32_t)y;
+}
+
+/*
+ * Every span of a pass without clamps (c->plain), by head_pixels: the
+ * pass's constants are read once into locals (stores through the uint8_t
+ * outputs could alias *c, so a per-span kernel reloads them from c at every
+ * span), and the planes are stepped from row to row modulo 2^32, where the
+ * pixels' values are exact (head_span_fast).  Only the planes the seen mode
+ * reads are stepped.
+ */
+static inline __attribute__((always_inline)) void head_pass_fast(ParkeHeadSpan *c,
+                                                                 const int nplanes, const int mode)
+{
+    const int r0 = c->row0, n = c->nrows;
+    const int32_t *xs = c->xs, *xe = c->xe;
+    const int uv = mode != SEEN_NONE, zk = mode == SEEN_TEST;
+    const uint32_t gz = (uint32_t)c->z.gx, hz = (uint32_t)c->z.gy;
+    const uint32_t gu = uv ? (uint32_t)c->u.gx : 0, hu = uv ? (uint32_t)c->u.gy : 0;
+    const uint32_t gv = uv ? (uint32_t)c->v.gx : 0, hv = uv ? (uint32_t)c->v.gy : 0;
+    const uint32_t gk = zk ? (uint32_t)c->zk.gx : 0, hk = zk ? (uint32_t)c->zk.gy : 0;
+    uint32_t z = plane_row32(&c->z, r0);
+    uint32_t s = uv ? plane_row32(&c->u, r0) - 32768 : 0;
+    uint32_t r = uv ? plane_row32(&c->v, r0) - 32768 : 0;
+    uint32_t k = zk ? plane_row32(&c->zk, r0) : 0;
+    const ptrdiff_t zstride = c->zstride, dstride = c->dst_stride;
+    int32_t *zb = c->zbuf + r0 * zstride;
+    uint8_t *d0 = c->dst[0] + r0 * dstride;
+    uint8_t *d1 = nplanes == 2 ? c->dst[1] + r0 * dstride : NULL;
+    const uint8_t *p0 = c->tex[0]->data, *p1 = c->tex[1]->data;
+    const ptrdiff_t st = c->tex[0]->stride, ds = c->dstride;
+    const int32_t *dm = c->dmax + ds + 1;
+    const int64_t tol = c->tol;
+    for (int i = 0; i < n; i++) {
+        int x0 = xs[i], x1 = xe[i];
+        if (x0 < x1) {
+            uint32_t ux = (uint32_t)x0;
+            head_pixels(c, r0 + i, x0, x1, z + gz * ux, s + gu * ux, r + gv * ux, k + gk * ux, gz,
+                        gu, gv, gk, zb, d0, d1, p0, p1, st, dm, ds, tol, nplanes, mode);
+        }
+        z += hz, s += hu, r += hv, k += hk;
+        zb += zstride;
+        d0 += dstride;
+        if (nplanes == 2)
+            d1 += dstride;
     }
 }
 
@@ -239,77 +297,29 @@ static void head_span_chroma(void *vc, int y, int x0, int x1)
     }
 }
 
-/* Spans of a pass without clamps (c->plain): only the planes its seen mode
- * uses are evaluated. */
-static inline __attribute__((always_inline)) void
-head_span_settled(void *vc, int y, int x0, int x1, const int nplanes, const int mode)
-{
-    ParkeHeadSpan *c = vc;
-    int64_t z = parke_plane_at(&c->z, x0, y);
-    int64_t u = mode != SEEN_NONE ? parke_plane_at(&c->u, x0, y) : 0;
-    int64_t v = mode != SEEN_NONE ? parke_plane_at(&c->v, x0, y) : 0;
-    int64_t zk = mode == SEEN_TEST ? parke_plane_at(&c->zk, x0, y) : 0;
-    head_span_fast(c, y, x0, x1, z, u, v, zk, nplanes, mode);
-}
-
-/* always_inline: the scan loops call these by a constant pointer */
-static inline __attribute__((always_inline)) void span_luma_all(void *c, int y, int x0, int x1)
-{
-    head_span_settled(c, y, x0, x1, 1, SEEN_ALL);
-}
-
-static inline __attribute__((always_inline)) void span_luma_none(void *c, int y, int x0, int x1)
-{
-    head_span_settled(c, y, x0, x1, 1, SEEN_NONE);
-}
-
-static inline __attribute__((always_inline)) void span_luma_test(void *c, int y, int x0, int x1)
-{
-    head_span_settled(c, y, x0, x1, 1, SEEN_TEST);
-}
-
-static inline __attribute__((always_inline)) void span_chroma_test(void *c, int y, int x0, int x1)
-{
-    head_span_settled(c, y, x0, x1, 2, SEEN_TEST);
-}
-
-static inline __attribute__((always_inline)) void span_chroma_all(void *c, int y, int x0, int x1)
-{
-    head_span_settled(c, y, x0, x1, 2, SEEN_ALL);
-}
-
-static inline __attribute__((always_inline)) void span_chroma_none(void *c, int y, int x0, int x1)
-{
-    head_span_settled(c, y, x0, x1, 2, SEEN_NONE);
-}
-
-/* One span loop per kind of pass, each with its span kernel inlined. */
+/* One loop per kind of pass, each with its kernel inlined. */
 static void head_luma(ParkeHeadSpan *c)
 {
-    int r0 = c->row0, n = c->nrows;
-    const int32_t *xs = c->xs, *xe = c->xe;
     if (c->plain && c->seen_possible && c->all_seen)
-        parke_raster_draw_spans(r0, n, xs, xe, span_luma_all, c);
+        head_pass_fast(c, 1, SEEN_ALL);
     else if (c->plain && !c->seen_possible)
-        parke_raster_draw_spans(r0, n, xs, xe, span_luma_none, c);
+        head_pass_fast(c, 1, SEEN_NONE);
     else if (c->plain)
-        parke_raster_draw_spans(r0, n, xs, xe, span_luma_test, c);
+        head_pass_fast(c, 1, SEEN_TEST);
     else
-        parke_raster_draw_spans(r0, n, xs, xe, head_span_luma, c);
+        parke_raster_draw_spans(c->row0, c->nrows, c->xs, c->xe, head_span_luma, c);
 }
 
 static void head_chroma(ParkeHeadSpan *c)
 {
-    int r0 = c->row0, n = c->nrows;
-    const int32_t *xs = c->xs, *xe = c->xe;
     if (c->plain && c->seen_possible && c->all_seen)
-        parke_raster_draw_spans(r0, n, xs, xe, span_chroma_all, c);
+        head_pass_fast(c, 2, SEEN_ALL);
     else if (c->plain && !c->seen_possible)
-        parke_raster_draw_spans(r0, n, xs, xe, span_chroma_none, c);
+        head_pass_fast(c, 2, SEEN_NONE);
     else if (c->plain)
-        parke_raster_draw_spans(r0, n, xs, xe, span_chroma_test, c);
+        head_pass_fast(c, 2, SEEN_TEST);
     else
-        parke_raster_draw_spans(r0, n, xs, xe, head_span_chroma, c);
+        parke_raster_draw_spans(c->row0, c->nrows, c->xs, c->xe, head_span_chroma, c);
 }
 
 void parke_render_dsp_init_c(ParkeRenderDSP *dsp)
