@@ -172,6 +172,13 @@ void parke_render_head_tri(ParkeRenderer *r, uint32_t t, ParkePicture *out, cons
         return;
     }
     const ParkeTriangle *tri = &r->model->tris[t];
+    const ParkeScreenVertex *a = &r->cur[tri->v[0]], *b = &r->cur[tri->v[1]], *d = &r->cur[tri->v[2]];
+    /* back-facing (about a third of the head's triangles): culled before the
+     * gathering and the set-up, which would give the same area2 <= 0
+     * (|coordinates| <= PARKE_SCREEN_LIMIT, so the products fit) */
+    if (((int64_t)b->x - a->x) * ((int64_t)d->y - a->y) -
+            ((int64_t)d->x - a->x) * ((int64_t)b->y - a->y) <= 0)
+        return;
     int32_t x[3], y[3], z[3], u[3], v[3], zk[3];
     for (int k = 0; k < 3; k++) {
         const ParkeScreenVertex *c = &r->cur[tri->v[k]], *kv = &r->key[tri->v[k]];
