@@ -69,23 +69,31 @@ static inline __attribute__((always_inline)) int edge_init(ParkeRasterEdge *e, i
 }
 
 /* The middle vertex in y (ties: top and bottom are the first of the least
- * and of the greatest y; area > 0, so not all three are equal) and the edge
- * of each slot: e[0] joins top and bottom, e[1] top and middle, e[2] middle
- * and bottom.  Edge k of the winding runs from vertex k to k + 1 and misses
- * vertex k + 2, so e[0] is edge (mid + 1) % 3, e[1] (bot + 1) % 3, e[2]
- * (top + 1) % 3. */
-static inline __attribute__((always_inline)) int tri_order(const int32_t y[3], int k[3])
+ * and of the greatest y; area > 0, so not all three are equal), the vertex
+ * each edge slot starts at, and the box: e[0] joins top and bottom, e[1]
+ * top and middle, e[2] middle and bottom.  Edge k of the winding runs from
+ * vertex k to k + 1 and misses vertex k + 2, so e[0] is edge (mid + 1) % 3,
+ * e[1] (bot + 1) % 3, e[2] (top + 1) % 3. */
+static inline __attribute__((always_inline)) void tri_order(ParkeRasterTri *t)
 {
-    int t = 0, b = 0;
+    const int32_t *x = t->x, *y = t->y;
+    int a = 0, b = 0;
+    int32_t xmin = x[0], xmax = x[0];
     for (int i = 1; i < 3; i++) {
-        t = y[i] < y[t] ? i : t;
+        a = y[i] < y[a] ? i : a;
         b = y[i] > y[b] ? i : b;
+        xmin = x[i] < xmin ? x[i] : xmin;
+        xmax = x[i] > xmax ? x[i] : xmax;
     }
-    int m = 3 - t - b;
-    k[0] = m == 2 ? 0 : m + 1;
-    k[1] = b == 2 ? 0 : b + 1;
-    k[2] = t == 2 ? 0 : t + 1;
-    return m;
+    int m = 3 - a - b;
+    t->slot[0] = m == 2 ? 0 : m + 1;
+    t->slot[1] = b == 2 ? 0 : b + 1;
+    t->slot[2] = a == 2 ? 0 : a + 1;
+    t->box[0] = xmin;
+    t->box[1] = xmax;
+    t->box[2] = y[a];
+    t->box[3] = y[b];
+    t->box[4] = y[m];
 }
 
 /* The first row whose centre is at or below y: ceil((y - 2^(sub-1)) / 2^sub). */
@@ -94,26 +102,19 @@ static inline int64_t row_at(int32_t y, int sub)
     return -((((int64_t)1 << (sub - 1)) - y) >> sub);
 }
 
-/* Rows [row0, rmid, row1) and clip columns of the triangle t->x, t->y in a
- * grid of 2^t->sub units; 0 when no pixel centre of the clip is in its box.
- * Every bound a part's edges give lies in the box's columns [c0, c1] (the
- * edges cross a row of the part between their ends), so only a box reaching
- * past the clip needs the bounds clamped. */
+/* Rows [row0, rmid, row1) and clip columns of the triangle of box t->box in
+ * a grid of 2^t->sub units; 0 when no pixel centre of the clip is in its
+ * box.  Every bound a part's edges give lies in the box's columns [c0, c1]
+ * (the edges cross a row of the part between their ends), so only a box
+ * reaching past the clip needs the bounds clamped. */
 static inline __attribute__((always_inline)) int
-tri_rows(ParkeRasterTri *t, int ym, int cx0, int cy0, int cx1, int cy1)
+tri_rows(ParkeRasterTri *t, int cx0, int cy0, int cx1, int cy1)
 {
-    const int32_t *x = t->x, *y = t->y;
-    int32_t ymin = y[0], ymax = y[0], xmin = x[0], xmax = x[0];
-    for (int i = 1; i < 3; i++) {
-        ymin = y[i] < ymin ? y[i] : ymin;
-        ymax = y[i] > ymax ? y[i] : ymax;
-        xmin = x[i] < xmin ? x[i] : xmin;
-        xmax = x[i] > xmax ? x[i] : xmax;
-    }
+    const int32_t *b = t->box;
     int sub = t->sub;
     /* rows whose centre yc satisfies ymin <= yc < ymax, likewise columns */
-    int64_t r0 = row_at(ymin, sub), r1 = row_at(ymax, sub), rm = row_at(ym, sub);
-    int64_t c0 = row_at(xmin, sub), c1 = row_at(xmax, sub);
+    int64_t r0 = row_at(b[2], sub), r1 = row_at(b[3], sub), rm = row_at(b[4], sub);
+    int64_t c0 = row_at(b[0], sub), c1 = row_at(b[1], sub);
     r0 = r0 < cy0 ? cy0 : r0;
     r1 = r1 > cy1 ? cy1 : r1;
     /* no pixel centre in the box (tiny triangles): nothing to draw */
@@ -163,11 +164,11 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
                ((int64_t)x[2] - x[0]) * ((int64_t)y[1] - y[0]);
     if (t->area2 <= 0)
         return 0;
-    int k[3], mid = tri_order(y, k);
-    if (!tri_rows(t, y[mid], cx0, cy0, cx1, cy1))
+    tri_order(t);
+    if (!tri_rows(t, cx0, cy0, cx1, cy1))
         return 0;
     for (int j = 0; j < 3; j++) {
-        int a = k[j], b = a == 2 ? 0 : a + 1;
+        int a = t->slot[j], b = a == 2 ? 0 : a + 1;
         t->e[j] = (ParkeRasterEdge){ 0 };
         if (edge_used(t, j)) {
             int lower = edge_init(&t->e[j], x[a], y[a], x[b], y[b], sub, edge_first_row(t, j));
@@ -186,12 +187,13 @@ int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0
     memcpy(t->y, y, sizeof(t->y));
     t->area2 = c->area2;
     t->sub = c->sub + 1;
-    int k[3], mid = tri_order(y, k);
-    if (!tri_rows(t, y[mid], cx0, cy0, cx1, cy1))
+    memcpy(t->slot, c->slot, sizeof(t->slot));
+    memcpy(t->box, c->box, sizeof(t->box));
+    if (!tri_rows(t, cx0, cy0, cx1, cy1))
         return 0;
     t->left = c->left;
     for (int j = 0; j < 3; j++) {
-        int a = k[j], b = a == 2 ? 0 : a + 1;
+        int a = t->slot[j], b = a == 2 ? 0 : a + 1;
         ParkeRasterEdge *e = &t->e[j];
         *e = (ParkeRasterEdge){ 0 };
         if (!edge_used(t, j))

@@ -37,6 +37,8 @@ typedef struct ParkeRasterTri {
     int cx0, cx1;        /* clip columns [cx0, cx1) */
     int left;            /* e[0] is the lower bound (x >= q), e[1] and e[2] the upper; 0: the reverse */
     int clamp;           /* a bound may fall outside [cx0, cx1] (the box is not inside the clip) */
+    int slot[3];         /* the vertex e[j] starts at (its end is the next one) */
+    int32_t box[5];      /* least and greatest x, y, the middle vertex's y (when area2 > 0) */
     ParkeRasterEdge e[3];
 } ParkeRasterTri;
 
@@ -62,8 +64,8 @@ int parke_raster_setup_clip(ParkeRasterTri *t, const int32_t x[3], const int32_t
                             int sub, int cx0, int cy0, int cx1, int cy1);
 /* parke_raster_setup_clip of the same vertices with one more sub-pixel bit
  * (chroma after luma), from c, which a parke_raster_setup* call that
- * returned 1 set up: the per-row steps are c's (the division by dy is
- * shared), only each edge's start is computed. */
+ * returned 1 set up: the vertex order, the box and the per-row steps are
+ * c's (the division by dy is shared), only each edge's start is computed. */
 int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0, int cy0, int cx1,
                              int cy1);
 /* Call fn for every span of a triangle set up by parke_raster_setup. */

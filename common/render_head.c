@@ -137,13 +137,8 @@ static int pass_plain(const PlainTest *p, const ParkeHeadSpan *c, const ParkeRas
 static void seen_mode(ParkeHeadSpan *c, const int64_t slack[2], const ParkeRasterTri *t,
                       const int32_t u[3], const int32_t v[3], const int32_t zk[3])
 {
-    const int32_t *x = t->x, *y = t->y;
-    int32_t x0 = x[0], x1 = x[0], y0 = y[0], y1 = y[0];
-    for (int k = 1; k < 3; k++) {
-        x0 = x[k] < x0 ? x[k] : x0, x1 = x[k] > x1 ? x[k] : x1;
-        y0 = y[k] < y0 ? y[k] : y0, y1 = y[k] > y1 ? y[k] : y1;
-    }
-    int64_t m = ((((int64_t)x1 - x0) + ((int64_t)y1 - y0)) >> 5) + 4;
+    const int32_t *b = t->box;
+    int64_t m = ((((int64_t)b[1] - b[0]) + ((int64_t)b[3] - b[2])) >> 5) + 4;
     if (m >= 32768 || (slack[0] < m && slack[1] <= m))
         return;
     if (!grad_small(t, u, PARKE_TEX_FRAC) || !grad_small(t, v, PARKE_TEX_FRAC) ||

@@ -151,10 +151,8 @@ static inline void parke_vertex_range(const int32_t a[3], int64_t r[2])
  * clamped (docs/renderer.md §12; test_raster checks it at every pixel). */
 static inline int64_t parke_plane_error(const ParkeRasterTri *t)
 {
-    int64_t x[2], y[2];
-    parke_vertex_range(t->x, x);
-    parke_vertex_range(t->y, y);
-    return (((x[1] - x[0]) + (y[1] - y[0])) >> (t->sub + 1)) + 2;
+    const int32_t *b = t->box;   /* set up, so the box is known */
+    return ((((int64_t)b[1] - b[0]) + ((int64_t)b[3] - b[2])) >> (t->sub + 1)) + 2;
 }
 
 /* Every value at a pixel centre inside the triangle of a plane of vertex

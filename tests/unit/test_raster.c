@@ -334,6 +334,7 @@ static void test_plane_error_bound(void **state)
             y0 = y[k] < y0 ? y[k] : y0, y1 = y[k] > y1 ? y[k] : y1;
         }
         c.bound = (((int64_t)x1 - x0 + y1 - y0) >> (sub + 1)) + 2;
+        assert_int_equal(parke_plane_error(&rt), c.bound);   /* from the set-up's box */
         parke_raster_scan(&rt, bound_span, &c);
         pixels += c.pixels;
     }
@@ -534,7 +535,10 @@ static void test_setup_finer_matches(void **state)
         assert_int_equal(a.rmid, b.rmid);
         assert_int_equal(a.left, b.left);
         assert_int_equal(a.clamp, b.clamp);
+        for (int k = 0; k < 5; k++)
+            assert_int_equal(a.box[k], b.box[k]);
         for (int k = 0; k < 3; k++) {
+            assert_int_equal(a.slot[k], b.slot[k]);
             assert_int_equal(a.e[k].q, b.e[k].q);
             assert_int_equal(a.e[k].r, b.e[k].r);
             assert_int_equal(a.e[k].qs, b.e[k].qs);
