@@ -22,15 +22,15 @@
 
 #include "fixed.h"
 
-/* The bound of the current row, then one row down. */
+/* The bound of the current row, then one row down.  r in [-d, 0) and rs in
+ * [0, d), so s = r + rs is in [-d, d): the quotient carries one when s >= 0,
+ * which the sign mask gives without a branch or a flag. */
 static inline int64_t edge_step(ParkeRasterEdge *e)
 {
-    /* r is the remainder less d, so the carry is the unsigned add's */
-    uint64_t r = (uint64_t)e->r, s = r + (uint64_t)e->rs;
-    int carry = s < r;
-    int64_t q = e->q;
-    e->q = q + e->qs + carry;
-    e->r = (int64_t)(carry ? s - (uint64_t)e->d : s);
+    int64_t q = e->q, s = e->r + e->rs;
+    int64_t keep = s >> 63;           /* -1: no carry, 0: carry */
+    e->q = q + e->qs + 1 + keep;
+    e->r = s - (e->d & ~keep);
     return q;
 }
 
