@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "knot_motion.h"
+#include "tracker_render.h"
 
 #define LIMIT 32       /* pixels: a knot's reach */
 #define REACH 4        /* pixels: the block match's reach per search */
@@ -16,32 +17,18 @@ int parke_knot_keyframe(ParkeKnotTracker *t, const ParkeModel *m, const ParkePic
                         const ParkePose *key_pose, const int32_t *key_au, int nau, int32_t focal,
                         int k)
 {
-    int ret;
     if (k < 2 || k > PARKE_MAX_KNOTS)
         return PARKE_ERR(EINVAL);
-    if (!t->r) {
-        ParkeRenderSettings rs;
-        parke_render_default_settings(&rs);
-        rs.body = 1;
-        if ((ret = parke_renderer_create(&rs, &t->r)) < 0)
-            return ret;
-    }
-    if (t->pic.w != key->w || t->pic.h != key->h) {
-        parke_picture_free(&t->pic);
-        if ((ret = parke_picture_alloc(&t->pic, key->w, key->h)) < 0)
-            return ret;
-    }
     t->k = k;
     memset(t->raw, 0, sizeof(t->raw));
     t->use = 0;
     t->n = 0;
-    return parke_renderer_set_keyframe(t->r, m, key, key_pose, key_au, nau, focal);
+    return parke_tracker_render_keyframe(&t->r, &t->pic, m, key, key_pose, key_au, nau, focal);
 }
 
 void parke_knot_free(ParkeKnotTracker *t)
 {
-    parke_renderer_free(&t->r);
-    parke_picture_free(&t->pic);
+    parke_tracker_render_free(&t->r, &t->pic);
     memset(t, 0, sizeof(*t));
 }
 

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "neck_motion.h"
+#include "tracker_render.h"
 #include "render_region.h"
 
 #define LIMIT 24       /* pixels: the search's reach */
@@ -18,29 +19,15 @@
 int parke_neck_keyframe(ParkeNeckTracker *t, const ParkeModel *m, const ParkePicture *key,
                         const ParkePose *key_pose, const int32_t *key_au, int nau, int32_t focal)
 {
-    int ret;
-    if (!t->r) {
-        ParkeRenderSettings rs;
-        parke_render_default_settings(&rs);
-        rs.body = 1;
-        if ((ret = parke_renderer_create(&rs, &t->r)) < 0)
-            return ret;
-    }
-    if (t->pic.w != key->w || t->pic.h != key->h) {
-        parke_picture_free(&t->pic);
-        if ((ret = parke_picture_alloc(&t->pic, key->w, key->h)) < 0)
-            return ret;
-    }
     t->raw[0] = t->raw[1] = t->out[0] = t->out[1] = 0;
     t->use = 0;
     t->n = 0;
-    return parke_renderer_set_keyframe(t->r, m, key, key_pose, key_au, nau, focal);
+    return parke_tracker_render_keyframe(&t->r, &t->pic, m, key, key_pose, key_au, nau, focal);
 }
 
 void parke_neck_free(ParkeNeckTracker *t)
 {
-    parke_renderer_free(&t->r);
-    parke_picture_free(&t->pic);
+    parke_tracker_render_free(&t->r, &t->pic);
     memset(t, 0, sizeof(*t));
 }
 
