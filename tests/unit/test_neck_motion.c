@@ -14,22 +14,10 @@
 #include <cmocka.h>
 
 #include "neck_motion.h"
+#include "smooth_texture.h"
 
 #define W 360
 #define H 288
-
-/* A smooth texture everywhere, so that the neck's shift shows. */
-static void texture(ParkePicture *p)
-{
-    for (int y = 0; y < H; y++)
-        for (int x = 0; x < W; x++)
-            p->data[0][y * p->stride[0] + x] =
-                (uint8_t)lrint(128 + 50 * sin(x * 0.13) * cos(y * 0.09) + 30 * sin((x + 2 * y) * 0.04));
-    for (int pl = 1; pl < 3; pl++)
-        for (int y = 0; y < (H + 1) / 2; y++)
-            for (int x = 0; x < (W + 1) / 2; x++)
-                p->data[pl][y * p->stride[pl] + x] = (uint8_t)(128 + (x + y) % 16);
-}
 
 /* The frame drawn with neck offset (nx, ny) px, body still; the estimate
  * after `calls` frames, pixels. */
@@ -39,7 +27,7 @@ static void recover(double nx, double ny, int calls, double est[2])
     ParkePicture key, cur;
     assert_int_equal(parke_picture_alloc(&key, W, H), 0);
     assert_int_equal(parke_picture_alloc(&cur, W, H), 0);
-    texture(&key);
+    smooth_texture(&key);
     ParkePose kp = { 0, 0, 0, 180 << 16, 110 << 16, 40000 };   /* 0.61 px/mm */
     ParkeRenderSettings rs;
     parke_render_default_settings(&rs);
