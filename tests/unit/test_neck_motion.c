@@ -14,7 +14,7 @@
 #include <cmocka.h>
 
 #include "neck_motion.h"
-#include "smooth_texture.h"
+#include "tracker_scene.h"
 
 #define W 360
 #define H 288
@@ -25,16 +25,9 @@ static void recover(double nx, double ny, int calls, double est[2])
 {
     const ParkeModel *m = parke_model_builtin();
     ParkePicture key, cur;
-    assert_int_equal(parke_picture_alloc(&key, W, H), 0);
-    assert_int_equal(parke_picture_alloc(&cur, W, H), 0);
-    smooth_texture(&key);
-    ParkePose kp = { 0, 0, 0, 180 << 16, 110 << 16, 40000 };   /* 0.61 px/mm */
-    ParkeRenderSettings rs;
-    parke_render_default_settings(&rs);
-    rs.body = 1;
+    ParkePose kp;
     ParkeRenderer *r;
-    assert_int_equal(parke_renderer_create(&rs, &r), 0);
-    assert_int_equal(parke_renderer_set_keyframe(r, m, &key, &kp, NULL, 0, 0), 0);
+    tracker_scene(W, H, &key, &cur, &kp, &r);
     int32_t off[2] = { (int32_t)lrint(nx * 65536), (int32_t)lrint(ny * 65536) };
     assert_int_equal(parke_renderer_set_neck(r, off), 0);
     assert_int_equal(parke_renderer_draw(r, &kp, NULL, 0, &cur), 0);
