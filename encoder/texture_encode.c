@@ -105,22 +105,32 @@ end:
     return ret;
 }
 
+/* d ln(size) / d crf about 30..50 on the clips' keyframes (-0.051..-0.065) */
+#define SIZE_SLOPE (-0.06)
+
+int parke_texture_first_crf(int target_bytes)
+{
+    double c = 34 + log((target_bytes > 0 ? target_bytes : 1) / 2048.0) / SIZE_SLOPE;
+    return c < 0 ? 0 : c > 63 ? 63 : (int)lrint(c);
+}
+
 /*
  * The lowest crf (best quality) whose payload fits.  Every AV1 encode costs
- * about a tenth of a second (most of it libaom's set-up), so the probes go
- * where the log of the size, about linear in crf, says the answer is: a
- * bracket no (crf that does not fit) < answer <= fit is narrowed from a
- * first guess until fit = no + 1.  The first guess is crf 34: the 2 KB
- * keyframes of the clips take 26-35 (GRID 32-35), and a guess within one
- * of the answer ends in 2 encodes (the answer and the crf below it).  With a size that never grows
- * with crf this is the answer a bisection of 0..63 gives, in 2-4 encodes
- * instead of 6.
+ * 30-150 ms, so the probes go where the log of the size, about linear in
+ * crf, says the answer is: a bracket no (crf that does not fit) < answer <=
+ * fit is narrowed from a first guess until fit = no + 1.  The first guess
+ * is parke_texture_first_crf: a 2 KB keyframe takes crf 34 about (the
+ * clips' 26-35), and the line of SIZE_SLOPE through that point puts the
+ * 1 KB least texture of a short clip at 46 (GRID's answers 45-46, where a
+ * first probe at 34 made 3-4 encodes of 2); a guess within one of the
+ * answer ends in 2 encodes (the answer and the crf below it).  With a size
+ * that never grows with crf this is the answer a bisection of 0..63 gives,
+ * whatever the first guess, in 2-4 encodes instead of 6.
  */
 static int encode_to_target(const AVFrame *frame, const ParkeTextureSettings *s,
                             uint8_t **data, size_t *size, char *err, size_t errlen)
 {
-    const double slope = -0.06;    /* d ln(size) / d crf about 30..40 on franck's face */
-    int no = -1, fit = 64, c = 34, ret;
+    int no = -1, fit = 64, c = parke_texture_first_crf(s->target_bytes), ret;
     double ln_t = log((double)s->target_bytes), ln_no = 0, ln_fit = 0;
     uint8_t *best = NULL;
     size_t best_size = 0;
@@ -144,7 +154,7 @@ static int encode_to_target(const AVFrame *frame, const ParkeTextureSettings *s,
         /* the next probe: along the measured line between the bracket's
          * ends, or the slope from the one end known; strictly inside */
         double guess = no >= 0 && fit < 64 ? no + (fit - no) * (ln_no - ln_t) / (ln_no - ln_fit)
-                       : no >= 0 ? no + (ln_t - ln_no) / slope : fit + (ln_t - ln_fit) / slope;
+                       : no >= 0 ? no + (ln_t - ln_no) / SIZE_SLOPE : fit + (ln_t - ln_fit) / SIZE_SLOPE;
         c = (int)lrint(guess);
         c = c <= no ? no + 1 : c >= fit ? fit - 1 : c;
         c = c > 63 ? 63 : c;

@@ -21,6 +21,12 @@ typedef struct ParkeTextureSettings {
 
 void parke_texture_default_settings(ParkeTextureSettings *s);
 
+/* The AV1 target search's first crf for a target of target_bytes: crf 34
+ * at 2048 bytes (the default), a crf step per 6 % of size from there,
+ * clamped to 0..63.  Any first crf gives the same answer; a good one saves
+ * encodes. */
+int parke_texture_first_crf(int target_bytes);
+
 /* Encode pic; *data (free() it) receives the payload.  For AV1 with a target,
  * the size is at most target_bytes unless even crf 63 is larger (then that). */
 int parke_texture_encode(const ParkePicture *pic, const ParkeTextureSettings *s,

@@ -132,6 +132,20 @@ static void av1_target_is_lowest_crf(void **state)
     parke_picture_free(&src);
 }
 
+/* The search's first probe: crf 34 at the default 2 KB, 46 at the 1 KB
+ * least texture (a short clip's keyframe: GRID's answers are 45-46), lower
+ * for more bytes, clamped to 0..63. */
+static void av1_first_crf(void **state)
+{
+    (void)state;
+    assert_int_equal(parke_texture_first_crf(2048), 34);
+    assert_int_equal(parke_texture_first_crf(1024), 46);
+    for (int t = 100; t < 100000; t = t * 5 / 4)
+        assert_true(parke_texture_first_crf(t) >= parke_texture_first_crf(t * 5 / 4));
+    assert_int_equal(parke_texture_first_crf(1), 63);
+    assert_int_equal(parke_texture_first_crf(1 << 20), 0);
+}
+
 static void garbage_is_refused(void **state)
 {
     (void)state;
@@ -155,6 +169,7 @@ int main(void)
         cmocka_unit_test(png_is_lossless),
         cmocka_unit_test(av1_meets_target),
         cmocka_unit_test(av1_target_is_lowest_crf),
+        cmocka_unit_test(av1_first_crf),
         cmocka_unit_test(garbage_is_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
