@@ -81,3 +81,31 @@ int parke_renderer_box_mask(const ParkeRenderer *r, const int box[4], uint8_t *m
     }
     return 0;
 }
+
+int parke_renderer_head_bounds(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
+                               int nau, int box[4])
+{
+    if (!r || !pose || !box || !r->have_key || nau < 0 || (nau && !au_q12))
+        return PARKE_ERR(EINVAL);
+    parke_render_deform(r, au_q12, nau);
+    int err = parke_project(r->def, (int)r->model->nverts, pose, r->focal, r->cur);
+    if (err < 0)
+        return err;
+    if (r->s.body)
+        parke_render_body_neck(r);
+    r->drawn = 0;
+    int32_t x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+    for (uint32_t i = 0; i < r->model->nverts; i++) {
+        const ParkeScreenVertex *v = &r->cur[i];
+        x0 = v->x < x0 ? v->x : x0, x1 = v->x > x1 ? v->x : x1;
+        y0 = v->y < y0 ? v->y : y0, y1 = v->y > y1 ? v->y : y1;
+    }
+    /* a pixel is drawn when its centre is inside the vertices' bounds: not
+     * column c0 = floor(x0) - 1 nor c1 - 1 = floor(x1) + 1 (sub-pixel
+     * coordinates shifted down), nor those rows */
+    int sub = PARKE_SUBPIXEL_FRAC;
+    int c0 = (x0 >> sub) - 1, c1 = (x1 >> sub) + 2, r0 = (y0 >> sub) - 1, r1 = (y1 >> sub) + 2;
+    box[0] = c0 < 0 ? 0 : c0, box[2] = c1 > r->w ? r->w : c1;
+    box[1] = r0 < 0 ? 0 : r0, box[3] = r1 > r->h ? r->h : r1;
+    return 0;
+}

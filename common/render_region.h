@@ -27,4 +27,17 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
 int parke_renderer_box_mask(const ParkeRenderer *r, const int box[4], uint8_t *mask,
                             ptrdiff_t stride);
 
+/*
+ * box = the pixels the head can cover when drawn at pose and au_q12: its
+ * vertices' bounds (body mode's neck included) and a pixel more on each
+ * side, clipped to the picture (box[0] >= box[2] or box[1] >= box[3] when
+ * the head is off it); the head covers no pixel of the box's outermost rows
+ * and columns that are not the picture's.  draw_luma_box and box_mask draw
+ * and mark nothing of the head outside it.  Returns 0, PARKE_ERR(EINVAL) as
+ * parke_renderer_draw.  No allocation.  Afterwards parke_renderer_head_mask
+ * refuses until the next full draw.
+ */
+int parke_renderer_head_bounds(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
+                               int nau, int box[4]);
+
 #endif

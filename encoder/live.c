@@ -308,7 +308,7 @@ static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
 }
 
 /* The head's shading of the frame as the analysis renderer draws it (no
- * shading), over the whole picture, on every SHADE_EVERY-th face frame (the
+ * shading), on every SHADE_EVERY-th face frame (the
  * others keep it); each estimate moves the running one by SHADE_ALPHA (a
  * time constant of about half a second at 25 frames/s: the light changes
  * slowly, and a steady shading costs no bits). */
@@ -322,9 +322,17 @@ static void estimate_shade(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         f->t_shade = now() - t0;
         return;
     }
-    const int box[4] = { 0, 0, s->pic.w, s->pic.h };
+    /* the head's bounds, not the whole picture (a fifth of it on GRID): the
+     * fit sees only the head's pixels, and from a multiple of 8 its 8 x 8
+     * blocks are the whole picture's; the bounds' uncovered outer ring keeps
+     * the fade's distances, so the result is the same */
+    int box[4] = { 0, 0, 0, 0 };
     int cx = (int)(f->pose.tx >> 16), cy = (int)(f->pose.ty >> 16);
-    if (parke_renderer_draw_luma_box(lv->renderer, &f->pose, f->au, f->nau, box,
+    int ret = parke_renderer_head_bounds(lv->renderer, &f->pose, f->au, f->nau, box);
+    box[0] &= ~7;
+    box[1] &= ~7;
+    if (ret < 0 ||
+        parke_renderer_draw_luma_box(lv->renderer, &f->pose, f->au, f->nau, box,
                                      &lv->render_pic) < 0 ||
         parke_renderer_box_mask(lv->renderer, box, lv->cover, s->pic.w) < 0 ||
         parke_shade_fit(&s->pic, &lv->render_pic, lv->cover, s->pic.w, box, cx, cy, e))

@@ -3,7 +3,9 @@
  * luma is byte for byte the full draw's with the warp off, for random poses,
  * mouth openings and boxes (also boxes past the picture's edges); outside
  * the box and in chroma nothing is written; the model's deformation reused
- * while the AUs stay the same draws the same bytes; bad arguments are refused.
+ * while the AUs stay the same draws the same bytes; the head's bounds hold
+ * every pixel the head covers, tightly, with an uncovered outer ring; bad
+ * arguments are refused.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -112,6 +114,61 @@ static void test_box_equals_full_draw(void **state)
     free_scene(&s);
 }
 
+/* parke_renderer_head_bounds: the full draw's head pixels (head_mask) lie
+ * inside the box and off its outer ring (unless that is the picture's
+ * edge), and the box is the covered pixels' bounds grown by at most 16
+ * pixels, for random poses and mouths, the head partly off the picture. */
+static void test_head_bounds(void **state)
+{
+    (void)state;
+    seed_rng();
+    Scene s;
+    make_scene(&s);
+    int au26 = parke_model_find_unit(s.m, "AU26");
+    assert_true(au26 >= 0);
+    uint8_t *mask = malloc(W * H);
+    assert_non_null(mask);
+    int clipped = 0;
+    for (int it = 0; it < 40; it++) {
+        ParkePose p = s.pose;
+        p.yaw += rnd_in(-3000, 3000);
+        p.pitch += rnd_in(-2000, 2000);
+        p.roll += rnd_in(-1500, 1500);
+        p.tx += rnd_in(-120, 120) * 65536 + rnd_in(0, 65535);
+        p.ty += rnd_in(-90, 90) * 65536 + rnd_in(0, 65535);
+        p.scale += rnd_in(-p.scale / 10, p.scale / 10);
+        int32_t au[PARKE_MAX_UNITS];
+        memcpy(au, s.au, sizeof(au));
+        au[au26] = rnd_in(0, 4096);
+        int box[4];
+        assert_int_equal(parke_renderer_head_bounds(s.r, &p, au, s.nau, box), 0);
+        assert_int_equal(parke_renderer_draw(s.r, &p, au, s.nau, &s.full), 0);
+        assert_int_equal(parke_renderer_head_mask(s.r, mask, W), 0);
+        int b[4] = { W, H, 0, 0 };   /* the covered pixels' bounds */
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++) {
+                if (!mask[y * W + x])
+                    continue;
+                b[0] = x < b[0] ? x : b[0], b[2] = x >= b[2] ? x + 1 : b[2];
+                b[1] = y < b[1] ? y : b[1], b[3] = y >= b[3] ? y + 1 : b[3];
+            }
+        if (b[0] >= b[2])
+            continue;   /* nothing drawn */
+        assert_true(box[0] == 0 || box[0] < b[0]);
+        assert_true(box[1] == 0 || box[1] < b[1]);
+        assert_true(box[2] == W || box[2] > b[2]);
+        assert_true(box[3] == H || box[3] > b[3]);
+        /* tight: the vertices of culled (back-facing) triangles lie up to
+         * about 10 pixels outside the drawn ones */
+        assert_true(b[0] - box[0] <= 16 && b[1] - box[1] <= 16);
+        assert_true(box[2] - b[2] <= 16 && box[3] - b[3] <= 16);
+        clipped += box[0] == 0 || box[1] == 0 || box[2] == W || box[3] == H;
+    }
+    assert_true(clipped > 0);   /* some heads crossed the picture's edge */
+    free(mask);
+    free_scene(&s);
+}
+
 /* The renderer deforms the model again only when the AUs differ from the
  * last draw's (parke_render_deform): draws in a row with the same AUs at
  * other poses, the AUs changed in place, none, and back give the bytes of a
@@ -192,6 +249,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_box_equals_full_draw),
         cmocka_unit_test(test_deform_reused),
+        cmocka_unit_test(test_head_bounds),
         cmocka_unit_test(test_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

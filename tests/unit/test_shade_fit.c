@@ -1,7 +1,8 @@
 /*
  * The encoder's shading fit (encoder/shade_fit.h): it finds a known planar
  * gain and offset of the head's pixels, ignores the pixels outside the mask,
- * and refuses too few pixels.
+ * refuses too few pixels, and gives the whole picture's result over any box
+ * around the mask with its corner at multiples of 8 (live.c's head bounds).
  */
 #include <math.h>
 #include <setjmp.h>
@@ -72,10 +73,40 @@ static void test_finds_the_shading(void **state)
     parke_picture_free(&cam);
 }
 
+/* The blocks start at the box's corner and the fade sees the box's edge as
+ * the mask's: a box around the mask, corner at multiples of 8 and a ring
+ * the mask leaves out, gives exactly the whole picture's shading; a corner
+ * off the 8-pixel grid other blocks. */
+static void test_box_around_the_mask(void **state)
+{
+    (void)state;
+    ParkePicture drawn, cam;
+    static uint8_t mask[W * H];
+    assert_int_equal(parke_picture_alloc(&drawn, W, H), 0);
+    assert_int_equal(parke_picture_alloc(&cam, W, H), 0);
+    const double want[4] = { 0, -0.0015, 0.001, -6 };
+    make(&drawn, &cam, mask, want, 80, 55);
+    /* the mask is x 30..129, y 10..109 */
+    const int full[4] = { 0, 0, W, H }, around[4] = { 24, 8, 131, 111 }, off[4] = { 26, 8, 131, 111 };
+    double a[4], b[4], c[4];
+    assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, full, 80, 55, a), 0);
+    assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, around, 80, 55, b), 0);
+    assert_int_equal(parke_shade_fit(&cam, &drawn, mask, W, off, 80, 55, c), 0);
+    int differs = 0;
+    for (int i = 0; i < 4; i++) {
+        assert_true(a[i] == b[i]);
+        differs |= a[i] != c[i];
+    }
+    assert_true(differs);
+    parke_picture_free(&drawn);
+    parke_picture_free(&cam);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_finds_the_shading),
+        cmocka_unit_test(test_box_around_the_mask),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
