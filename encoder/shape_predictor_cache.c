@@ -2,8 +2,8 @@
  * A cache of the parsed shape predictor.  dlib's file is 100 MB of
  * variable-length numbers: parsing it takes 0.25-0.45 s, most of a short
  * clip's start-up.  The parsed arrays (65 MB, nearly all leaves) are written
- * once to a file of their own and read back with read() into the same 2 MB
- * pages, about ten times faster.
+ * once to a file of their own and read back with read() into 2 MB pages
+ * (all levels' leaves in one block), about ten times faster.
  *
  * The cache is only an accelerator: a missing, stale (the source's size,
  * mtime, inode or sampled bytes differ), truncated or corrupt (a checksum
@@ -196,13 +196,24 @@ static ParkeShapePredictor *cache_read(const char *file, const CacheHeader *key)
     sp->nsplits = h.nsplits;
     sp->nleaves = h.nleaves;
     memcpy(sp->initial, h.initial, sizeof(sp->initial));
+    /* the leaves in one block: per level, each level's last 2 MB page was
+     * mostly unused but cleared by the kernel all the same (90 MB of pages
+     * for 65 MB of leaves) */
+    size_t leaf_bytes = 0;
+    for (int l = 0; l < sp->nlevels; l++) {
+        sp->level[l].ntrees = h.ntrees[l];
+        sp->level[l].npixels = h.npixels[l];
+        leaf_bytes += array_bytes(sp, l, 1);
+    }
+    if (!(sp->leaf_block = parke_sp_alloc_huge(leaf_bytes)))
+        goto fail;
     uint64_t sum = 0;
+    float *leaves = sp->leaf_block;
     for (int l = 0; l < sp->nlevels; l++) {
         ParkeSpLevel *lv = &sp->level[l];
-        lv->ntrees = h.ntrees[l];
-        lv->npixels = h.npixels[l];
         lv->splits = malloc(array_bytes(sp, l, 0));
-        lv->leaves = parke_sp_alloc_huge(array_bytes(sp, l, 1));
+        lv->leaves = leaves;
+        leaves += array_bytes(sp, l, 1) / sizeof(float);
         lv->anchor = malloc(array_bytes(sp, l, 2));
         lv->delta = malloc(array_bytes(sp, l, 3));
         if (!lv->splits || !lv->leaves || !lv->anchor || !lv->delta)

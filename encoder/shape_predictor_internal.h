@@ -35,6 +35,8 @@ struct ParkeShapePredictor {
     float init_centred[PARKE_SP_COORDS];
     float init_mean[2], init_norm;      /* mean and sum of squares of init_centred */
     ParkeSpLevel level[PARKE_SP_MAX_LEVELS];
+    float *leaf_block;     /* every level's leaves in one allocation (the cache's
+                            * reader), or NULL: each level's its own */
 };
 
 /* Memory for the leaves (2 MB pages where the kernel gives them; free()). */

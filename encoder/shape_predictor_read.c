@@ -438,10 +438,12 @@ void parke_shape_predictor_free(ParkeShapePredictor **sp)
         return;
     for (int l = 0; l < PARKE_SP_MAX_LEVELS; l++) {
         free((*sp)->level[l].splits);
-        free((*sp)->level[l].leaves);
+        if (!(*sp)->leaf_block)
+            free((*sp)->level[l].leaves);
         free((*sp)->level[l].anchor);
         free((*sp)->level[l].delta);
     }
+    free((*sp)->leaf_block);
     free(*sp);
     *sp = NULL;
 }

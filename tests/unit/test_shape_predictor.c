@@ -409,6 +409,13 @@ static void test_cache(void **state)
     assert_int_equal(find_cache(dir, cache, sizeof(cache)), 1);
     assert_int_equal(load_cached(model, dir, &sp), 1);
     assert_same_model(ref, sp);
+    /* from the cache, all levels' leaves are one block, level after level */
+    assert_true(sp->nlevels > 1);
+    assert_ptr_equal(sp->level[0].leaves, sp->leaf_block);
+    for (int l = 1; l < sp->nlevels; l++)
+        assert_ptr_equal(sp->level[l].leaves, sp->level[l - 1].leaves + (size_t)sp->level[l - 1].ntrees *
+                                                                          sp->nleaves * PARKE_SP_COORDS);
+    assert_null(ref->leaf_block);
 
     /* a flipped bit anywhere (header, a leaf, the last delta), then the file cut */
     struct stat st;
