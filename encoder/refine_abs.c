@@ -521,26 +521,51 @@ static void broyden_update(ParkeRefiner *r, const Work *w, const int32_t *before
             r->jtj[j * np + l] += u[j] * k[l] + k[j] * u[l] + mm * k[j] * k[l];
 }
 
-/* The compared pixels: mask, subsampled; camera luma into ref. */
+/* The first and one past the last nonzero byte of m[0, n) (first = end = n
+ * when none): 8 bytes at a time over the zeros at either end. */
+static void row_span(const uint8_t *m, int n, int *first, int *end)
+{
+    int a = 0, e = n;
+    uint64_t v;
+    for (; a + 8 <= n && (memcpy(&v, m + a, 8), v == 0); a += 8)
+        ;
+    for (; a < n && !m[a]; a++)
+        ;
+    for (; e - 8 >= a && (memcpy(&v, m + e - 8, 8), v == 0); e -= 8)
+        ;
+    for (; e > a && !m[e - 1]; e--)
+        ;
+    *first = a, *end = a < n ? e : n;
+}
+
+/* The compared pixels: mask, subsampled; camera luma into ref.  The mask is
+ * the face (a fifth of the frame or less): its box first, each row's span
+ * found over the zeros a word at a time, then the pixels inside the box. */
 static long gather(ParkeRefiner *r, const ParkePicture *frame, const uint8_t *mask)
 {
     int step = r->s.subsample;
     long n = 0;
+    int *b = r->box;
+    b[0] = frame->w, b[1] = frame->h, b[2] = b[3] = 0;
     for (int y = 0; y < frame->h; y += step) {
-        for (int x = 0; x < frame->w; x += step)
-            n += mask[(size_t)y * frame->w + x] != 0;
+        const uint8_t *m = mask + (size_t)y * frame->w;
+        int first, end;
+        row_span(m, frame->w, &first, &end);
+        for (int x = (first + step - 1) / step * step; x < end; x += step) {
+            if (!m[x])
+                continue;
+            b[0] = x < b[0] ? x : b[0], b[2] = x >= b[2] ? x + 1 : b[2];
+            b[1] = y < b[1] ? y : b[1], b[3] = y + 1;
+            n++;
+        }
     }
     if (n == 0 || reserve(r, (size_t)n) < 0)
         return n ? -1 : 0;
     n = 0;
-    int *b = r->box;
-    b[0] = frame->w, b[1] = frame->h, b[2] = b[3] = 0;
-    for (int y = 0; y < frame->h; y += step) {
-        for (int x = 0; x < frame->w; x += step) {
+    for (int y = b[1]; y < b[3]; y += step) {
+        for (int x = b[0]; x < b[2]; x += step) {
             if (!mask[(size_t)y * frame->w + x])
                 continue;
-            b[0] = x < b[0] ? x : b[0], b[2] = x >= b[2] ? x + 1 : b[2];
-            b[1] = y < b[1] ? y : b[1], b[3] = y + 1;
             r->idx[n] = (int32_t)(y * r->scratch.stride[0] + x);
             r->xy[2 * n] = (uint16_t)x;
             r->xy[2 * n + 1] = (uint16_t)y;

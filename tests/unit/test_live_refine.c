@@ -2,8 +2,8 @@
  * Analysis by synthesis (encoder/refine_abs.h): on a synthetic frame drawn by
  * the renderer itself at a known pose and mouth opening, refinement from a
  * perturbed start lowers the photometric error and moves towards the truth;
- * it never makes the error worse; the face mask covers the face; bad
- * arguments are refused.
+ * it never makes the error worse; the face mask covers the face; it compares
+ * every (subsampled) pixel of any mask; bad arguments are refused.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -197,12 +197,58 @@ static void test_refine_bad_arguments(void **state)
     assert_null(r);
 }
 
+/* The compared pixels are the mask's, subsampled: scattered pixels at the
+ * rows' ends and in the middle of 8-byte words, empty rows, the frame's
+ * last byte, with subsample 1 and 2 (the gather skips zeros a word at a
+ * time). */
+static void test_refine_pixels_counted(void **state)
+{
+    (void)state;
+    Scene s;
+    make_scene(&s);
+    for (int step = 1; step <= 2; step++) {
+        ParkeRefineSettings rs;
+        parke_refine_default_settings(&rs);
+        rs.iterations = 0;
+        rs.subsample = step;
+        ParkeRefiner *r;
+        assert_int_equal(parke_refiner_new(&r, &rs), 0);
+        assert_int_equal(parke_refiner_set_keyframe(r, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
+        for (int pattern = 0; pattern < 4; pattern++) {
+            memset(s.mask, 0, 320 * 240);
+            for (int y = 0; y < 240; y += 1 + pattern) {
+                s.mask[y * 320 + (y * 37 + pattern) % 320] = 1;
+                if (y % 3 == 0)
+                    s.mask[y * 320 + 319] = 1;
+                if (y % 5 == 1)
+                    s.mask[y * 320] = 1;
+                if (y % 7 == 2)
+                    memset(s.mask + y * 320 + 100 + pattern, 1, 9);
+            }
+            s.mask[240 * 320 - 1] = 1;
+            long want = 0;
+            for (int y = 0; y < 240; y += step)
+                for (int x = 0; x < 320; x += step)
+                    want += s.mask[y * 320 + x] != 0;
+            ParkeRefineStats st;
+            ParkePose p = s.pose;
+            int32_t au[PARKE_MAX_UNITS];
+            memcpy(au, s.au, sizeof(au));
+            assert_int_equal(parke_refiner_run(r, &s.frame, s.mask, &p, au, s.nau, &st), 0);
+            assert_int_equal(st.pixels, want);
+        }
+        parke_refiner_free(&r);
+    }
+    free_scene(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_refine_moves_to_truth),
         cmocka_unit_test(test_refine_never_worse),
         cmocka_unit_test(test_refine_step_tries),
+        cmocka_unit_test(test_refine_pixels_counted),
         cmocka_unit_test(test_refine_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
