@@ -24,6 +24,19 @@ static void outside_sides(const ParkeScreenVertex *v, uint32_t n, const int clip
                             (v[i].y >= y1) << 3);
 }
 
+/* n entries of INT32_MAX (empty): blocks of eight, which gcc -O2 turns into
+ * vector stores (a plain loop, which it does not vectorise, was 4
+ * instructions a pixel, 1 % of the encoder's analysis). */
+static void clear_depth(int32_t *zb, size_t n)
+{
+    size_t x = 0;
+    for (; x + 8 <= n; x += 8)
+        for (int k = 0; k < 8; k++)
+            zb[x + k] = INT32_MAX;
+    for (; x < n; x++)
+        zb[x] = INT32_MAX;
+}
+
 int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
                                  int nau, const int box[4], ParkePicture *out)
 {
@@ -48,9 +61,7 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
     for (int y = clip[1]; y < clip[3]; y++) {
         memcpy(out->data[0] + y * out->stride[0] + clip[0],
                r->tex[0].data + y * r->tex[0].stride + clip[0], n);
-        int32_t *zb = r->zbuf + (size_t)y * r->w + clip[0];
-        for (size_t x = 0; x < n; x++)
-            zb[x] = INT32_MAX;
+        clear_depth(r->zbuf + (size_t)y * r->w + clip[0], n);
     }
     if (!r->s.draw_head)
         return 0;
