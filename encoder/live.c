@@ -246,6 +246,21 @@ static void choose_eyes(ParkeLive *lv, const LiveSlot *s, const ParkeFitResult *
         lv->eye_prev[e] = unit[e] >= 0 ? f->au[unit[e]] : 0;
 }
 
+/* Do the lids move by LID_MOVE or more since the last face frame?  Such a
+ * frame is refined even when its caller does not code it (refine_next 0):
+ * the encoder codes a blink's frames out of turn (live_encode.c lid_jump). */
+static int lids_moving(ParkeLive *lv, const ParkeLiveFrame *f)
+{
+    int moving = 0;
+    for (int e = 0; e < 2; e++) {
+        int u = lv->key.eye_unit[e];
+        int32_t v = u >= 0 ? f->au[u] : 0;
+        moving |= lv->face_prev && abs(v - lv->lid_prev[e]) >= LID_MOVE;
+        lv->lid_prev[e] = v;
+    }
+    return moving;
+}
+
 /* Pose and AUs of a face frame: landmark fit, then (every refine_every-th
  * face frame) analysis by synthesis.  Returns 0, or 1 when the fit failed
  * (the frame is then treated as faceless). */
@@ -263,10 +278,12 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
     /* before the refinement, which draws the eyes as chosen */
     if (lv->s.eye_choice && lv->s.track.eyes_ear)
         choose_eyes(lv, s, &plain, f);
+    int lids = lids_moving(lv, f);
     memcpy(f->au_lm, f->au, sizeof(f->au));
     double t1 = now();
     f->t_fit = t1 - t0;
-    if (lv->s.refine_every > 0 && lv->face_frames % lv->s.refine_every == 0) {
+    if (lv->s.refine_every > 0 && lv->face_frames % lv->s.refine_every == 0 &&
+        (!lv->no_refine_next || lids)) {
         parke_face_region_mask(s->res.pts, lv->s.refine_region, s->pic.w, s->pic.h, lv->mask, NULL);
         if (!lv->s.refine_mouth)
             parke_face_region_cut_mouth(s->res.pts, 1.3, s->pic.w, s->pic.h, lv->mask);
@@ -385,6 +402,7 @@ static void emit(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
         lv->have_shade = 0;
     }
     lv->face_prev = face;
+    lv->no_refine_next = 0;
 }
 
 /* Does the frame just read (slot 0) start a keyframe choice, and why? */
@@ -395,6 +413,11 @@ static int needs_keyframe(ParkeLive *lv, const LiveSlot *s)
     if (!lv->have_key)
         return PARKE_LIVE_KEY_START;
     return parke_live_keyframe_reason(lv, s);
+}
+
+void parke_live_refine_next(ParkeLive *lv, int refine)
+{
+    lv->no_refine_next = !refine;
 }
 
 int parke_live_next(ParkeLive *lv, ParkeLiveFrame *f, char *err, size_t errlen)

@@ -172,6 +172,11 @@ int parke_live_open(ParkeLive **out, const char *path, const char *rate,
 const ParkeMediaInfo *parke_live_info(const ParkeLive *lv);
 /* The next analysed frame: 0, PARKE_ERR_EOF after the last, or an error. */
 int parke_live_next(ParkeLive *lv, ParkeLiveFrame *f, char *err, size_t errlen);
+/* Whether the frame the next parke_live_next returns is worth the analysis
+ * by synthesis (1, the default: as refine_every says).  An encoder that
+ * will not code that frame (the decoder interpolates it) passes 0 and saves
+ * the renders: the frame keeps the last refined frame's pose correction. */
+void parke_live_refine_next(ParkeLive *lv, int refine);
 /* The keyframe in force, or NULL before the first face. */
 const ParkeLiveKeyframe *parke_live_keyframe(const ParkeLive *lv);
 /* Input frames read so far (ahead of the frames returned while a keyframe

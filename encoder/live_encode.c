@@ -254,8 +254,12 @@ int parke_live_encoder_run(ParkeLiveEncoder *e, const ParkeStreamSettings *ss,
 {
     ParkeLiveFrame f;
     int ret;
-    while ((ret = e->stop && *e->stop ? PARKE_ERR_EOF : parke_live_next(e->lv, &f, err, errlen))
-           == 0) {
+    for (;;) {
+        /* the frames the decoder interpolates need no analysis by synthesis */
+        if (e->rc && e->w)
+            parke_live_refine_next(e->lv, parke_rate_control_codes(e->rc, e->coded_n));
+        if ((ret = e->stop && *e->stop ? PARKE_ERR_EOF : parke_live_next(e->lv, &f, err, errlen)))
+            break;
         e->st.frames++;
         e->st.analysis_s += f.t_track + f.t_fit + f.t_refine + f.t_body + f.t_shade;
         if (!e->w && !(f.flags & PARKE_LIVE_KEYFRAME)) {

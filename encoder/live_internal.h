@@ -13,6 +13,8 @@
 
 #define LIVE_THUMB_W 32
 #define LIVE_THUMB_H 24
+#define LID_MOVE 512             /* AU45 change (Q12) that refines a frame anyway: an eighth
+                                  * of shut; the encoder's forced blink frames cross a quarter */
 #define LIVE_ID_VOTES 3          /* verdicts of one kind that decide the identity check */
 #define LIVE_ID_WAIT 250         /* face frames it waits for them (10 s at 25 fps) */
 
@@ -63,6 +65,8 @@ struct ParkeLive {
     int id_same, id_other;       /* its verdicts so far */
     int32_t eye_prev[2];         /* AU45L/R chosen on the last frame (valid when face_prev) */
     int have_corr;               /* corr: refined - landmark pose of the last refined frame */
+    int no_refine_next;          /* parke_live_refine_next(lv, 0) for the next frame */
+    int32_t lid_prev[2];         /* AU45L/R of the last face frame before its refinement */
     ParkePose corr;
     int ever_found, haar_on;     /* the tracker found a face once; Haar cascade loaded */
     int64_t face_frames;

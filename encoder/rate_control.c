@@ -256,9 +256,13 @@ unsigned parke_rate_control_frame(ParkeRateControl *rc, int64_t n)
         rc->last_absolute = n;
         return PARKE_STREAM_RESYNC;
     }
-    if (k == 0 || k == rc->group - 1 || n % l->code_every == 0)
-        return 0;
-    return PARKE_STREAM_SKIP;
+    return parke_rate_control_codes(rc, n) ? 0 : PARKE_STREAM_SKIP;
+}
+
+int parke_rate_control_codes(const ParkeRateControl *rc, int64_t n)
+{
+    int64_t k = n % rc->group;
+    return k == 0 || k == rc->group - 1 || n % levels[rc->level].code_every == 0;
 }
 
 int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au)

@@ -103,6 +103,9 @@ const ParkeRateLevel *parke_rate_control_level(const ParkeRateControl *rc);
 int parke_rate_control_group(const ParkeRateControl *rc);
 /* PARKE_STREAM_SKIP / PARKE_STREAM_RESYNC for input frame n (frames in order). */
 unsigned parke_rate_control_frame(ParkeRateControl *rc, int64_t n);
+/* Whether parke_rate_control_frame(rc, n) would code frame n at the level in
+ * force now (no side effect). */
+int parke_rate_control_codes(const ParkeRateControl *rc, int64_t n);
 /* An AU intensity (Q12) at the level's step. */
 int32_t parke_rate_control_au(const ParkeRateControl *rc, int32_t au);
 /*

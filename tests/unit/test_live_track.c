@@ -18,6 +18,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -175,10 +176,52 @@ static void test_grid_tracking(void **state)
     assert_true(tr.t_body > 0);
 }
 
+/* parke_live_refine_next(lv, 0): the frame is not refined unless its lids
+ * moved by an eighth of shut since the last face frame; 1: refined. */
+static void test_refine_next(void **state)
+{
+    (void)state;
+    char path[1200], err[512];
+    need_clip(path, sizeof(path), "video/grid_bbaf2n.mpg");
+    need_face_models();
+    ParkeLiveSettings ls;
+    parke_live_default_settings(&ls);
+    ParkeLive *lv;
+    assert_int_equal(parke_live_open(&lv, path, NULL, &ls, err, sizeof(err)), 0);
+    ParkeLiveFrame f;
+    int32_t prev[2] = { 0, 0 };
+    int n = 0, have_prev = 0, kept = 0, lids = 0;
+    for (; n < 75; n++) {
+        int want = n % 4 == 0;
+        parke_live_refine_next(lv, want);
+        if (parke_live_next(lv, &f, err, sizeof(err)))
+            break;
+        if (!(f.flags & PARKE_LIVE_FACE)) {
+            have_prev = 0;
+            continue;
+        }
+        const int *eye = parke_live_keyframe(lv)->eye_unit;
+        int moved = 0;
+        for (int e = 0; e < 2; e++) {
+            moved |= have_prev && abs(f.au_lm[eye[e]] - prev[e]) >= 512;
+            prev[e] = f.au_lm[eye[e]];
+        }
+        have_prev = !(f.flags & PARKE_LIVE_KEYFRAME) || have_prev;
+        assert_int_equal(f.refined, want || moved);
+        kept += !f.refined;
+        lids += !want && moved;
+    }
+    print_message("%d frames: %d not refined, %d refined for their lids\n", n, kept, lids);
+    assert_int_equal(n, 75);
+    assert_true(kept > 75 / 2);
+    parke_live_close(&lv);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_grid_tracking),
+        cmocka_unit_test(test_refine_next),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -327,7 +327,9 @@ static void test_frame_flags(void **state)
     int g = parke_rate_control_group(rc), skipped = 0, resyncs = 0;
     assert_true(l->code_every > 1);
     for (int64_t n = 0; n < 10 * g; n++) {
+        int codes = parke_rate_control_codes(rc, n);
         unsigned f = parke_rate_control_frame(rc, n);
+        assert_int_equal(codes, !(f & PARKE_STREAM_SKIP));
         if (f & PARKE_STREAM_RESYNC) {
             assert_int_equal(n % g, 0);
             resyncs++;
