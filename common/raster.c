@@ -126,6 +126,8 @@ tri_rows(ParkeRasterTri *t, int cx0, int cy0, int cx1, int cy1)
     t->row1 = (int)r1;
     t->cx0 = cx0;
     t->cx1 = cx1;
+    t->col0 = (int)(c0 < cx0 ? cx0 : c0);
+    t->col1 = (int)(c1 > cx1 ? cx1 : c1);
     t->clamp = c0 < cx0 || c1 > cx1;
     return 1;
 }

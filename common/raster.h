@@ -35,6 +35,7 @@ typedef struct ParkeRasterTri {
     int64_t area2;       /* doubled signed area, sub-pixel units squared */
     int row0, rmid, row1;
     int cx0, cx1;        /* clip columns [cx0, cx1) */
+    int col0, col1;      /* the box's columns inside the clip: every span lies in [col0, col1) */
     int left;            /* e[0] is the lower bound (x >= q), e[1] and e[2] the upper; 0: the reverse */
     int clamp;           /* a bound may fall outside [cx0, cx1] (the box is not inside the clip) */
     int slot[3];         /* the vertex e[j] starts at (its end is the next one) */

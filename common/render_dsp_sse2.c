@@ -82,62 +82,91 @@ static inline void block8(uint8_t *d0, uint8_t *d1, const uint8_t *p0, const uin
     }
 }
 
-/*
- * Inside the texture (parke_span_inside), every s, r of the span is in
- * [0, 2^30], so |(n - 1) gu|, |(n - 1) gv| <= 2^30 and every lane, always a
- * pixel of the span, fits in int32.  Spans of 8 or more: blocks of eight,
- * the last one ending at x1 (it redraws a few pixels with the same
- * values); shorter spans: one block whose lanes past the span repeat its
- * last pixel, of which n bytes are stored.
- */
-void parke_render_warp_span_sse2(void *vc, int y, int x0, int x1)
+/* The lanes k g, k = 0..3. */
+static inline __m128i lanes4(int32_t g)
 {
-    const ParkeWarpSpan *c = vc;
+    return _mm_set_epi32(3 * g, 2 * g, g, 0);
+}
+
+/*
+ * A span whose every pixel samples inside the texture: s = u - 1/2 and
+ * r = v - 1/2 are inside [0, 2^30] at every pixel, s0, r0 those at x0
+ * (modulo 2^32: the planes are evaluated and stepped modulo 2^32, which
+ * gives the values exactly; the bases and gradients themselves need not
+ * fit).  Spans of 1-3 pixels pixel by pixel; 4-7 as one block of eight
+ * lanes, the first four pixels and the last four (they overlap; the same
+ * values are stored twice); 8 or more in blocks of eight, the last one
+ * ending at x1 (it redraws a few pixels with the same values).  Every lane
+ * is a pixel of the span.
+ */
+static void warp_span_inside(const ParkeWarpSpan *c, int y, int x0, int x1, uint32_t s0,
+                             uint32_t r0)
+{
     int n = x1 - x0;
-    if (n < 4) {
-        parke_render_warp_span_c(vc, y, x0, x1);
-        return;
-    }
-    int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
-    int64_t gu = c->u.gx, gv = c->v.gx;
-    const ParkeTexPlane *t0 = c->tex[0], *t1 = c->tex[1];
-    if (!c->inside && !parke_span_inside(t0, u, v, gu, gv, n)) {
-        parke_render_warp_span_c(vc, y, x0, x1);
-        return;
-    }
     uint8_t *d0 = c->dst[0] + y * c->dst_stride;
     uint8_t *d1 = c->nplanes > 1 ? c->dst[1] + y * c->dst_stride : NULL;
-    const uint8_t *p0 = t0->data, *p1 = d1 ? t1->data : NULL;
-    ptrdiff_t st = t0->stride;       /* Cb and Cr planes have the same size */
-    int32_t s0 = (int32_t)(u - 32768), r0 = (int32_t)(v - 32768), g = (int32_t)gu, h = (int32_t)gv;
-    if (n < 8) {
-        int32_t m[8];
-        for (int k = 0; k < 8; k++)
-            m[k] = k < n ? k : n - 1;
-        uint8_t b0[8], b1[8];
-        block8(b0, d1 ? b1 : NULL, p0, p1, st,
-               _mm_add_epi32(_mm_set1_epi32(s0), _mm_set_epi32(m[3] * g, m[2] * g, m[1] * g, 0)),
-               _mm_add_epi32(_mm_set1_epi32(r0), _mm_set_epi32(m[3] * h, m[2] * h, m[1] * h, 0)),
-               _mm_add_epi32(_mm_set1_epi32(s0),
-                             _mm_set_epi32(m[7] * g, m[6] * g, m[5] * g, m[4] * g)),
-               _mm_add_epi32(_mm_set1_epi32(r0),
-                             _mm_set_epi32(m[7] * h, m[6] * h, m[5] * h, m[4] * h)));
-        memcpy(d0 + x0, b0, (size_t)n);
-        if (d1)
-            memcpy(d1 + x0, b1, (size_t)n);
+    const uint8_t *p0 = c->tex[0]->data, *p1 = d1 ? c->tex[1]->data : NULL;
+    ptrdiff_t st = c->tex[0]->stride;       /* Cb and Cr planes have the same size */
+    uint32_t g = (uint32_t)c->u.gx, h = (uint32_t)c->v.gx;
+    if (n < 4) {
+        for (int x = x0; x < x1; x++, s0 += g, r0 += h) {
+            d0[x] = parke_sample_inside32(p0, st, s0, r0);
+            if (d1)
+                d1[x] = parke_sample_inside32(p1, st, s0, r0);
+        }
         return;
     }
-    __m128i s4 = _mm_set1_epi32(4 * g), r4 = _mm_set1_epi32(4 * h);
+    __m128i lg = lanes4((int32_t)g), lh = lanes4((int32_t)h);
+    if (n < 8) {
+        uint32_t k = (uint32_t)(n - 4);
+        uint8_t b0[8], b1[8];
+        block8(b0, d1 ? b1 : NULL, p0, p1, st, _mm_add_epi32(_mm_set1_epi32((int32_t)s0), lg),
+               _mm_add_epi32(_mm_set1_epi32((int32_t)r0), lh),
+               _mm_add_epi32(_mm_set1_epi32((int32_t)(s0 + k * g)), lg),
+               _mm_add_epi32(_mm_set1_epi32((int32_t)(r0 + k * h)), lh));
+        memcpy(d0 + x0, b0, 4);
+        memcpy(d0 + x0 + k, b0 + 4, 4);
+        if (d1) {
+            memcpy(d1 + x0, b1, 4);
+            memcpy(d1 + x0 + k, b1 + 4, 4);
+        }
+        return;
+    }
+    __m128i s4 = _mm_set1_epi32((int32_t)(4 * g)), r4 = _mm_set1_epi32((int32_t)(4 * h));
     for (int x = x0;; x += 8) {
         x = x + 8 > x1 ? x1 - 8 : x;
-        int32_t k = x - x0;
-        __m128i vs = _mm_add_epi32(_mm_set1_epi32(s0 + k * g), _mm_set_epi32(3 * g, 2 * g, g, 0));
-        __m128i vr = _mm_add_epi32(_mm_set1_epi32(r0 + k * h), _mm_set_epi32(3 * h, 2 * h, h, 0));
+        uint32_t k = (uint32_t)(x - x0);
+        __m128i vs = _mm_add_epi32(_mm_set1_epi32((int32_t)(s0 + k * g)), lg);
+        __m128i vr = _mm_add_epi32(_mm_set1_epi32((int32_t)(r0 + k * h)), lh);
         block8(d0 + x, d1 ? d1 + x : NULL, p0, p1, st, vs, vr, _mm_add_epi32(vs, s4),
                _mm_add_epi32(vr, r4));
         if (x + 8 == x1)
             break;
     }
+}
+
+/* A pass that samples inside everywhere (c->inside) evaluates the planes
+ * modulo 2^32; otherwise a span checks its two ends (parke_span_inside:
+ * the coordinates are affine along it) and one that reaches past the
+ * texture is drawn with the clamps by the C kernel. */
+void parke_render_warp_span_sse2(void *vc, int y, int x0, int x1)
+{
+    const ParkeWarpSpan *c = vc;
+    if (c->inside) {
+        uint32_t ux = (uint32_t)x0, uy = (uint32_t)y;
+        warp_span_inside(c, y, x0, x1,
+                         (uint32_t)c->u.base - 32768 + (uint32_t)c->u.gx * ux +
+                             (uint32_t)c->u.gy * uy,
+                         (uint32_t)c->v.base - 32768 + (uint32_t)c->v.gx * ux +
+                             (uint32_t)c->v.gy * uy);
+        return;
+    }
+    int64_t u = parke_plane_at(&c->u, x0, y), v = parke_plane_at(&c->v, x0, y);
+    if (!parke_span_inside(c->tex[0], u, v, c->u.gx, c->v.gx, x1 - x0)) {
+        parke_render_warp_span_c(vc, y, x0, x1);
+        return;
+    }
+    warp_span_inside(c, y, x0, x1, (uint32_t)(u - 32768), (uint32_t)(v - 32768));
 }
 #else
 void parke_render_warp_span_sse2(void *vc, int y, int x0, int x1)

@@ -179,6 +179,25 @@ static inline int parke_uv_inside(const ParkeTexPlane *t, const int64_t u[2], co
            parke_range_inside(v, f, m, 32768, ((int64_t)(t->h - 1) << 16) + 32768);
 }
 
+/* The planes u, v sample inside the texture at every pixel centre of the
+ * box of rows [row0, row1) and columns [col0, col1) of t, which holds every
+ * pixel the scan of t draws: the planes are affine, so their corners
+ * decide.  These are the kernels' values themselves (parke_plane_at), so
+ * no error bound is added and a clamped gradient does not matter. */
+static inline int parke_box_uv_inside(const ParkeTexPlane *t, const ParkePlane *u,
+                                      const ParkePlane *v, const ParkeRasterTri *rt)
+{
+    int xs[2] = { rt->col0, rt->col1 - 1 }, ys[2] = { rt->row0, rt->row1 - 1 };
+    int64_t hu = ((int64_t)(t->w - 1) << 16) + 32768, hv = ((int64_t)(t->h - 1) << 16) + 32768;
+    for (int i = 0; i < 4; i++) {
+        int64_t a = parke_plane_at(u, xs[i & 1], ys[i >> 1]);
+        int64_t b = parke_plane_at(v, xs[i & 1], ys[i >> 1]);
+        if (a < 32768 || a > hu || b < 32768 || b > hv)
+            return 0;
+    }
+    return 1;
+}
+
 struct ParkeRenderer {
     ParkeRenderSettings s;
     ParkeRenderDSP dsp;

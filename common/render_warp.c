@@ -383,7 +383,9 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zbuf = head ? r->zbuf : NULL;
         c.zstride = r->w;
         c.box = r->head_box;
-        c.inside = grads && parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC, parke_plane_error(&rt));
+        c.inside = (grads && parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC,
+                                             parke_plane_error(&rt))) ||
+                   parke_box_uv_inside(c.tex[0], &c.u, &c.v, &rt);
         parke_raster_spans(&rt, r->spans, r->spans + r->h);
         parke_raster_draw_spans(rt.row0, rt.row1 - rt.row0, r->spans, r->spans + r->h,
                                 warp_span_around_head, &c);
@@ -400,8 +402,9 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.zbuf = head ? r->zbuf_c : NULL;
         c.zstride = r->cw;
         c.box = r->head_box_c;
-        c.inside = grads &&
-                   parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC - 1, parke_plane_error(&rc));
+        c.inside = (grads && parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC - 1,
+                                             parke_plane_error(&rc))) ||
+                   parke_box_uv_inside(c.tex[0], &c.u, &c.v, &rc);
         parke_raster_spans(&rc, r->spans, r->spans + r->ch);
         parke_raster_draw_spans(rc.row0, rc.row1 - rc.row0, r->spans, r->spans + r->ch,
                                 warp_span_around_head, &c);

@@ -433,7 +433,7 @@ static void check_warp_kernel(int simd)
     else
         parke_render_dsp_init_c(&dsp);
     printf("warp kernel: %s\n", dsp.warp_span == parke_render_warp_span_c ? "C" : "SIMD");
-    int inside = 0;
+    int inside = 0, inside_box = 0;
     for (int i = 0; i < 500; i++) {
         int32_t x[3], y[3], u[3], v[3];
         for (int k = 0; k < 3; k++) {
@@ -442,6 +442,13 @@ static void check_warp_kernel(int simd)
             /* odd triangles inside the texture or at its edge */
             u[k] = i & 1 ? irand(&st, 0, GW * 16) : irand(&st, -300, GW * 16 + 300);
             v[k] = i & 1 ? irand(&st, 0, GH * 16) : irand(&st, -300, GH * 16 + 300);
+            if (i % 4 == 2) {
+                /* nearly the identity, the vertices past the grid and
+                 * their texture positions past the texture (a warp
+                 * triangle at the frame border): only the box decides */
+                u[k] = x[k] - x[k] / 32 + irand(&st, 0, 16);
+                v[k] = y[k] - y[k] / 32 + irand(&st, 0, 16);
+            }
         }
         ParkeRasterTri rt, rt2;
         if (!parke_raster_setup(&rt, x, y, 4, GW, GH))
@@ -458,7 +465,11 @@ static void check_warp_kernel(int simd)
         w.inside = (i & 1) && !parke_grad_clamped(w.u.gx, w.u.gy) &&
                    !parke_grad_clamped(w.v.gx, w.v.gy) &&
                    parke_uv_inside(&tp, ur, vr, PARKE_TEX_FRAC, parke_plane_error(&rt));
+        /* and the test on the corners of the pass's box of pixel centres */
+        int box = !w.inside && (i & 2) && parke_box_uv_inside(&tp, &w.u, &w.v, &rt);
+        w.inside |= box;
         inside += w.inside;
+        inside_box += box;
         memset(d0, 0, sizeof(d0));
         memset(d1, 0, sizeof(d1));
         parke_raster_scan(&rt, dsp.warp_span, &w);
@@ -487,8 +498,9 @@ static void check_warp_kernel(int simd)
         assert_memory_equal(d0, e0, sizeof(d0));
         assert_memory_equal(d1, e1, sizeof(d1));
     }
-    printf("%d passes inside the texture\n", inside);
+    printf("%d passes inside the texture, %d by their box\n", inside, inside_box);
     assert_true(inside > 50);
+    assert_true(inside_box > 10);
 }
 
 static void test_warp_kernel_matches_direct(void **state)
