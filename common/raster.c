@@ -16,7 +16,11 @@
  * cross its rows between their ends: their bounds lie in the triangle's
  * box of columns.
  */
+#include <stddef.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "raster.h"
 
@@ -215,6 +219,94 @@ int parke_raster_setup_finer(ParkeRasterTri *t, const ParkeRasterTri *c, int cx0
     return 1;
 }
 
+#if defined(__SSE2__)
+/*
+ * Both edges of a part in the two low 32-bit lanes of SSE2 registers (the
+ * long edge in lane 0): every value fits in 32 bits, the bound q (a column
+ * between the edge's ends, |q| <= 2^16 + 1, and one step past the last
+ * row), the remainder r in [-d, 0) and the steps (d < 2^26, |qs| < 2^21),
+ * and each lane steps as edge_step.
+ */
+typedef struct EdgePair {
+    __m128i q, r, qs1, rs, d;
+} EdgePair;
+
+/* q, r (lo) and qs, rs (hi) of an edge: the low halves of the int64s
+ * (x86 is little-endian) in lanes 0 and 2. */
+_Static_assert(offsetof(ParkeRasterEdge, r) == 8 && offsetof(ParkeRasterEdge, qs) == 16 &&
+                   offsetof(ParkeRasterEdge, rs) == 24,
+               "edge_load reads q, r and qs, rs as pairs");
+static inline void edge_load(const ParkeRasterEdge *e, __m128i *lo, __m128i *hi)
+{
+    *lo = _mm_loadu_si128((const __m128i *)&e->q);
+    *hi = _mm_loadu_si128((const __m128i *)&e->qs);
+}
+
+/* Lane 0 the long edge l (or, with l NULL, lane 0 of p as it is), lane 1
+ * s; lanes 2 and 3 are don't-cares. */
+static inline void pair_set(EdgePair *p, const ParkeRasterEdge *l, const ParkeRasterEdge *s)
+{
+    __m128i sa, sb;
+    edge_load(s, &sa, &sb);
+    __m128i sd = _mm_cvtsi32_si128((int32_t)s->d), one = _mm_set1_epi32(1);
+    if (l) {
+        __m128i la, lb;
+        edge_load(l, &la, &lb);
+        p->q = _mm_unpacklo_epi32(la, sa);
+        p->r = _mm_unpackhi_epi32(la, sa);
+        p->qs1 = _mm_add_epi32(_mm_unpacklo_epi32(lb, sb), one);
+        p->rs = _mm_unpackhi_epi32(lb, sb);
+        p->d = _mm_unpacklo_epi32(_mm_cvtsi32_si128((int32_t)l->d), sd);
+        return;
+    }
+    p->q = _mm_unpacklo_epi32(p->q, sa);
+    p->r = _mm_unpacklo_epi32(p->r, _mm_srli_si128(sa, 8));
+    p->qs1 = _mm_unpacklo_epi32(p->qs1, _mm_add_epi32(sb, one));
+    p->rs = _mm_unpacklo_epi32(p->rs, _mm_srli_si128(sb, 8));
+    p->d = _mm_unpacklo_epi32(p->d, sd);
+}
+
+/* Rows [0, n) of the pair into lb (lane 0) and sb (lane 1), clamped to
+ * [lo, hi] when clamp (SSE2 has no 32-bit min and max: by compares). */
+static inline __attribute__((always_inline)) void
+pair_rows(EdgePair *p, int n, int32_t *lb, int32_t *sb, int32_t lo, int32_t hi, const int clamp)
+{
+    __m128i q = p->q, r = p->r;
+    const __m128i qs1 = p->qs1, rs = p->rs, d = p->d;
+    const __m128i vlo = _mm_set1_epi32(lo), vhi = _mm_set1_epi32(hi);
+    for (int i = 0; i < n; i++) {
+        __m128i b = q;
+        __m128i s = _mm_add_epi32(r, rs);
+        __m128i keep = _mm_srai_epi32(s, 31);      /* -1: no carry, 0: carry */
+        q = _mm_add_epi32(_mm_add_epi32(q, qs1), keep);
+        r = _mm_sub_epi32(s, _mm_andnot_si128(keep, d));
+        if (clamp) {
+            __m128i m = _mm_cmplt_epi32(b, vlo);
+            b = _mm_or_si128(_mm_and_si128(m, vlo), _mm_andnot_si128(m, b));
+            m = _mm_cmpgt_epi32(b, vhi);
+            b = _mm_or_si128(_mm_and_si128(m, vhi), _mm_andnot_si128(m, b));
+        }
+        lb[i] = _mm_cvtsi128_si32(b);
+        sb[i] = _mm_cvtsi128_si32(_mm_shuffle_epi32(b, _MM_SHUFFLE(1, 1, 1, 1)));
+    }
+    p->q = q;
+    p->r = r;
+}
+
+static inline __attribute__((always_inline)) void
+spans(const ParkeRasterTri *t, int32_t *xs, int32_t *xe, const int clamp)
+{
+    int n1 = t->rmid - t->row0, n2 = t->row1 - t->rmid;
+    int32_t *lb = t->left ? xs : xe, *sb = t->left ? xe : xs;
+    EdgePair p;
+    pair_set(&p, &t->e[0], &t->e[1]);
+    pair_rows(&p, n1, lb, sb, t->cx0, t->cx1, clamp);
+    if (n2 > 0) {
+        pair_set(&p, NULL, &t->e[2]);
+        pair_rows(&p, n2, lb + n1, sb + n1, t->cx0, t->cx1, clamp);
+    }
+}
+#else
 /* Rows [0, n) between the long edge l and the short edge s into lb and
  * sb (l's and s's bounds), clamped to [lo, hi] when clamp.  Both edges in
  * one loop: one loop exit to predict per part. */
@@ -245,6 +337,8 @@ spans(const ParkeRasterTri *t, int32_t *xs, int32_t *xe, const int clamp)
     part_rows(&l, t->e[1], n1, lb, sb, t->cx0, t->cx1, clamp);
     part_rows(&l, t->e[2], n2, lb + n1, sb + n1, t->cx0, t->cx1, clamp);
 }
+
+#endif
 
 void parke_raster_spans(const ParkeRasterTri *t, int32_t *xs, int32_t *xe)
 {
