@@ -30,19 +30,29 @@ static inline int load_pair(const uint8_t *p)
         v = _mm_insert_epi16(v, load_pair((base) + (off)[7]), 7); \
     } while (0)
 
+/* t0 * (16 - fx) + t1 * fx in 16-bit lanes */
+static inline __m128i lerp2(__m128i t0, __m128i t1, __m128i fx)
+{
+    return _mm_add_epi16(_mm_slli_epi16(t0, 4), _mm_mullo_epi16(_mm_sub_epi16(t1, t0), fx));
+}
+
 /* (t0, t1) texel pairs in 16-bit lanes -> t0 * (16 - fx) + t1 * fx */
 static inline __m128i lerp_x(__m128i pair, __m128i fx)
 {
-    __m128i t0 = _mm_and_si128(pair, _mm_set1_epi16(0xff)), t1 = _mm_srli_epi16(pair, 8);
-    return _mm_add_epi16(_mm_slli_epi16(t0, 4), _mm_mullo_epi16(_mm_sub_epi16(t1, t0), fx));
+    return lerp2(_mm_and_si128(pair, _mm_set1_epi16(0xff)), _mm_srli_epi16(pair, 8), fx);
+}
+
+/* The rows' horizontal blends a (top) and b into dst[0..7]. */
+static inline void blend_y(uint8_t *dst, __m128i a, __m128i b, __m128i fy)
+{
+    __m128i v = _mm_add_epi16(_mm_slli_epi16(a, 4), _mm_mullo_epi16(_mm_sub_epi16(b, a), fy));
+    v = _mm_srli_epi16(_mm_add_epi16(v, _mm_set1_epi16(128)), 8);
+    _mm_storel_epi64((__m128i *)dst, _mm_packus_epi16(v, v));
 }
 
 static inline void blend8(uint8_t *dst, __m128i top, __m128i bot, __m128i fx, __m128i fy)
 {
-    __m128i a = lerp_x(top, fx), b = lerp_x(bot, fx);
-    __m128i v = _mm_add_epi16(_mm_slli_epi16(a, 4), _mm_mullo_epi16(_mm_sub_epi16(b, a), fy));
-    v = _mm_srli_epi16(_mm_add_epi16(v, _mm_set1_epi16(128)), 8);
-    _mm_storel_epi64((__m128i *)dst, _mm_packus_epi16(v, v));
+    blend_y(dst, lerp_x(top, fx), lerp_x(bot, fx), fy);
 }
 
 /* Texel offsets (r >> 16) * stride + (s >> 16) and the weights of four
@@ -59,6 +69,27 @@ static inline __m128i weights8(__m128i lo, __m128i hi)
     __m128i m = _mm_set1_epi32(15);
     return _mm_packs_epi32(_mm_and_si128(_mm_srli_epi32(lo, 12), m),
                            _mm_and_si128(_mm_srli_epi32(hi, 12), m));
+}
+
+/* The horizontal blend of texels p[k], p[k + 1], k = 0..7: two 8-byte
+ * loads inside the row (p[8] is at most the replicated column). */
+static inline __m128i row_lerp(const uint8_t *p, __m128i fx)
+{
+    __m128i z = _mm_setzero_si128();
+    return lerp2(_mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)p), z),
+                 _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(p + 1)), z), fx);
+}
+
+/* block8 when lane k's taps are texels o + k, o + k + 1 of one row (and
+ * the row below): no gather. */
+static inline void block8_row(uint8_t *d0, uint8_t *d1, const uint8_t *p0, const uint8_t *p1,
+                              ptrdiff_t st, ptrdiff_t o, __m128i vs, __m128i vr, __m128i vs2,
+                              __m128i vr2)
+{
+    __m128i vfx = weights8(vs, vs2), vfy = weights8(vr, vr2);
+    blend_y(d0, row_lerp(p0 + o, vfx), row_lerp(p0 + o + st, vfx), vfy);
+    if (d1)
+        blend_y(d1, row_lerp(p1 + o, vfx), row_lerp(p1 + o + st, vfx), vfy);
 }
 
 /* Eight pixels whose lanes k sit at s0 + m_k g, r0 + m_k h (Q16, texel
@@ -135,11 +166,20 @@ static void warp_span_inside(const ParkeWarpSpan *c, int y, int x0, int x1, uint
     __m128i s4 = _mm_set1_epi32((int32_t)(4 * g)), r4 = _mm_set1_epi32((int32_t)(4 * h));
     for (int x = x0;; x += 8) {
         x = x + 8 > x1 ? x1 - 8 : x;
-        uint32_t k = (uint32_t)(x - x0);
-        __m128i vs = _mm_add_epi32(_mm_set1_epi32((int32_t)(s0 + k * g)), lg);
-        __m128i vr = _mm_add_epi32(_mm_set1_epi32((int32_t)(r0 + k * h)), lh);
-        block8(d0 + x, d1 ? d1 + x : NULL, p0, p1, st, vs, vr, _mm_add_epi32(vs, s4),
-               _mm_add_epi32(vr, r4));
+        uint32_t k = (uint32_t)(x - x0), sk = s0 + k * g, rk = r0 + k * h;
+        __m128i vs = _mm_add_epi32(_mm_set1_epi32((int32_t)sk), lg);
+        __m128i vr = _mm_add_epi32(_mm_set1_epi32((int32_t)rk), lh);
+        /* lane k's column is sk >> 16 plus k and its row rk >> 16 when they
+         * are at lane 7 (the columns and rows are affine in k, their
+         * fractions stay in [0, 1) between the ends): the background
+         * warp is mostly that close to the identity */
+        if (((sk + 7 * g) >> 16) == (sk >> 16) + 7 && ((rk + 7 * h) >> 16) == (rk >> 16))
+            block8_row(d0 + x, d1 ? d1 + x : NULL, p0, p1, st,
+                       (ptrdiff_t)(rk >> 16) * st + (sk >> 16), vs, vr, _mm_add_epi32(vs, s4),
+                       _mm_add_epi32(vr, r4));
+        else
+            block8(d0 + x, d1 ? d1 + x : NULL, p0, p1, st, vs, vr, _mm_add_epi32(vs, s4),
+                   _mm_add_epi32(vr, r4));
         if (x + 8 == x1)
             break;
     }
