@@ -1,6 +1,8 @@
 /*
  * SSE2 version of the warp kernel: the clamp-free spans of four or more
- * pixels eight at a time.  Texel pairs are gathered with scalar loads; the bilinear blend runs
+ * pixels eight at a time (shorter ones in 32-bit scalar code).  Texel pairs
+ * are gathered with scalar loads, or read as two rows of consecutive
+ * texels when the lanes' taps are (block8_row); the bilinear blend runs
  * in 16-bit lanes, where the result (at most 255 * 256 + 128) is exact even
  * though intermediate sums wrap modulo 2^16.  Same bytes as
  * parke_render_warp_span_c.
