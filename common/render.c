@@ -233,7 +233,7 @@ int parke_renderer_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *
     if (r->s.draw_head)
         parke_render_head_draw(r, out);
     if (r->s.draw_warp)
-        parke_render_warp_draw(r, out);
+        parke_render_warp_draw(r, out, NULL);
     if (r->s.draw_head) {
         const int *b = r->head_box;
         const int box[4] = { b[0], b[1], b[2] + 1, b[3] + 1 };

@@ -270,7 +270,10 @@ int parke_render_fill_colours(ParkeRenderer *r);
 int parke_render_warp_setup(ParkeRenderer *r);
 void parke_render_warp_points(const ParkeRenderer *r, const ParkeScreenVertex *sv, int key,
                               int32_t *pts);
-void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out);
+/* clip NULL: the whole picture; else the luma inside clip alone (in the
+ * picture), after a box draw of the head there (render_region.c), the full
+ * draw's bytes inside it. */
+void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out, const int *clip);
 /* Body mode: the head's neck vertices in r->cur follow the body (§8.5). */
 void parke_render_body_neck(ParkeRenderer *r);
 /* render_shade.c: r->shade on the luma of out the head covers inside box

@@ -37,8 +37,8 @@ static void clear_depth(int32_t *zb, size_t n)
         zb[x] = INT32_MAX;
 }
 
-int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
-                                 int nau, const int box[4], ParkePicture *out)
+static int box_draw(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12, int nau,
+                    const int box[4], int warp, ParkePicture *out)
 {
     if (!r || !pose || !out || !box || !r->have_key || out->w != r->w || out->h != r->h ||
         nau < 0 || (nau && !au_q12))
@@ -63,17 +63,33 @@ int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const 
                r->tex[0].data + y * r->tex[0].stride + clip[0], n);
         clear_depth(r->zbuf + (size_t)y * r->w + clip[0], n);
     }
-    if (!r->s.draw_head)
-        return 0;
-    uint8_t side[PARKE_MAX_VERTICES];
-    outside_sides(r->cur, r->model->nverts, clip, side);
-    for (uint32_t t = 0; t < r->model->ntris; t++) {
-        const uint16_t *v = r->model->tris[t].v;
-        if (!(side[v[0]] & side[v[1]] & side[v[2]]))
-            parke_render_head_tri(r, t, out, clip, 0);
+    if (r->s.draw_head) {
+        uint8_t side[PARKE_MAX_VERTICES];
+        outside_sides(r->cur, r->model->nverts, clip, side);
+        for (uint32_t t = 0; t < r->model->ntris; t++) {
+            const uint16_t *v = r->model->tris[t].v;
+            if (!(side[v[0]] & side[v[1]] & side[v[2]]))
+                parke_render_head_tri(r, t, out, clip, 0);
+        }
     }
-    parke_render_shade(r, out, clip);
+    if (warp && r->s.draw_warp)
+        parke_render_warp_draw(r, out, clip);
+    if (r->s.draw_head)
+        parke_render_shade(r, out, clip);
     return 0;
+}
+
+int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
+                                 int nau, const int box[4], ParkePicture *out)
+{
+    return box_draw(r, pose, au_q12, nau, box, 0, out);
+}
+
+int parke_renderer_draw_luma_box_warp(ParkeRenderer *r, const ParkePose *pose,
+                                      const int32_t *au_q12, int nau, const int box[4],
+                                      ParkePicture *out)
+{
+    return box_draw(r, pose, au_q12, nau, box, 1, out);
 }
 
 int parke_renderer_box_mask(const ParkeRenderer *r, const int box[4], uint8_t *mask,

@@ -21,6 +21,14 @@
 int parke_renderer_draw_luma_box(ParkeRenderer *r, const ParkePose *pose, const int32_t *au_q12,
                                  int nau, const int box[4], ParkePicture *out);
 
+/* The same with the warp as parke_renderer_draw draws it (the settings'
+ * draw_warp): inside the box the full draw's luma, for the body knots'
+ * search (encoder/knot_motion.h), whose offsets move the warp below the
+ * chin.  The warp's triangles all beyond one side of the box are skipped. */
+int parke_renderer_draw_luma_box_warp(ParkeRenderer *r, const ParkePose *pose,
+                                      const int32_t *au_q12, int nau, const int box[4],
+                                      ParkePicture *out);
+
 /* After draw_luma_box with this box: mask[y * stride + x] = 1 for the
  * pixels of the box (clipped) the head covers, else 0; the rest of mask is
  * left alone.  PARKE_ERR(EINVAL) without a keyframe. */

@@ -341,7 +341,10 @@ static inline __attribute__((always_inline)) void warp_span_around_head(void *vc
         c->kernel(vc, y, start, x1);
 }
 
-static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
+/* One warp triangle; clip NULL: luma and chroma over the picture, else the
+ * luma inside clip alone (columns [clip[0], clip[2]), rows [clip[1],
+ * clip[3])), where the z-buffer is the box draw's. */
+static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out, const int *clip)
 {
     int32_t x[3], y[3], u[3], v[3];
     for (int k = 0; k < 3; k++) {
@@ -355,18 +358,30 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     int64_t gux, guy, gvx, gvy;
     /* the outermost band rows and columns stay the keyframe's */
     int b = r->s.border_band, bc = (b + 1) / 2;
-    int luma = parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC, b, b, r->w - b, r->h - b);
+    int c0 = b, c1 = b, c2 = r->w - b, c3 = r->h - b;
+    if (clip) {
+        c0 = clip[0] > c0 ? clip[0] : c0;
+        c1 = clip[1] > c1 ? clip[1] : c1;
+        c2 = clip[2] < c2 ? clip[2] : c2;
+        c3 = clip[3] < c3 ? clip[3] : c3;
+        if (c0 >= c2 || c1 >= c3)
+            return;
+    }
+    int luma = parke_raster_setup_clip(&rt, x, y, PARKE_SUBPIXEL_FRAC, c0, c1, c2, c3);
     if (rt.area2 <= 0)
         return;          /* folded over (or degenerate): not drawn */
-    int chroma = luma ? parke_raster_setup_finer(&rc, &rt, bc, bc, r->cw - bc, r->ch - bc)
-                      : parke_raster_setup_clip(&rc, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc,
-                                                r->cw - bc, r->ch - bc);
+    int chroma = clip ? 0
+                 : luma ? parke_raster_setup_finer(&rc, &rt, bc, bc, r->cw - bc, r->ch - bc)
+                        : parke_raster_setup_clip(&rc, x, y, PARKE_SUBPIXEL_FRAC + 1, bc, bc,
+                                                  r->cw - bc, r->ch - bc);
     if (!luma && !chroma)
         return;
     /* the chroma planes (sub 5, frac 11) have the same gradients */
     parke_plane_grad(&rt, u, PARKE_TEX_FRAC, &gux, &guy);
     parke_plane_grad(&rt, v, PARKE_TEX_FRAC, &gvx, &gvy);
     int head = r->s.draw_head;
+    /* the box draw's head drew (and its z-buffer holds) the clip alone */
+    const int lbox[4] = { c0, c1, c2 - 1, c3 - 1 };
     c.kernel = r->dsp.warp_span;
     /* every pixel samples inside the texture: no span needs the test */
     int64_t ur[2], vr[2];
@@ -382,7 +397,7 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
         c.tex[0] = &r->tex[0];
         c.zbuf = head ? r->zbuf : NULL;
         c.zstride = r->w;
-        c.box = r->head_box;
+        c.box = clip ? lbox : r->head_box;
         c.inside = (grads && parke_uv_inside(c.tex[0], ur, vr, PARKE_TEX_FRAC,
                                              parke_plane_error(&rt))) ||
                    parke_box_uv_inside(c.tex[0], &c.u, &c.v, &rt);
@@ -411,7 +426,16 @@ static void warp_tri(ParkeRenderer *r, const uint16_t *t, ParkePicture *out)
     }
 }
 
-void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out)
+/* The sides of clip (bit 0 left, 1 right, 2 above, 3 below) warp point p
+ * (Q4) is beyond, as render_region.c's outside_sides. */
+static int point_sides(const int32_t *p, const int *clip)
+{
+    int32_t one = 1 << PARKE_SUBPIXEL_FRAC;
+    return (p[0] < clip[0] * one) | (p[0] >= clip[2] * one) << 1 | (p[1] < clip[1] * one) << 2 |
+           (p[1] >= clip[3] * one) << 3;
+}
+
+void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out, const int *clip)
 {
     parke_render_warp_points(r, r->cur, 0, r->wcur);
     for (int t = 0; t < r->nwtri; t++) {
@@ -422,6 +446,10 @@ void parke_render_warp_draw(ParkeRenderer *r, ParkePicture *out)
             !memcmp(&r->wcur[2 * tri[1]], &r->wkey[2 * tri[1]], 8) &&
             !memcmp(&r->wcur[2 * tri[2]], &r->wkey[2 * tri[2]], 8))
             continue;
-        warp_tri(r, tri, out);
+        if (clip && (point_sides(&r->wcur[2 * tri[0]], clip) & point_sides(&r->wcur[2 * tri[1]], clip) &
+                     point_sides(&r->wcur[2 * tri[2]], clip)))
+            continue;    /* all three beyond one side: nothing of it in the box */
+        warp_tri(r, tri, out, clip);
     }
 }
+

@@ -2,7 +2,8 @@
  * parke_renderer_draw_luma_box (common/render_region.h): inside the box its
  * luma is byte for byte the full draw's with the warp off, for random poses,
  * mouth openings and boxes (also boxes past the picture's edges); outside
- * the box and in chroma nothing is written; the model's deformation reused
+ * the box and in chroma nothing is written; with the warp in body mode the
+ * full draw's luma with the warp; the model's deformation reused
  * while the AUs stay the same draws the same bytes; the head's bounds hold
  * every pixel the head covers, tightly, with an uncovered outer ring; bad
  * arguments are refused.
@@ -169,6 +170,65 @@ static void test_head_bounds(void **state)
     free_scene(&s);
 }
 
+/* parke_renderer_draw_luma_box_warp in body mode: inside the box the full
+ * draw's luma with the warp, for random poses, body motions, neck offsets,
+ * knot offsets (some pulling hard enough to fold the body's triangles) and
+ * boxes; outside the box nothing is written. */
+static void test_box_warp_equals_full_draw(void **state)
+{
+    (void)state;
+    seed_rng();
+    Scene s;
+    memset(&s, 0, sizeof(s));
+    s.m = parke_model_builtin();
+    float lm[68][2];
+    testface_keyframe(s.m, W, H, &s.key, lm, &s.pose, s.au, &s.nau);
+    ParkeRenderSettings rs;
+    parke_render_default_settings(&rs);
+    rs.body = 1;
+    assert_int_equal(parke_renderer_create(&rs, &s.r), 0);
+    assert_int_equal(parke_renderer_set_keyframe(s.r, s.m, &s.key, &s.pose, s.au, s.nau, 0), 0);
+    assert_int_equal(parke_picture_alloc(&s.full, W, H), 0);
+    assert_int_equal(parke_picture_alloc(&s.part, W, H), 0);
+    long compared = 0, moved = 0;
+    for (int it = 0; it < 40; it++) {
+        ParkePose p = s.pose;
+        p.yaw += rnd_in(-2000, 2000);
+        p.tx += rnd_in(-10, 10) * 65536 + rnd_in(0, 65535);
+        p.ty += rnd_in(-10, 10) * 65536 + rnd_in(0, 65535);
+        int32_t body[3] = { rnd_in(-8, 8) * 65536 + rnd_in(0, 65535),
+                            rnd_in(-8, 8) * 65536 + rnd_in(0, 65535), rnd_in(-3000, 3000) };
+        int32_t neck[2] = { rnd_in(-6, 6) * 65536, rnd_in(-6, 6) * 65536 };
+        int lim = it % 4 == 3 ? 40 : 12, nk = 2 + it % 6;
+        int32_t knot[2 * 8];
+        for (int i = 0; i < 2 * nk; i++)
+            knot[i] = rnd_in(-lim, lim) * 65536 + rnd_in(0, 65535);
+        assert_int_equal(parke_renderer_set_body(s.r, body), 0);
+        assert_int_equal(parke_renderer_set_neck(s.r, neck), 0);
+        assert_int_equal(parke_renderer_set_knots(s.r, nk, knot), 0);
+        int box[4] = { rnd_in(-20, W / 2), rnd_in(H / 4, H - 10), 0, 0 };
+        box[2] = box[0] + rnd_in(1, W / 2 + 40);
+        box[3] = box[1] + rnd_in(1, H / 2 + 40);
+        assert_int_equal(parke_renderer_draw(s.r, &p, s.au, s.nau, &s.full), 0);
+        memset(s.part.data[0], 7, (size_t)s.part.stride[0] * H);
+        assert_int_equal(parke_renderer_draw_luma_box_warp(s.r, &p, s.au, s.nau, box, &s.part), 0);
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++) {
+                int in = x >= box[0] && x < box[2] && y >= box[1] && y < box[3];
+                uint8_t want = in ? s.full.data[0][y * s.full.stride[0] + x] : 7;
+                uint8_t got = s.part.data[0][y * s.part.stride[0] + x];
+                if (got != want)
+                    fail_msg("iteration %d pixel (%d, %d) %s the box: %d, want %d", it, x, y,
+                             in ? "inside" : "outside", got, want);
+                compared += in;
+                moved += in && want != s.key.data[0][y * s.key.stride[0] + x];
+            }
+    }
+    print_message("%ld pixels compared, %ld of them differ from the keyframe\n", compared, moved);
+    assert_true(moved > 20000);   /* the warp and the head moved inside the boxes */
+    free_scene(&s);
+}
+
 /* The renderer deforms the model again only when the AUs differ from the
  * last draw's (parke_render_deform): draws in a row with the same AUs at
  * other poses, the AUs changed in place, none, and back give the bytes of a
@@ -248,6 +308,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_box_equals_full_draw),
+        cmocka_unit_test(test_box_warp_equals_full_draw),
         cmocka_unit_test(test_deform_reused),
         cmocka_unit_test(test_head_bounds),
         cmocka_unit_test(test_bad_arguments),
