@@ -3,11 +3,13 @@
  * columns across the picture, linear between them, that bend the body's
  * motion along x, so that a shoulder can rise while the other stays and the
  * collar can follow the head while the shoulders do not.  Each estimate
- * draws the frame with the last offsets (the decoder's renderer in body mode,
- * the warp included), block-matches the band below the chin around each knot
- * against the camera's picture, moves the knot by what it finds, keeps the
- * new offsets only when they draw the whole frame closer than the last ones,
- * and uses them only when closer than none.
+ * searches the offsets as the oracle did (docs/live-encoder.md "Body
+ * knots"): a coordinate descent from the last ones, in steps of 4, 2 and
+ * 1 px, on renders by the decoder's renderer in body mode (the warp
+ * included), each knot drawn and compared with the camera's picture only in
+ * its box of the band below the chin, plus a smoothness term between
+ * neighbouring knots; the offsets are used only when they draw the band
+ * closer than none.
  */
 #ifndef PARKE_KNOT_MOTION_H
 #define PARKE_KNOT_MOTION_H
@@ -24,8 +26,8 @@ typedef struct ParkeKnotTracker {
     ParkePicture pic;           /* renders */
     int k;                      /* knots */
     int raw[2 * PARKE_MAX_KNOTS];    /* last search result, pixels */
-    int use;                    /* it draws the whole frame better than no knots */
-    int64_t n;                  /* face frames since the keyframe */
+    int use;                    /* it draws the band better than no knots */
+    int64_t since;              /* calls since the last search (the keyframe's: a large value) */
     int renders;                /* renders of the last estimate */
 } ParkeKnotTracker;
 
@@ -39,12 +41,12 @@ int parke_knot_keyframe(ParkeKnotTracker *t, const ParkeModel *m, const ParkePic
  * The knots' offsets in frame pic drawn at pose / au (Q12 by model unit) with
  * the body motion body and the neck offset neck (Q16, renderer units): rows
  * y0 .. the bottom the band compared.  knot[2 j], knot[2 j + 1] knot j's x,
- * y in Q16 pixels.  The search runs on every every-th call (the rest keep the
- * last result).
+ * y in Q16 pixels.  The search runs when search is set (the other calls keep
+ * the last result).
  */
 void parke_knot_estimate(ParkeKnotTracker *t, const ParkePicture *pic, const ParkePose *pose,
                          const int32_t *au, int nau, const int32_t body[3], const int32_t neck[2],
-                         int y0, int every, int32_t *knot);
+                         int y0, int search, int32_t *knot);
 void parke_knot_free(ParkeKnotTracker *t);
 
 #endif

@@ -32,8 +32,8 @@ void parke_live_default_settings(ParkeLiveSettings *s)
     s->shade = 1;   /* +0.23 dB on franck; §8.6 fades it at the silhouette */
     s->neck = 1;
     s->neck_every = 10;
-    s->knots = 0;
-    s->knot_every = 10;
+    s->knots = 5;
+    s->knot_every = 1;
     s->fit_lids = 1;
     s->cranium = 0.75;
     s->eye_stay = 0.1;
@@ -300,6 +300,8 @@ static int analyse(ParkeLive *lv, const LiveSlot *s, ParkeLiveFrame *f)
     return 0;
 }
 
+#define KNOT_EVERY 5   /* face frames between knot searches when no caller says what it codes */
+
 /* The body motion against the keyframe: the shoulders, below the nose tip
  * and beside the landmarks' box grown by a tenth (body_motion.h). */
 static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
@@ -318,9 +320,16 @@ static void estimate_body(ParkeLive *lv, ParkeLiveFrame *f)
         parke_neck_estimate(&lv->neck, f->pic, &f->pose, f->au, f->nau, f->body, band,
                             lv->s.neck_every, f->neck);
     }
-    if (lv->s.knots)   /* the band from the chin down */
+    if (lv->s.knots) {
+        /* on the frames the encoder codes (its knots are sent fresh; the
+         * decoder interpolates the others), at least knot_every apart; every
+         * KNOT_EVERY-th face frame when the caller does not say */
+        int64_t since = lv->knot.since;
+        int search = lv->refine_told ? !lv->no_refine_next && since >= lv->s.knot_every
+                                     : since >= KNOT_EVERY;
         parke_knot_estimate(&lv->knot, f->pic, &f->pose, f->au, f->nau, f->body, f->neck,
-                            (int)f->lm[8][1], lv->s.knot_every, f->knot);
+                            (int)f->lm[8][1], search, f->knot);   /* the band from the chin down */
+    }
     f->t_body = now() - t0;
 }
 
@@ -417,6 +426,7 @@ static int needs_keyframe(ParkeLive *lv, const LiveSlot *s)
 
 void parke_live_refine_next(ParkeLive *lv, int refine)
 {
+    lv->refine_told = 1;
     lv->no_refine_next = !refine;
 }
 

@@ -86,9 +86,12 @@ typedef struct ParkeLiveSettings {
     int neck_every;              /* the offset's search runs on every neck_every-th face
                                   * frame (default 10) */
     int knots;                   /* with body: this many body knots per face frame
-                                  * (knot_motion.h), ParkeLiveFrame.knot; 0 (default): none */
-    int knot_every;              /* their search runs on every knot_every-th face frame
-                                  * (default 10) */
+                                  * (knot_motion.h), ParkeLiveFrame.knot; default 5; 0:
+                                  * none */
+    int knot_every;              /* their search runs on the frames the encoder codes
+                                  * (parke_live_refine_next), at least knot_every face
+                                  * frames apart (default 1); without refine_next on
+                                  * every 5th face frame */
     double eye_stay;             /* the eye choice keeps the candidate nearer the last
                                   * frame's lids unless the other's error is lower by this
                                   * fraction; default 0.1 (akiyo's flickering lids) */

@@ -66,6 +66,7 @@ struct ParkeLive {
     int32_t eye_prev[2];         /* AU45L/R chosen on the last frame (valid when face_prev) */
     int have_corr;               /* corr: refined - landmark pose of the last refined frame */
     int no_refine_next;          /* parke_live_refine_next(lv, 0) for the next frame */
+    int refine_told;             /* parke_live_refine_next was called: it says what is coded */
     int32_t lid_prev[2];         /* AU45L/R of the last face frame before its refinement */
     ParkePose corr;
     int ever_found, haar_on;     /* the tracker found a face once; Haar cascade loaded */

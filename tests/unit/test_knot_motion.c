@@ -1,8 +1,8 @@
 /*
  * The encoder's body knot estimate (encoder/knot_motion.h): a frame drawn by
  * the decoder's renderer with one shoulder raised (the right-hand knots
- * moved up, the others still) is recovered knot by knot, and a frame drawn
- * without knots gives none.
+ * moved up, the others still) is recovered knot by knot, a band lifted as
+ * a whole by knots that agree, and a frame drawn without knots gives none.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -67,6 +67,24 @@ static void test_raised_shoulder(void **state)
     assert_true(e[2 * K - 1] <= -3 && e[2 * K - 2] >= 0);
 }
 
+/* The whole band lifted 8 px: the knots agree (no sawtooth of neighbours
+ * pulled apart, which folds the body's triangles), the outermost ones too,
+ * whose boxes see the lift only partly. */
+static void test_lift_no_fold(void **state)
+{
+    (void)state;
+    double d[2 * K];
+    for (int j = 0; j < K; j++)
+        d[2 * j] = 0, d[2 * j + 1] = -8;
+    double e[2 * K];
+    recover(d, 3, e);
+    for (int j = 0; j < K; j++) {
+        assert_true(fabs(e[2 * j]) <= 1 && fabs(e[2 * j + 1] + 8) <= 1);
+        if (j)
+            assert_true(fabs(e[2 * j + 1] - e[2 * j - 1]) <= 1);
+    }
+}
+
 static void test_still_body(void **state)
 {
     (void)state;
@@ -81,6 +99,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_raised_shoulder),
+        cmocka_unit_test(test_lift_no_fold),
         cmocka_unit_test(test_still_body),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
