@@ -67,6 +67,26 @@ static int rnd_in(int lo, int hi)
     return lo + (int)(rnd() % (uint32_t)(hi - lo + 1));
 }
 
+/* s->part's luma equals s->full's inside box and is still 7 outside it
+ * (iteration it in the message); returns the pixels compared and adds those
+ * of them that differ from the keyframe to *changed. */
+static long box_equals_full(const Scene *s, const int box[4], int it, long *changed)
+{
+    long compared = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            int in = x >= box[0] && x < box[2] && y >= box[1] && y < box[3];
+            uint8_t want = in ? s->full.data[0][y * s->full.stride[0] + x] : 7;
+            uint8_t got = s->part.data[0][y * s->part.stride[0] + x];
+            if (got != want)
+                fail_msg("iteration %d pixel (%d, %d) %s the box: %d, want %d", it, x, y,
+                         in ? "inside" : "outside", got, want);
+            compared += in;
+            *changed += in && want != s->key.data[0][y * s->key.stride[0] + x];
+        }
+    return compared;
+}
+
 static void test_box_equals_full_draw(void **state)
 {
     (void)state;
@@ -95,18 +115,7 @@ static void test_box_equals_full_draw(void **state)
         for (int k = 0; k < 3; k++)
             memset(s.part.data[k], 7, (size_t)s.part.stride[k] * (k ? (H + 1) / 2 : H));
         assert_int_equal(parke_renderer_draw_luma_box(s.r, &p, au, s.nau, box, &s.part), 0);
-        for (int y = 0; y < H; y++) {
-            for (int x = 0; x < W; x++) {
-                int in = x >= box[0] && x < box[2] && y >= box[1] && y < box[3];
-                uint8_t want = in ? s.full.data[0][y * s.full.stride[0] + x] : 7;
-                uint8_t got = s.part.data[0][y * s.part.stride[0] + x];
-                if (got != want)
-                    fail_msg("iteration %d pixel (%d, %d) %s the box: %d, want %d", it, x, y,
-                             in ? "inside" : "outside", got, want);
-                compared += in;
-                head_px += in && want != s.key.data[0][y * s.key.stride[0] + x];
-            }
-        }
+        compared += box_equals_full(&s, box, it, &head_px);
         assert_int_equal(s.part.data[1][0], 7);
         assert_int_equal(s.part.data[2][s.part.stride[2] * (H / 2 - 1) + W / 2 - 1], 7);
     }
@@ -212,17 +221,7 @@ static void test_box_warp_equals_full_draw(void **state)
         assert_int_equal(parke_renderer_draw(s.r, &p, s.au, s.nau, &s.full), 0);
         memset(s.part.data[0], 7, (size_t)s.part.stride[0] * H);
         assert_int_equal(parke_renderer_draw_luma_box_warp(s.r, &p, s.au, s.nau, box, &s.part), 0);
-        for (int y = 0; y < H; y++)
-            for (int x = 0; x < W; x++) {
-                int in = x >= box[0] && x < box[2] && y >= box[1] && y < box[3];
-                uint8_t want = in ? s.full.data[0][y * s.full.stride[0] + x] : 7;
-                uint8_t got = s.part.data[0][y * s.part.stride[0] + x];
-                if (got != want)
-                    fail_msg("iteration %d pixel (%d, %d) %s the box: %d, want %d", it, x, y,
-                             in ? "inside" : "outside", got, want);
-                compared += in;
-                moved += in && want != s.key.data[0][y * s.key.stride[0] + x];
-            }
+        compared += box_equals_full(&s, box, it, &moved);
     }
     print_message("%ld pixels compared, %ld of them differ from the keyframe\n", compared, moved);
     assert_true(moved > 20000);   /* the warp and the head moved inside the boxes */
