@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "face_models.h"
+#include "live.h"
 
 /* Path of a file of ../shared/data into buf, or skip the test. */
 static inline const char *need_clip(char *buf, size_t n, const char *name)
@@ -41,6 +42,21 @@ static inline void need_face_models(void)
         print_message("skipped: %s (install opencv-data and libdlib-data)\n", err);
         skip();
     }
+}
+
+/* The live analysis of ../shared/data/name (rate: parke_live_open's, NULL
+ * for the file's own) with settings ls, or skip the test without the clip
+ * or the face data. */
+static inline ParkeLive *open_live_clip(const char *name, const char *rate,
+                                        const ParkeLiveSettings *ls)
+{
+    char path[1200], err[512];
+    need_clip(path, sizeof(path), name);
+    need_face_models();
+    ParkeLive *lv = NULL;
+    if (parke_live_open(&lv, path, rate, ls, err, sizeof(err)) != 0)
+        fail_msg("%s: %s", path, err);
+    return lv;
 }
 
 #endif

@@ -103,14 +103,11 @@ static void test_choice_window(void **state)
 static void test_grid_keyframe(void **state)
 {
     (void)state;
-    char path[1200], err[512];
-    need_clip(path, sizeof(path), "video/grid_bbaf2n.mpg");
-    need_face_models();
+    char err[512];
     ParkeLiveSettings ls;
     parke_live_default_settings(&ls);
     ls.refine_every = 0;
-    ParkeLive *lv;
-    assert_int_equal(parke_live_open(&lv, path, NULL, &ls, err, sizeof(err)), 0);
+    ParkeLive *lv = open_live_clip("video/grid_bbaf2n.mpg", NULL, &ls);
     ParkeLiveFrame f;
     assert_int_equal(parke_live_next(lv, &f, err, sizeof(err)), 0);
     assert_true(f.flags & PARKE_LIVE_KEYFRAME);
@@ -145,14 +142,11 @@ static void test_grid_keyframe(void **state)
 static void test_foreman_return_keeps_keyframe(void **state)
 {
     (void)state;
-    char path[1200], err[512];
-    need_clip(path, sizeof(path), "video/foreman_cif.264");
-    need_face_models();
+    char err[512];
     ParkeLiveSettings ls;
     parke_live_default_settings(&ls);
     ls.refine_every = 0;
-    ParkeLive *lv;
-    assert_int_equal(parke_live_open(&lv, path, "30000/1001", &ls, err, sizeof(err)), 0);
+    ParkeLive *lv = open_live_clip("video/foreman_cif.264", "30000/1001", &ls);
     ParkeLiveFrame f;
     int keyframes = 0, lost = 0, found = 0, n;
     for (n = 0; n < 230 && parke_live_next(lv, &f, err, sizeof(err)) == 0; n++) {

@@ -181,13 +181,10 @@ static void test_grid_tracking(void **state)
 static void test_refine_next(void **state)
 {
     (void)state;
-    char path[1200], err[512];
-    need_clip(path, sizeof(path), "video/grid_bbaf2n.mpg");
-    need_face_models();
+    char err[512];
     ParkeLiveSettings ls;
     parke_live_default_settings(&ls);
-    ParkeLive *lv;
-    assert_int_equal(parke_live_open(&lv, path, NULL, &ls, err, sizeof(err)), 0);
+    ParkeLive *lv = open_live_clip("video/grid_bbaf2n.mpg", NULL, &ls);
     ParkeLiveFrame f;
     int32_t prev[2] = { 0, 0 };
     int n = 0, have_prev = 0, kept = 0, lids = 0;
